@@ -16,7 +16,8 @@ $(STAMP): pyproject.toml
 # cell in real time still misses the EGM watchdog now and then (docs/design.md, EGM loop), and a
 # first-move fault is not what `make run` is for. `make run-realtime` runs it against the clock.
 run: $(STAMP)
-	CELL__SIM__MODE=lockstep CELL__EGM__ANSWER_DEADLINE_S=0.1 $(BIN)/cell up --run-job
+	CELL__SIM__MODE=lockstep CELL__EGM__ANSWER_DEADLINE_S=1.0 CELL__SIM__LOCKSTEP_TIMEOUT_S=1.5 CELL__MOTION__STATE_TIMEOUT_S=3.0 \
+		$(BIN)/cell up --run-job
 
 run-realtime: $(STAMP)
 	$(BIN)/cell up --run-job

@@ -26,7 +26,7 @@ import schemas
 from schemas import keys
 from services.common.bus import Bus
 from services.common.frames import pose_to_matrix
-from services.common.localcell import cell_env, load, router, services
+from services.common.localcell import LOCKSTEP, cell_env, load, router, services
 
 SERVICES = ["egm_gateway", "motion", "sim_robot", "ft", "vision", "process"]
 
@@ -39,8 +39,7 @@ def lockstep_env(work: Path, **extra: str) -> dict[str, str]:
     nominal = {"payload": "gripper", "mass": tool.mass, "com": list(tool.com_in_ft), "force_bias": [0.0] * 3,
                "torque_bias": [0.0] * 3, "residual_force_rms": 0.0, "residual_torque_rms": 0.0, "poses": 0, "stamp": 0.0}
     (ft / "gripper.json").write_text(json.dumps(nominal))
-    env = cell_env("job", CELL__SIM__MODE="lockstep", CELL__EGM__ANSWER_DEADLINE_S="0.1",
-                   CELL__MOTION__STATE_TIMEOUT_S="2", CELL__FT__DATA_DIR=str(ft),
+    env = cell_env("job", **LOCKSTEP, CELL__FT__DATA_DIR=str(ft),
                    CELL__VISION__DATA_DIR=str(work / "vision"), CELL__PROCESS__DB=str(work / "process.db"),
                    CELL__PROCESS__GUARD_STALE_S="0.5", **extra)
     env["CELL__FT__RDT_ADDRESS"] = env["CELL__SIM__RDT_BIND"]
@@ -60,29 +59,48 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
 
     trace: list[list[float]] = []
     comp: list[list[float]] = []
+    where = {"step": -1}  # the process step the latest state names (truth samples are tagged with it)
+    # every truth sample: robot time, step index, |contact force| [N], true clearance [m], panel edge deflection [m],
+    # true tool position x, y, z [m]
+    samples: list[tuple[float, ...]] = []
+    pairs: dict[int, tuple[float, str]] = {}  # per step: the smallest true clearance and its pair
 
     def on_truth(t: schemas.SimTruth) -> None:
         with lock:
-            truth["peak"] = max(truth["peak"], float(np.linalg.norm(t.contact_force)))
+            force = float(np.linalg.norm(t.contact_force))
+            truth["peak"] = max(truth["peak"], force)
             truth["last"] = t
+            step = where["step"]
+            samples.append((t.stamp, step, force, t.clearance, t.panel_vibration, *t.T_world_tool.p))
+            if t.clearance < pairs.get(step, (np.inf, ""))[0]:
+                pairs[step] = (t.clearance, t.clearance_pair)
             if not trace or t.stamp - trace[-1][0] >= 0.1:
-                trace.append([round(t.stamp, 2), round(float(np.linalg.norm(t.contact_force)), 1), round(t.T_world_tool.p[2], 4)])
+                trace.append([round(t.stamp, 2), round(force, 1), round(t.T_world_tool.p[2], 4)])
 
     def on_comp(c: schemas.ComplianceState) -> None:
         with lock:
             if not comp or c.stamp - comp[-1][0] >= 0.1:
                 comp.append([round(c.stamp, 2), round(c.force, 1), float(c.contact), float(c.settled), round(c.speed, 4)])
 
+    pbvs: list[list[float]] = []  # robot time, step, translation error x, y [m], rotation error about z [rad]
+
+    def on_pbvs(e: schemas.PbvsError) -> None:
+        if e.valid:
+            with lock:
+                pbvs.append([e.stamp, where["step"], *e.translation_error[:2], e.rotation_error[2]])
+
     def on_state(s: schemas.ProcessState) -> None:
         with lock:
             if not states or states[-1][1].state != s.state or states[-1][1].step_index != s.step_index:
                 states.append((time.monotonic(), s))
+            where["step"] = s.step_index if s.state == s.step and s.steps else -1  # -1: held, fault, idle, ...
 
     with router(cfg), Bus(cfg, "bench") as bus, services(SERVICES, env, work):
         bus.subscribe(keys.sim_truth(cid), schemas.SimTruth, on_truth)
         bus.subscribe(keys.process_state(cid), schemas.ProcessState, on_state)
         if trace_on:
             bus.subscribe(keys.ft_compliance_state(cid), schemas.ComplianceState, on_comp)
+            bus.subscribe(keys.pbvs_error(cid), schemas.PbvsError, on_pbvs)
         bus.subscribe(keys.process_panels(cid), schemas.PanelRecord, lambda r: records.__setitem__(r.panel_index, r))
         bus.subscribe(keys.process_events(cid), schemas.ProcessEvent, lambda e: events.append(f"{e.kind}: {e.text}"))
         health: dict[str, schemas.ServiceHealth] = {}
@@ -111,6 +129,9 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
             last_truth = truth["last"]
             trail = [(round(t - t0, 1), s.state, s.step_index, s.reason) for t, s in states]
             peak = truth["peak"]
+            series = np.asarray(samples, dtype=float).reshape(-1, 8)
+            closest = dict(pairs)
+            plan = states[-1][1].steps if states else []
     reason = states[-1][1].reason if states else ""
     out: dict[str, Any] = {"final": final or "timeout", "wall_s": round(wall, 1), "reason": reason,
                            "peak_contact_force_n": round(peak, 1), "trail": trail[-60:], "events": events[-40:]}
@@ -121,6 +142,9 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
                                "panels_p": [[p.child, *[round(x, 4) for x in p.p]] for p in last_truth.panels]}
     if trace_on:
         out["trace"], out["compliance"] = trace, comp
+        out["truth_series"] = series
+        out["pbvs_series"] = np.asarray(pbvs, dtype=float).reshape(-1, 5)
+    out["steps"] = step_figures(series, closest, plan)
     panels = []
     placed: dict[int, np.ndarray] = {}  # true T_world_panel of each placed panel, by index
     for i, rec in sorted(records.items()):
@@ -146,6 +170,26 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
                 entry["relative_error_yaw_deg"] = round(float(np.degrees(np.arctan2(E[1, 0], E[0, 0]))), 4)
         panels.append(entry)
     out["panels"] = panels
+    return out
+
+
+def step_figures(series: np.ndarray, closest: dict[int, tuple[float, str]], plan: list[str]) -> list[dict[str, Any]]:
+    """Per step of the plan, from the truth samples taken while it ran: robot time, peak true contact force, the
+    settled force (mean and range over the step's last 0.5 s), the smallest true clearance and its pair, and the
+    held panel's largest edge deflection (the vibration left by the step before shows in the next one)."""
+    out = []
+    for i, name in enumerate(plan):
+        rows = series[series[:, 1] == i]
+        if not len(rows):
+            continue
+        t, force, vib = rows[:, 0], rows[:, 2], rows[:, 4]
+        tail = force[t >= t[-1] - 0.5]
+        out.append({"index": i, "step": name, "t0": round(float(t[0]), 3), "t1": round(float(t[-1]), 3),
+                    "peak_force_n": round(float(force.max()), 1), "settled_force_n": round(float(tail.mean()), 1),
+                    "settled_range_n": [round(float(tail.min()), 1), round(float(tail.max()), 1)],
+                    "min_clearance_m": round(float(closest.get(i, (np.inf, ""))[0]), 4),
+                    "min_clearance_pair": closest.get(i, (np.inf, ""))[1],
+                    "max_vibration_mm": round(float(np.abs(vib).max()) * 1000, 3)})
     return out
 
 

@@ -28,6 +28,13 @@ from services.common.config import CellConfig
 
 ROOT = Path(__file__).resolve().parents[2]
 STOP_TIMEOUT_S = 10.0
+# The simulated controller in lock-step, and the deadlines that keep it lock-step on a loaded machine: the gateway
+# waits up to 1 s (wall) for motion's answer to each state instead of re-sending the last command (a robot stopped
+# for the cycles motion missed, then a jump to where motion's clock says it is: refused, and a kick to the panel),
+# the simulator waits a little longer than that for the gateway, and motion takes only a much longer silence for a
+# lost robot state. Robot time then runs as fast as the slowest service, and the figures do not depend on the load.
+LOCKSTEP = {"CELL__SIM__MODE": "lockstep", "CELL__EGM__ANSWER_DEADLINE_S": "1.0", "CELL__SIM__LOCKSTEP_TIMEOUT_S": "1.5",
+            "CELL__MOTION__STATE_TIMEOUT_S": "3.0"}
 log = logging.getLogger("localcell")
 
 

@@ -23,7 +23,7 @@ from services.common.config import MotionConfig
 from services.common.frames import clamp_norm, pose_to_matrix
 from services.motion.control import QpError, TwistTask
 from services.motion.controller import SafeController
-from services.motion.timing import PathTiming, TimingError, shaper
+from services.motion.timing import PathTiming, Shaper, TimingError, shaper
 
 PREVIEW_POINTS = 200  # joints and tool positions returned for the operator's preview
 STALL_STEPS = 50  # steps without progress towards the waypoint before it is given up
@@ -62,6 +62,13 @@ class Planner:
     def set_mode(self, frequency_hz: float, damping: float) -> None:
         """Shape for this mode from now on (ft's identification of the held panel)."""
         self.mode_hz, self.mode_damping, self.mode_source = frequency_hz, damping, "identified"
+
+    def held_shaper(self, kind: str = "zvd") -> Shaper | None:
+        """The shaper for the held panel's mode (identified, configured, or the panel's own); None with no panel held."""
+        if not self.collision.attached_panel:
+            return None
+        mode_hz = self.mode_hz or self.cell.panel(self.collision.attached_panel).mode_hz
+        return shaper(kind, mode_hz, self.mode_damping) if mode_hz else None
 
     # ---- the rollout ---------------------------------------------------------------------------
 

@@ -141,9 +141,10 @@ class MotionController:
             T_target = pose_to_matrix(_finite(goal.target.p, "target position"), _finite(goal.target.q, "target quaternion"))
             with self.plan_lock:
                 path = self.planner.line(q0, T_target, frozenset(goal.ignore_obstacles), goal.tolerance)
+                shaping = self.planner.held_shaper()  # holding a panel: ZVD at its mode, as planned paths are
             s = goal.speed_scale * TIMING_MARGIN
-            line = PathTiming(path, self.v_max * s, self.a_max * s, self.j_max * s, s_path=self.planner.tool_arc_length(path),
-                              spacing=TOOL_SPACING)
+            line = PathTiming(path, self.v_max * s, self.a_max * s, self.j_max * s, shaping,
+                              s_path=self.planner.tool_arc_length(path), spacing=TOOL_SPACING)
             tol = goal.tolerance * 2.0  # [m] → joint tolerance ~ tool error / 0.5 m lever
             return modes.FollowJoints(line, tol, mc.settle_timeout_s,
                                       ignore=frozenset(goal.ignore_obstacles), name="move_tool")

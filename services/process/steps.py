@@ -31,6 +31,7 @@ CAMERA_PBVS = "gripper"  # the camera that sees the held panel's board and the r
 CAMERA_LOCALISE = "overhead"
 REACH_M = 2.3  # a transport waypoint farther than this from the base axis is out of the IRB 6640's reach (2.55 m at the flange)
 PLAN_TIMEOUT_S = 60.0  # planning runs the controller along the whole path
+RELEASE_BACK_OFF_S = 3.0  # release: longest wait for the cups to back off the seated panel [s]
 
 
 def _errors():  # the service's exceptions, imported late (service imports this module lazily too)
@@ -499,9 +500,30 @@ def release(ctx: Context) -> None:
     ctx.guard(False)  # the compensation is off by the panel's weight once the cups let go
     ctx.io(ctx.cell.description.tool.vacuum_output, write=0.0)
     ok, kpa = ctx.wait_vacuum(lambda v: max(v, default=0.0) < ctx.pc.release_kpa, ctx.pc.vacuum_wait_s)
-    ctx.compliance_off_quietly()
     if not ok:
+        ctx.compliance_off_quietly()
         raise ctx.StepFailed(f"release failed: vacuum {kpa} kPa still above {ctx.pc.release_kpa:.0f} kPa")
+    # let go, the cups spring back onto the panel with what they were pressed with at the grip: compliance backs
+    # them off to the light touch before it stops, so the retreat does not start from that push. The held
+    # payload's compensation (tared with the panel on the cups) would now read the panel's missing weight as a
+    # push: the empty gripper's saved load goes back in first.
+    reply = ctx.payload(ctx.pc.payload_gripper, tare=False)
+    if not reply.ok:
+        ctx.note(f"payload {ctx.pc.payload_gripper}: {reply.reason}")
+    seq0, light = ctx.proc.compliance_seq, 2.0 * ctx.pc.release_force_n
+
+    def backed_off() -> bool:
+        cs = ctx.proc.compliance
+        return bool(ctx.proc.compliance_seq > seq0 + 5 and cs is not None and cs.force <= light)
+
+    try:
+        ctx.wait(backed_off, f"cups backed off to {light:.0f} N", RELEASE_BACK_OFF_S)
+    except ctx.StepFailed:
+        cs = ctx.proc.compliance
+        push = cs.force if cs is not None else float("nan")
+        ctx.note(f"release: the cups still push {push:.0f} N after {RELEASE_BACK_OFF_S:.0f} s; retreating")
+    finally:
+        ctx.compliance_off_quietly()
     T_box = T_world_panel.copy()
     T_box[:3, 3] -= T_world_panel[:3, 2] * spec.thickness / 2  # the panel frame is on its top face
     ctx.context["T_world_panel_placed"] = T_world_panel.tolist()
