@@ -1,23 +1,43 @@
-# The cell in containers: `docker compose --profile sim up` (simulated cell) or
-# `docker compose up` (real robot: set CELL__EGM__CONTROLLER_HOST to the IRC5's address).
-# Each service runs the same command as `cell up` runs locally (tests/test_compose.py checks it).
+# The cell in containers, step by step in docs/containers.md:
+#   docker compose --profile sim up -d   the simulated cell
+#   docker compose up -d                 a real robot: set CELL_CONTROLLER_HOST, CELL_RWS_URL, CELL_FT_RDT_ADDRESS
+# The api needs CELL_API_VIEWER_TOKEN, CELL_API_OPERATOR_TOKEN and CELL_API_ADMIN_TOKEN (in .env beside this file).
+# Each service runs the same command as `cell up` runs locally (tests/test_compose.py checks it). Every
+# service is a singleton on its cell: `--scale <service>=2` starts a second one that exits 3 (docs/containers.md).
 
 x-service: &service
   image: panel-cell:latest
   build: .
   restart: unless-stopped
+  init: true  # docker-init as PID 1: signals reach python, children are reaped
   depends_on: [zenoh]
+  networks: [cell]
   environment: &env
     CELL__BUS__CONNECT: '["tcp/zenoh:7447"]'
-    CELL__BUS__LISTEN: '["tcp/0.0.0.0:7448"]'
+    CELL__BUS__LISTEN: '["tcp/0.0.0.0:7448"]'  # peers reach each other directly (gateway <-> motion)
     CELL__LOG__JSON: "true"
+
+x-health: &health
+  interval: 10s
+  timeout: 5s
+  retries: 3
+  start_period: 30s
 
 services:
   zenoh:
-    image: eclipse/zenoh:1.10.2
+    image: eclipse/zenoh:1.10.2  # keep in step with eclipse-zenoh in pyproject.toml
     restart: unless-stopped
+    init: true
     command: ["--listen", "tcp/0.0.0.0:7447", "--no-multicast-scouting"]
-    ports: ["7447:7447"]
+    # The bus has no authentication: published on the host's loopback only. Open it to the plant network
+    # (routers of several cells meshing) deliberately, behind its firewall: "7447:7447".
+    ports: ["127.0.0.1:7447:7447"]
+    networks: [cell]
+    healthcheck:
+      <<: *health
+      # the router listens on 7447 (0x1D17): /proc/net/tcp, nothing but busybox's grep in the image
+      test: ["CMD-SHELL", "grep -q ':1D17 00000000:0000 0A' /proc/net/tcp"]
+      start_period: 10s
 
   egm_gateway:
     <<: *service
@@ -25,21 +45,27 @@ services:
     environment:
       <<: *env
       CELL__EGM__BIND_HOST: "0.0.0.0"
-      CELL__EGM__CONTROLLER_HOST: "${CELL_CONTROLLER_HOST:-sim_robot}"
+      # only EGM packets from this address are accepted; resolved once at start, hence an address
+      CELL__EGM__CONTROLLER_HOST: "${CELL_CONTROLLER_HOST:-172.30.66.20}"
       CELL__EGM__RWS_URL: "${CELL_RWS_URL:-http://sim_robot:8880}"
-      CELL_RWS_USER: "${CELL_RWS_USER:-}"
-      CELL_RWS_PASSWORD: "${CELL_RWS_PASSWORD:-}"
-    ports: ["6510:6510/udp"]
-    healthcheck: &health
+      CELL__EGM__ANSWER_DEADLINE_S:  # lock-step on a small host, as `make run` (docs/containers.md); unset: the default
+      # RWS credentials, passed through from the shell or .env when set (unset: the controller's default account)
+      CELL_RWS_USER:
+      CELL_RWS_PASSWORD:
+    ports: ["6510:6510/udp"]  # EGM from the IRC5 (its UCdevice: this host's address, port 6510)
+    networks:
+      cell:
+        ipv4_address: 172.30.66.10  # the simulated controller sends EGM here
+    healthcheck:
+      <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "egm_gateway"]
-      interval: 10s
-      timeout: 5s
-      retries: 3
-      start_period: 20s
 
   motion:
     <<: *service
     command: ["python", "-m", "services.motion"]
+    environment:
+      <<: *env
+      CELL__MOTION__STATE_TIMEOUT_S:  # lock-step on a small host; unset: the default
     healthcheck:
       <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "motion"]
@@ -47,6 +73,7 @@ services:
   vision:
     <<: *service
     command: ["python", "-m", "services.vision"]
+    volumes: ["vision-data:/cell/var/vision"]  # taught PBVS poses
     healthcheck:
       <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "vision"]
@@ -56,7 +83,8 @@ services:
     command: ["python", "-m", "services.ft"]
     environment:
       <<: *env
-      CELL__FT__RDT_ADDRESS: "sim_robot:49152"  # the Net F/T box's address on a real cell
+      CELL__FT__RDT_ADDRESS: "${CELL_FT_RDT_ADDRESS:-172.30.66.20:49152}"  # the Net F/T box (resolved once at start)
+    volumes: ["ft-data:/cell/var/ft"]  # identified loads, one JSON per payload
     healthcheck:
       <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "ft"]
@@ -64,7 +92,7 @@ services:
   process:
     <<: *service
     command: ["python", "-m", "services.process"]
-    volumes: ["process-data:/cell/var"]
+    volumes: ["process-data:/cell/var/process"]  # the SQLite store: transitions, jobs, step poses, panel records
     healthcheck:
       <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "process"]
@@ -79,10 +107,13 @@ services:
       CELL__API__TOKENS: '[{"user": "viewer", "role": "viewer", "env": "CELL_API_VIEWER_TOKEN"},
         {"user": "operator", "role": "operator", "env": "CELL_API_OPERATOR_TOKEN"},
         {"user": "admin", "role": "admin", "env": "CELL_API_ADMIN_TOKEN"}]'
-      CELL_API_VIEWER_TOKEN: "${CELL_API_VIEWER_TOKEN:?set CELL_API_VIEWER_TOKEN (a long random string)}"
-      CELL_API_OPERATOR_TOKEN: "${CELL_API_OPERATOR_TOKEN:?set CELL_API_OPERATOR_TOKEN}"
-      CELL_API_ADMIN_TOKEN: "${CELL_API_ADMIN_TOKEN:?set CELL_API_ADMIN_TOKEN}"
-    ports: ["8080:8080"]
+      CELL_API_VIEWER_TOKEN: "${CELL_API_VIEWER_TOKEN:?set CELL_API_VIEWER_TOKEN (a long random string, in .env)}"
+      CELL_API_OPERATOR_TOKEN: "${CELL_API_OPERATOR_TOKEN:?set CELL_API_OPERATOR_TOKEN (in .env)}"
+      CELL_API_ADMIN_TOKEN: "${CELL_API_ADMIN_TOKEN:?set CELL_API_ADMIN_TOKEN (in .env)}"
+    ports: ["${CELL_API_PORT:-8080}:8080"]
+    volumes:
+      - "api-data:/cell/var/api"  # the audit log (audit.jsonl)
+      - "recordings:/cell/var/recordings"  # one MCAP file per job
     healthcheck:
       <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "api"]
@@ -93,12 +124,30 @@ services:
     command: ["python", "-m", "services.sim_robot"]
     environment:
       <<: *env
-      CELL__SIM__EGM_REMOTE: "egm_gateway:6510"
+      CELL__SIM__MODE:  # "lockstep" on a small host, as `make run` (docs/containers.md); unset: the cell file's
+      CELL__SIM__LOCKSTEP_TIMEOUT_S:
+      CELL__SIM__EGM_REMOTE: "172.30.66.10:6510"  # egm_gateway (resolved once at start, hence an address)
+      CELL__SIM__EGM_BIND: "0.0.0.0:0"
       CELL__SIM__RWS_BIND: "0.0.0.0:8880"
       CELL__SIM__RDT_BIND: "0.0.0.0:49152"
+    networks:
+      cell:
+        ipv4_address: 172.30.66.20  # egm_gateway and ft talk to the simulated controller and F/T box here
     healthcheck:
       <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "sim_robot"]
 
+networks:
+  cell:
+    ipam:
+      config:
+        # fixed addresses (.10 gateway, .20 simulator) below .128, containers' own addresses from .128 up
+        - subnet: 172.30.66.0/24
+          ip_range: 172.30.66.128/25
+
 volumes:
   process-data:
+  ft-data:
+  vision-data:
+  api-data:
+  recordings:

@@ -1,18 +1,105 @@
-"""compose.yaml runs the same services with the same commands as the launcher, with restarts and health checks."""
+"""compose.yaml and the Dockerfile against the code: commands, configuration, addresses, state, health, restarts.
+
+compose.yaml is parsed (PyYAML) and its ``${VAR...}`` references are resolved the way compose resolves
+them, so each service's environment is loaded through the cell's own configuration loader: a key the
+code does not know, an address the simulator and the gateway disagree on, or a state folder without a
+volume fails here rather than on a Docker host (none runs on our development machines).
+"""
 
 from __future__ import annotations
 
+import ipaddress
+import json
+import re
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
+import pytest
 import yaml
 
+from services.api.settings import Settings
+from services.common import config as config_mod
+from services.common.config import CellConfig
 from services.launcher import SERVICES, SIM_SERVICES
 
 ROOT = Path(__file__).resolve().parents[1]
+WORKDIR = "/cell"  # the image's working directory: the repository's root inside the container
+TOKENS = {"CELL_API_VIEWER_TOKEN": "v" * 32, "CELL_API_OPERATOR_TOKEN": "o" * 32, "CELL_API_ADMIN_TOKEN": "a" * 32}
+STATE = {  # the folders each service keeps state in (relative to the repository), from the configuration
+    "process": lambda c: [str(Path(c.process.db).parent)],
+    "ft": lambda c: [c.ft.data_dir],
+    "vision": lambda c: [c.vision.data_dir],
+    "api": lambda c: [str(Path(c.api.audit_log).parent), c.api.recordings_dir],
+}
 
 
-def _compose() -> dict:
+class Missing(KeyError):
+    """A ``${VAR:?message}`` whose variable is unset: compose refuses the file."""
+
+
+_REF = re.compile(r"\$\{(?P<name>[A-Za-z_][A-Za-z0-9_]*)(?:(?P<op>:?[-?])(?P<arg>[^}]*))?\}")
+
+
+def _interpolate(node: Any, environ: Mapping[str, str]) -> Any:
+    """Resolve ``${VAR}``, ``${VAR:-default}``, ``${VAR-default}``, ``${VAR:?err}``, ``${VAR?err}`` as compose does."""
+    if isinstance(node, dict):
+        return {k: _interpolate(v, environ) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_interpolate(v, environ) for v in node]
+    if not isinstance(node, str):
+        return node
+
+    def one(m: re.Match[str]) -> str:
+        name, op, arg = m["name"], m["op"], m["arg"]
+        value = environ.get(name)
+        unset = value is None or (value == "" and op is not None and op.startswith(":"))
+        if op in (":-", "-"):
+            return arg if unset else str(value)
+        if op in (":?", "?"):
+            if unset:
+                raise Missing(f"{name}: {arg}")
+            return str(value)
+        return value or ""
+
+    return _REF.sub(one, node)
+
+
+def _raw() -> dict[str, Any]:
     return yaml.safe_load((ROOT / "compose.yaml").read_text())
+
+
+def _compose(environ: Mapping[str, str] | None = None) -> dict[str, Any]:
+    return _interpolate(_raw(), TOKENS if environ is None else environ)
+
+
+def _env(svc: dict[str, Any], shell: Mapping[str, str]) -> dict[str, str]:
+    """The container's environment: a variable without a value is taken from the shell, or left unset."""
+    out: dict[str, str] = {}
+    for name, value in (svc.get("environment") or {}).items():
+        if value is None:
+            if name in shell:
+                out[name] = shell[name]
+        else:
+            out[name] = str(value)
+    return out
+
+
+def _config(name: str, shell: Mapping[str, str] | None = None) -> CellConfig:
+    svc = _compose(dict(TOKENS, **(shell or {})))["services"][name]
+    return config_mod.load(environ=_env(svc, shell or {}))
+
+
+def _host_port(text: str) -> tuple[str, int]:
+    host, _, port = text.rpartition(":")
+    return host, int(port)
+
+
+def _address(svc: dict[str, Any]) -> str:
+    return svc["networks"]["cell"]["ipv4_address"]
+
+
+# ---- the services and their commands -----------------------------------------------------------------
 
 
 def test_services_and_commands_match_the_launcher() -> None:
@@ -21,16 +108,7 @@ def test_services_and_commands_match_the_launcher() -> None:
     assert set(services) - {"zenoh"} == set(SERVICES)
     for name, argv in SERVICES.items():
         assert services[name]["command"] == argv, name
-
-
-def test_restart_policy_and_health_checks() -> None:
-    """Each service restarts unless stopped and has a health check that names it."""
-    services = _compose()["services"]
-    for name in SERVICES:
-        svc = services[name]
-        assert svc["restart"] == "unless-stopped", name
-        assert svc["healthcheck"]["test"][-1] == name, name
-    assert services["zenoh"]["restart"] == "unless-stopped"
+        assert services[name]["image"] == services["api"]["image"], f"{name}: one image for every Python service"
 
 
 def test_simulator_is_a_profile() -> None:
@@ -38,10 +116,245 @@ def test_simulator_is_a_profile() -> None:
     services = _compose()["services"]
     for name in SERVICES:
         assert ("sim" in services[name].get("profiles", [])) == (name in SIM_SERVICES), name
+    assert "profiles" not in services["zenoh"]
 
 
-def test_dockerfile_installs_the_project() -> None:
-    """The one image installs the package with everything the services import."""
+def test_restart_policy_and_init_everywhere() -> None:
+    """Every container, the router included, is restarted unless stopped and runs under an init (signals, zombies)."""
+    for name, svc in _compose()["services"].items():
+        assert svc.get("restart") == "unless-stopped", name
+        assert svc.get("init") is True, name
+
+
+def test_every_service_has_a_health_check() -> None:
+    """Each Python service's health check is its liveliness token on the bus (services.healthcheck NAME); the
+    router's is its listening socket; intervals and timeouts are set and the timeout is below the interval."""
+    services = _compose()["services"]
+    assert (ROOT / "services" / "healthcheck.py").is_file()
+    for name, svc in services.items():
+        check = svc.get("healthcheck")
+        assert check, f"{name} has no health check"
+        if name in SERVICES:
+            assert check["test"] == ["CMD", "python", "-m", "services.healthcheck", name], name
+        for key in ("interval", "timeout", "retries", "start_period"):
+            assert key in check, (name, key)
+        assert _seconds(check["timeout"]) < _seconds(check["interval"]), name
+    router_port = _host_port(services["zenoh"]["command"][services["zenoh"]["command"].index("--listen") + 1])[1]
+    assert f":{router_port:04X} " in services["zenoh"]["healthcheck"]["test"][1]
+
+
+def _seconds(text: str) -> float:
+    m = re.fullmatch(r"(\d+(?:\.\d+)?)(ms|s|m)", text)
+    assert m, text
+    return float(m[1]) * {"ms": 1e-3, "s": 1.0, "m": 60.0}[m[2]]
+
+
+# ---- configuration: every service's environment loads, the bus is wired --------------------------------
+
+
+@pytest.mark.parametrize("name", sorted(SERVICES))
+def test_each_services_environment_is_a_valid_configuration(name: str) -> None:
+    """The environment compose gives a service passes the cell's configuration loader (no unknown key, no bad value)."""
+    cfg = _config(name)
+    assert cfg.bus.mode == "peer"
+
+
+def test_every_service_reaches_the_router() -> None:
+    """Services connect to the router container's listening port and listen on every interface (peer links)."""
+    services = _compose()["services"]
+    router = services["zenoh"]["command"]
+    port = _host_port(router[router.index("--listen") + 1])[1]
+    for name in SERVICES:
+        bus = _config(name).bus
+        assert bus.connect == [f"tcp/zenoh:{port}"], name
+        assert all(_host_port(e)[0] == "tcp/0.0.0.0" for e in bus.listen), name
+        assert "zenoh" in services[name]["depends_on"], name
+
+
+def test_the_bus_is_published_on_loopback_only() -> None:
+    """The bus has no authentication: the router's port is published on the host's loopback, not the plant network."""
+    for mapping in _compose()["services"]["zenoh"]["ports"]:
+        assert mapping.startswith("127.0.0.1:"), mapping
+
+
+def test_simulated_cell_wiring() -> None:
+    """Under the sim profile the simulator sends EGM to the gateway's fixed address and port, the gateway accepts
+    that address as the controller, RWS and RDT point at the simulator's servers, and every socket of the simulator
+    is bound to all interfaces (a loopback bind cannot reach another container)."""
+    services = _compose()["services"]
+    gw, sim_svc = services["egm_gateway"], services["sim_robot"]
+    gw_cfg, sim, ft = _config("egm_gateway"), _config("sim_robot").sim, _config("ft").ft
+    gw_ip, sim_ip = _address(gw), _address(sim_svc)
+
+    assert gw_cfg.egm.bind_host == "0.0.0.0"
+    assert _host_port(sim.egm_remote) == (gw_ip, gw_cfg.egm.port)
+    assert gw_cfg.egm.controller_host == sim_ip
+    for bind in (sim.egm_bind, sim.rws_bind, sim.rdt_bind):
+        assert _host_port(bind)[0] == "0.0.0.0", bind
+    rws = re.fullmatch(r"http://(?P<host>[^:/]+):(?P<port>\d+)/?", gw_cfg.egm.rws_url)
+    assert rws and rws["host"] in ("sim_robot", sim_ip) and int(rws["port"]) == _host_port(sim.rws_bind)[1]
+    assert _host_port(ft.rdt_address) == (sim_ip, _host_port(sim.rdt_bind)[1])
+
+
+def test_fixed_addresses_are_in_the_subnet_and_outside_the_dynamic_range() -> None:
+    """The two fixed addresses lie in the cell network's subnet but not where Docker hands out addresses itself,
+    so no other container can take them first."""
+    compose = _compose()
+    (pool,) = compose["networks"]["cell"]["ipam"]["config"]
+    subnet, dynamic = ipaddress.ip_network(pool["subnet"]), ipaddress.ip_network(pool["ip_range"])
+    fixed = [ipaddress.ip_address(_address(compose["services"][n])) for n in ("egm_gateway", "sim_robot")]
+    assert len(set(fixed)) == 2
+    for ip in fixed:
+        assert ip in subnet and ip not in dynamic and ip != subnet.network_address + 1
+
+
+def test_real_robot_addresses_come_from_the_shell() -> None:
+    """Without the sim profile the controller's and the F/T box's addresses and the RWS URL are the variables the
+    docs name; RWS credentials pass through when set and are otherwise unset (an empty user is not the default)."""
+    shell = {"CELL_CONTROLLER_HOST": "192.0.2.10", "CELL_RWS_URL": "http://192.0.2.10", "CELL_FT_RDT_ADDRESS": "192.0.2.20:49152",
+             "CELL_RWS_USER": "cell", "CELL_RWS_PASSWORD": "secret"}
+    gw = _config("egm_gateway", shell)
+    assert (gw.egm.controller_host, gw.egm.rws_url) == ("192.0.2.10", "http://192.0.2.10")
+    assert _config("ft", shell).ft.rdt_address == "192.0.2.20:49152"
+    svc = _compose(dict(TOKENS, **shell))["services"]["egm_gateway"]
+    env = _env(svc, shell)
+    assert (env[gw.egm.rws_user_env], env[gw.egm.rws_password_env]) == ("cell", "secret")
+    bare = _env(_compose()["services"]["egm_gateway"], {})
+    assert gw.egm.rws_user_env not in bare and gw.egm.rws_password_env not in bare
+
+
+def test_lockstep_settings_pass_through() -> None:
+    """The lock-step settings `make run` uses reach the services that read them when the shell (or .env) sets them,
+    and leave the configuration's own values when it does not (no second copy of the defaults in compose.yaml)."""
+    makefile = (ROOT / "Makefile").read_text()
+    run = re.search(r"^run:.*?\n((?:\t.*\n)+)", makefile, re.M)
+    assert run
+    shell = dict(re.findall(r"(CELL__[A-Z_]+)=(\S+)", run[1]))
+    assert "CELL__SIM__MODE" in shell
+    defaults = {name: _config(name) for name in ("egm_gateway", "motion", "sim_robot")}
+    owners = {"CELL__EGM__": "egm_gateway", "CELL__MOTION__": "motion", "CELL__SIM__": "sim_robot"}
+    for var, value in shell.items():
+        owner = next(o for prefix, o in owners.items() if var.startswith(prefix))
+        svc = _compose(dict(TOKENS, **shell))["services"][owner]
+        assert svc["environment"].get(var, "missing") is None, f"{var} is not passed through to {owner}"
+        assert _env(svc, shell)[var] == value
+        section, key = var.removeprefix("CELL__").lower().split("__")
+        assert getattr(getattr(_config(owner, shell), section), key) == _value(value), var
+        assert getattr(getattr(defaults[owner], section), key) == getattr(getattr(config_mod.load(environ={}), section), key)
+
+
+def _value(text: str) -> Any:
+    """An environment value as the configuration reads it: JSON when it parses, else the string."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+def test_published_ports_match_the_configuration() -> None:
+    """EGM is published on the port the gateway binds, the API on the port it serves."""
+    services = _compose()["services"]
+    assert f"{_config('egm_gateway').egm.port}:{_config('egm_gateway').egm.port}/udp" in services["egm_gateway"]["ports"]
+    api = _config("api").api
+    assert any(m.endswith(f":{api.port}") for m in services["api"]["ports"])
+    assert "ports" not in services["motion"] and "ports" not in services["process"]
+
+
+# ---- the API's tokens ----------------------------------------------------------------------------------
+
+
+def test_api_requires_its_tokens() -> None:
+    """compose refuses to start without the three token variables; with them the api listens on all interfaces with
+    bearer tokens (never development mode), one user per role, each token read from the variable it names."""
+    for missing in TOKENS:
+        with pytest.raises(Missing, match=missing):
+            _compose({k: v for k, v in TOKENS.items() if k != missing})
+    svc = _compose()["services"]["api"]
+    env = _env(svc, {})
+    cfg = config_mod.load(environ=env)
+    settings = Settings.from_config(cfg, environ=env)
+    assert settings.host == "0.0.0.0" and not settings.dev_mode
+    assert sorted(u.role for u in settings.tokens.values()) == ["admin", "operator", "viewer"]
+    assert {t.env for t in cfg.api.tokens} == set(TOKENS)
+    assert json.loads(_raw()["services"]["api"]["environment"]["CELL__API__TOKENS"])  # JSON, not a TOML-ish string
+
+
+# ---- state that must survive a container restart -------------------------------------------------------
+
+
+def test_state_folders_are_named_volumes() -> None:
+    """Each folder a service writes state to (process DB, identified loads, taught poses, audit log, recordings) is a
+    named volume mounted at that folder in the image; no two services share a volume; each volume is declared."""
+    compose = _compose()
+    services, declared = compose["services"], set(compose.get("volumes") or {})
+    owners: dict[str, str] = {}
+    for name, folders in STATE.items():
+        mounts = dict(reversed(v.split(":")[:2]) for v in services[name].get("volumes", []))  # target -> source
+        for folder in folders(_config(name)):
+            assert not Path(folder).is_absolute(), folder
+            target = f"{WORKDIR}/{folder}"
+            assert target in mounts, f"{name}: {target} is not a volume (lost when the container is recreated)"
+            source = mounts[target]
+            assert source in declared, f"{source} is not a named volume"
+            assert owners.setdefault(source, name) == name, f"{source} shared by {owners[source]} and {name}"
+    for name in set(SERVICES) - set(STATE):
+        assert not services[name].get("volumes"), f"{name} keeps no state"
+
+
+def test_image_layout_matches_the_volumes() -> None:
+    """The Dockerfile works in /cell (where the volumes are mounted), runs the code from there, and creates the state
+    folders for its unprivileged user, so named volumes start out writable by it."""
     text = (ROOT / "Dockerfile").read_text()
-    for needed in ("COPY schemas", "COPY services", "COPY config", "pip install ."):
-        assert needed in text
+    assert f"WORKDIR {WORKDIR}" in text
+    assert f"PYTHONPATH={WORKDIR}" in text
+    assert re.search(r"^USER \S+", text, re.M), "the services do not run as root"
+    made = re.search(r"mkdir -p ([^\n&]+)", text)
+    assert made
+    for folders in STATE.values():
+        for folder in folders(CellConfig()):
+            assert folder in made[1].split(), folder
+
+
+# ---- the image -----------------------------------------------------------------------------------------
+
+
+def test_dockerfile_installs_what_the_services_import() -> None:
+    """The one image copies schemas, services and config, installs the project's dependencies from pyproject.toml
+    (not a second list that can drift), and the system library pinocchio's wheel links (libgomp1)."""
+    text = (ROOT / "Dockerfile").read_text()
+    for needed in ("COPY schemas ./schemas", "COPY services ./services", "COPY config ./config", "COPY pyproject.toml",
+                   "['project']['dependencies']", "pip install", "libgomp1"):
+        assert needed in text, needed
+    assert (ROOT / "config" / "cell.toml").is_file()
+
+
+def test_dockerignore_keeps_secrets_and_state_out() -> None:
+    """The build context never carries .env (the API tokens), local state, the virtual environment or git."""
+    ignored = {line.strip() for line in (ROOT / ".dockerignore").read_text().splitlines()
+               if line.strip() and not line.startswith("#")}
+    assert {".env", "var", ".venv", ".git"} <= ignored
+
+
+def test_router_image_matches_the_python_binding() -> None:
+    """The router image's Zenoh major version is the one pyproject.toml pins the Python binding to."""
+    image = _compose()["services"]["zenoh"]["image"]
+    m = re.fullmatch(r"eclipse/zenoh:(\d+)\.(\d+)\.(\d+)", image)
+    assert m, f"pin the router image to a release: {image}"
+    dep = re.search(r'"eclipse-zenoh>=(\d+)[^,"]*,<(\d+)"', (ROOT / "pyproject.toml").read_text())
+    assert dep and int(dep[1]) <= int(m[1]) < int(dep[2])
+
+
+# ---- scaling: every service is a singleton ----------------------------------------------------------------
+
+
+def test_every_service_is_a_singleton_and_documented() -> None:
+    """Every service starts through cli() without opting out of the singleton claim, compose asks for no replicas,
+    and docs/containers.md's scale table has a row for each service."""
+    services = _compose()["services"]
+    doc = (ROOT / "docs" / "containers.md").read_text()
+    for name in SERVICES:
+        main = (ROOT / "services" / name / "__main__.py").read_text()
+        assert f'cli("{name}", main)' in main, name
+        assert "singleton=False" not in main, name
+        assert services[name].get("deploy", {}).get("replicas", 1) == 1, name
+        assert re.search(rf"^\| `{name}` \| singleton", doc, re.M), f"{name} missing from the scale table"

@@ -5,17 +5,25 @@
 - :class:`Bus` wraps the session: typed publishers and subscribers, queryables whose handlers
   take and return structs, queries with deadlines, the service's liveliness token, and the set
   of services alive. A message that fails to decode is counted, logged once per key, dropped.
+- :class:`SingletonClaim` makes sure only one instance of a service runs on a cell (every
+  service of the cell is a singleton: ``docs/containers.md``, "Scaling").
 """
 
 from __future__ import annotations
 
 import json
 import logging
+import os
+import re
+import secrets
+import socket
 import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import Executor
 from typing import Any, TypeVar
 
+import msgspec
 import zenoh
 
 import schemas
@@ -37,6 +45,14 @@ class QueryTimeout(BusError):
 
 class QueryFailed(BusError):
     """A query was answered with an error, or with something that did not decode."""
+
+
+class AlreadyRunning(BusError):
+    """Another instance of a singleton service is alive on the same cell."""
+
+
+class NoRouter(BusError):
+    """The cell's Zenoh router could not be reached within the deadline."""
 
 
 def zenoh_config(bus: BusConfig, *, router: bool = False) -> zenoh.Config:
@@ -237,3 +253,150 @@ class Publisher:
 
     def undeclare(self) -> None:
         self._pub.undeclare()
+
+
+# ---- one instance per cell ------------------------------------------------------------------
+
+CLAIM_SETTLE_S = 0.2  # wait this long after declaring a claim for a rival's to arrive (tokens travel in < 1 ms here)
+CLAIM_LINGER_S = 2.0  # an older claim still there after this long is a live instance (a SIGKILLed one's goes in ~3 ms)
+CLAIM_ROUTER_TIMEOUT_S = 30.0  # the claim needs the router: without it no rival could be seen
+_CLAIM_POLL_S = 0.05
+_UNSAFE_CHUNK = re.compile(r"[^A-Za-z0-9_.]")  # "-" separates the parts
+
+
+class SingletonClaim:
+    """Hold the claim of being ``service`` on the cell; refuse to start when another instance holds one.
+
+    Every instance declares, on its own short client session to the router, a liveliness token
+    ``alive/<service>/<instance>`` where ``<instance>`` starts with its start time (fixed-width hex
+    nanoseconds), then the host and pid. Under ``alive/<service>`` it is invisible to
+    :meth:`Bus.watch_alive` and :meth:`Bus.alive_services` (they match one chunk). After
+    ``settle_s`` it looks at every token under ``alive/<service>/**`` (the rivals' claims and the
+    service's own ``alive/<service>`` token): if none is older than its own, it is the instance;
+    else it waits up to ``linger_s`` for the older ones to go (a killed predecessor's token goes
+    when the router sees its TCP connection close, milliseconds), and raises
+    :class:`AlreadyRunning` naming the one that stayed. Two instances starting together see each
+    other's claims and the younger one gives way; one that starts later always sees the incumbent.
+    (The order is the start time: on one host one clock, across hosts NTP keeps the window to
+    instances started within the clock skew of each other.)
+
+    ``stop`` ends the waits early: the claim then returns without being held (:attr:`held` False).
+    """
+
+    def __init__(
+        self,
+        config: CellConfig,
+        service: str,
+        *,
+        settle_s: float = CLAIM_SETTLE_S,
+        linger_s: float = CLAIM_LINGER_S,
+        router_timeout_s: float = CLAIM_ROUTER_TIMEOUT_S,
+        stop: threading.Event | None = None,
+    ) -> None:
+        self.config, self.service = config, service
+        self.settle_s, self.linger_s, self.router_timeout_s = settle_s, linger_s, router_timeout_s
+        self.stop = stop if stop is not None else threading.Event()
+        host = _UNSAFE_CHUNK.sub("_", socket.gethostname()) or "host"
+        self.instance = f"{time.time_ns():016x}-{host}-{os.getpid()}-{secrets.token_hex(2)}"
+        self.key = f"{keys.alive(config.cell_id, service)}/{self.instance}"
+        self.held = False
+        self._session: zenoh.Session | None = None
+        self._token: zenoh.LivelinessToken | None = None
+
+    def __enter__(self) -> SingletonClaim:
+        try:
+            self.acquire()
+        except BaseException:
+            self.release()
+            raise
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+    def acquire(self) -> None:
+        """Claim the service; raises :class:`AlreadyRunning` or :class:`NoRouter`."""
+        self._session = self._open()
+        if self._session is None:
+            return
+        self._token = self._session.liveliness().declare_token(self.key)
+        if self.stop.wait(self.settle_s):
+            return
+        started = time.monotonic()
+        deadline = started + self.linger_s
+        waited_for: list[str] = []
+        while True:
+            older = self.older_instances()
+            if not older:
+                self.held = True
+                if waited_for:
+                    log.info("%s: the previous instance's token (%s) went after %.2f s", self.service,
+                             _describe(next((i for i in waited_for if i), "")), time.monotonic() - started)
+                return
+            waited_for = older
+            if time.monotonic() >= deadline:
+                holder = next((i for i in older if i), "")  # a claim says who; the bare alive token does not
+                raise AlreadyRunning(
+                    f"{self.service} is already running on cell {self.config.cell_id} ({_describe(holder)}); "
+                    "every service is a singleton on its cell (two would command the robot, or own its state, twice): "
+                    "not starting; stop the other one first"
+                )
+            if self.stop.wait(_CLAIM_POLL_S):
+                return
+
+    def older_instances(self) -> list[str]:
+        """Instance parts of the claims older than ours ('' is the service's own alive token), oldest first."""
+        assert self._session is not None
+        base = keys.alive(self.config.cell_id, self.service)
+        found: set[str] = set()
+        for reply in self._session.liveliness().get(f"{base}/**", timeout=1.0):
+            if reply.ok is not None:
+                key = str(reply.ok.key_expr)
+                found.add(key[len(base) + 1:] if key != base else "")
+        return sorted(i for i in found if i < self.instance)
+
+    def release(self) -> None:
+        """Drop the claim and close its session (idempotent)."""
+        self.held = False
+        if self._token is not None:
+            try:
+                self._token.undeclare()
+            except Exception:  # noqa: BLE001 - closing must not fail half-way
+                pass
+            self._token = None
+        if self._session is not None:
+            try:
+                self._session.close()
+            except Exception:  # noqa: BLE001
+                pass
+            self._session = None
+
+    def _open(self) -> zenoh.Session | None:
+        """A client session to the router (no listener, no peer links), retried until ``router_timeout_s``."""
+        bus = msgspec.structs.replace(self.config.bus, mode="client", listen=[])
+        deadline = time.monotonic() + self.router_timeout_s
+        while True:
+            try:
+                return zenoh.open(zenoh_config(bus))
+            except zenoh.ZError as exc:
+                if time.monotonic() >= deadline:
+                    raise NoRouter(
+                        f"{self.service}: no Zenoh router at {', '.join(bus.connect)} within {self.router_timeout_s:.0f} s "
+                        f"(needed to check that no other {self.service} runs on cell {self.config.cell_id}): {exc}"
+                    ) from None
+            if self.stop.wait(0.25):
+                return None
+
+
+def _describe(instance: str) -> str:
+    """Who holds a claim, from its instance part (time-host-pid-random), for the refusal message."""
+    if not instance:
+        return "its liveliness token is on the bus"
+    stamp, _, rest = instance.partition("-")
+    host, _, rest = rest.partition("-")
+    pid = rest.split("-")[0]
+    try:
+        since = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime(int(stamp, 16) / 1e9))
+    except ValueError:
+        since = "unknown time"
+    return f"pid {pid} on host {host}, started {since}"

@@ -1,8 +1,11 @@
 """What every service process does around its ``main(config, stop)``.
 
 ``cli("motion", main)`` loads and validates the configuration (exit 2 with the bad key on
-error), sets up structured logs, turns SIGTERM and SIGINT into the ``stop`` event, and runs
-``main``. A ``main`` that raises exits 1, so the launcher or the container runtime sees it.
+error), sets up structured logs, turns SIGTERM and SIGINT into the ``stop`` event, claims the
+service on its cell (:class:`services.common.bus.SingletonClaim`: a second instance of the same
+service on the same cell exits 3 before it opens anything, with the first one's host, pid and
+start time), and runs ``main``. A ``main`` that raises exits 1, so the launcher or the container
+runtime sees it.
 """
 
 from __future__ import annotations
@@ -13,24 +16,29 @@ import sys
 import threading
 import time
 from collections.abc import Callable
+from contextlib import AbstractContextManager, nullcontext
 
 import schemas
 from schemas import keys
 from services.common import config as config_mod
 from services.common import logs
-from services.common.bus import Bus
+from services.common.bus import AlreadyRunning, Bus, NoRouter, SingletonClaim
 from services.common.config import CellConfig, ConfigError
 
 Main = Callable[[CellConfig, threading.Event], None]
 
+EXIT_FAILED = 1  # main raised
+EXIT_CONFIG = 2  # the configuration is invalid
+EXIT_ALREADY_RUNNING = 3  # another instance of this singleton service is alive on the cell
 
-def cli(service: str, main: Main) -> None:
-    """Entry point of ``python -m services.<service>``."""
+
+def cli(service: str, main: Main, *, singleton: bool = True) -> None:
+    """Entry point of ``python -m services.<service>``; ``singleton``: at most one instance per cell."""
     try:
         cfg = config_mod.load()
     except ConfigError as exc:
         print(f"{service}: configuration error: {exc}", file=sys.stderr)
-        sys.exit(2)
+        sys.exit(EXIT_CONFIG)
     logs.setup(service, cfg.log.level, cfg.log.json)
     log = logging.getLogger(service)
     stop = threading.Event()
@@ -41,11 +49,20 @@ def cli(service: str, main: Main) -> None:
 
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
+    claim: AbstractContextManager[object] = SingletonClaim(cfg, service, stop=stop) if singleton else nullcontext()
     try:
-        main(cfg, stop)
+        with claim:
+            if not stop.is_set():
+                main(cfg, stop)
+    except AlreadyRunning as exc:
+        log.error("%s", exc)
+        sys.exit(EXIT_ALREADY_RUNNING)
+    except NoRouter as exc:
+        log.error("%s", exc)
+        sys.exit(EXIT_FAILED)
     except Exception:
         log.exception("%s failed", service)
-        sys.exit(1)
+        sys.exit(EXIT_FAILED)
     log.info("stopped")
 
 
