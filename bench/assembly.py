@@ -13,10 +13,11 @@ Per panel and round it reports, all against ground truth (``sim/truth``, the mot
 - time per step and per stage of fig. 14 (pick-up, transport, placement), robot time [s];
 - the placement error of fig. 11 in x, y [mm] and about z [deg]: the first panel in its nest's true frame, the
   second relative to the first as placed (what it is aligned to), with its error in its own nest beside it;
-- the contact force of fig. 8: peak and settled (mean and range over the place step's last 0.5 s), and the
+- the contact force of fig. 8: peak and settled (mean and range over the place step's last 0.2 s), and the
   pick-up press;
-- the residual vibration of fig. 12: the largest edge deflection of the held panel in the 2 s after the
-  transport's path ends, and during the transport; the smallest true clearance while transporting.
+- the residual vibration of fig. 12: the amplitude of the held panel's mode at its edge, sqrt(u² + (u̇/ω)²), as the
+  transport's path ends (the goal's figure) and as the place step starts; the largest edge deflection during the
+  transport and in the 2 s after it; the smallest true clearance while transporting.
 
 Rounds: the first ``--rounds`` (5, as seed §6.4) give the timing; ``--trials`` (20) rounds in all give the
 placement trials of each panel (each round places each panel once). The first round's traces (force, PBVS
@@ -43,7 +44,6 @@ STAGES: dict[str, tuple[str, ...]] = {
     "placement": ("place", "release", "retreat"),
 }
 RESIDUAL_WINDOW_S = 2.0  # residual vibration: this long after the transport's path ends [s]
-SETTLE_TAIL_S = 0.5  # settled force: the place step's last this long [s]
 
 # The reference figures (seed §6, REFERENCE-CELL.md) and the goals of issue 10.
 PAPER = {
@@ -93,10 +93,13 @@ def round_figures(result: dict[str, Any]) -> list[dict[str, Any]]:
             entry["transport_vibration_mm"] = tr["max_vibration_mm"]
             entry["transport_min_clearance_m"] = tr["min_clearance_m"]
             entry["transport_min_clearance_pair"] = tr["min_clearance_pair"]
+            entry["residual_vibration_mm"] = tr["end_amplitude_mm"]  # the mode's amplitude as the path ends
             if series is not None and len(series):
                 t = series[:, 0]
                 window = series[(t > tr["t1"]) & (t <= tr["t1"] + RESIDUAL_WINDOW_S)]
-                entry["residual_vibration_mm"] = round(float(np.abs(window[:, 4]).max()) * 1000, 3) if len(window) else None
+                entry["after_transport_max_mm"] = round(float(np.abs(window[:, 4]).max()) * 1000, 3) if len(window) else None
+        if "place" in by_name:
+            entry["place_start_vibration_mm"] = by_name["place"]["start_amplitude_mm"]  # as the panel goes down onto the nest
         out.append(entry)
     return out
 
@@ -184,6 +187,7 @@ def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int) -> dict[str,
             "residual_vibration_mm": _stats(residual), "residual_vibration_max_mm": _max(residual, 3),
             "vibration_goal_met": bool(len(residual) and np.nanmax(residual) <= GOALS["vibration_mm"]),
             "transport_vibration_max_mm": _max(np.array([e.get("transport_vibration_mm", np.nan) for e in placed]), 3),
+            "place_start_vibration_max_mm": _max(np.array([e.get("place_start_vibration_mm", np.nan) for e in placed]), 3),
             "transport_min_clearance_m": _min(np.array([e.get("transport_min_clearance_m", np.nan) for e in placed]), 4),
         }
     return out

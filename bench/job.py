@@ -29,6 +29,7 @@ from services.common.frames import pose_to_matrix
 from services.common.localcell import LOCKSTEP, cell_env, load, router, services
 
 SERVICES = ["egm_gateway", "motion", "sim_robot", "ft", "vision", "process"]
+SETTLED_TAIL_S = 0.2  # a step's settled force: the mean over its last this long [s]
 
 
 def lockstep_env(work: Path, **extra: str) -> dict[str, str]:
@@ -82,6 +83,7 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
             if not comp or c.stamp - comp[-1][0] >= 0.1:
                 comp.append([round(c.stamp, 2), round(c.force, 1), float(c.contact), float(c.settled), round(c.speed, 4)])
 
+    modes: list[list[float]] = []  # ft's identified panel modes: robot time, step, frequency [Hz], damping, confidence
     pbvs: list[list[float]] = []  # robot time, step, translation error x, y [m], rotation error about z [rad]
 
     def on_pbvs(e: schemas.PbvsError) -> None:
@@ -101,6 +103,9 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
         if trace_on:
             bus.subscribe(keys.ft_compliance_state(cid), schemas.ComplianceState, on_comp)
             bus.subscribe(keys.pbvs_error(cid), schemas.PbvsError, on_pbvs)
+            bus.subscribe(keys.ft_mode(cid), schemas.VibrationMode,
+                          lambda m: modes.append([round(m.stamp, 2), where["step"], round(m.frequency_hz, 3), round(m.damping, 4),
+                                                  round(m.confidence, 2)]))
         bus.subscribe(keys.process_panels(cid), schemas.PanelRecord, lambda r: records.__setitem__(r.panel_index, r))
         bus.subscribe(keys.process_events(cid), schemas.ProcessEvent, lambda e: events.append(f"{e.kind}: {e.text}"))
         health: dict[str, schemas.ServiceHealth] = {}
@@ -144,6 +149,7 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
         out["trace"], out["compliance"] = trace, comp
         out["truth_series"] = series
         out["pbvs_series"] = np.asarray(pbvs, dtype=float).reshape(-1, 5)
+        out["modes"] = modes
     out["steps"] = step_figures(series, closest, plan)
     panels = []
     placed: dict[int, np.ndarray] = {}  # true T_world_panel of each placed panel, by index
@@ -175,22 +181,33 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
 
 def step_figures(series: np.ndarray, closest: dict[int, tuple[float, str]], plan: list[str]) -> list[dict[str, Any]]:
     """Per step of the plan, from the truth samples taken while it ran: robot time, peak true contact force, the
-    settled force (mean and range over the step's last 0.5 s), the smallest true clearance and its pair, and the
-    held panel's largest edge deflection (the vibration left by the step before shows in the next one)."""
+    settled force (mean and range over the step's last 0.2 s), the smallest true clearance and its pair, the held
+    panel's largest edge deflection, and its modal amplitude sqrt(u² + (u̇/ω)²) at the step's start and end (what
+    swing the step was handed and what it leaves)."""
     out = []
     for i, name in enumerate(plan):
         rows = series[series[:, 1] == i]
         if not len(rows):
             continue
         t, force, vib = rows[:, 0], rows[:, 2], rows[:, 4]
-        tail = force[t >= t[-1] - 0.5]
+        tail = force[t >= t[-1] - SETTLED_TAIL_S]
         out.append({"index": i, "step": name, "t0": round(float(t[0]), 3), "t1": round(float(t[-1]), 3),
                     "peak_force_n": round(float(force.max()), 1), "settled_force_n": round(float(tail.mean()), 1),
                     "settled_range_n": [round(float(tail.min()), 1), round(float(tail.max()), 1)],
                     "min_clearance_m": round(float(closest.get(i, (np.inf, ""))[0]), 4),
                     "min_clearance_pair": closest.get(i, (np.inf, ""))[1],
-                    "max_vibration_mm": round(float(np.abs(vib).max()) * 1000, 3)})
+                    "max_vibration_mm": round(float(np.abs(vib).max()) * 1000, 3),
+                    "start_amplitude_mm": round(modal_amplitude(t, vib, 0) * 1000, 3),
+                    "end_amplitude_mm": round(modal_amplitude(t, vib, -1) * 1000, 3)})
     return out
+
+
+def modal_amplitude(t: np.ndarray, u: np.ndarray, i: int, mode_hz: float = 2.23) -> float:
+    """The amplitude of the panel's mode at sample ``i``: sqrt(u² + (u̇/ω)²), u̇ by finite differences [m]."""
+    if len(t) < 3:
+        return 0.0
+    du = np.gradient(u, t)
+    return float(np.hypot(u[i], du[i] / (2 * np.pi * mode_hz)))
 
 
 def _true_nest(t: schemas.SimTruth | None, nest: str) -> np.ndarray:

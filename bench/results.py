@@ -267,15 +267,12 @@ def markdown(a: dict[str, Any], faults: dict[str, Any] | None, plots: dict[str, 
     return "\n".join(lines) + "\n"
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--bench", type=Path, default=ROOT / "docs" / "bench")
-    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results.md")
-    args = ap.parse_args()
-    a = json.loads((args.bench / "assembly.json").read_text())
-    faults_path = args.bench / "faults.json"
+def main_with(bench: Path, out: Path) -> list[str]:
+    """Write ``out`` and its plots (beside it, in ``results/``) from the JSON in ``bench``; the plots' paths."""
+    a = json.loads((bench / "assembly.json").read_text())
+    faults_path = bench / "faults.json"
     faults = json.loads(faults_path.read_text()) if faults_path.exists() else None
-    plot_dir = args.out.parent / "results"
+    plot_dir = out.parent / "results"
     plot_dir.mkdir(parents=True, exist_ok=True)
     plots = {"Time per stage (fig. 14)": ("fig14_timing.png", plot_timing),
              "Placement error (fig. 11)": ("fig11_placement.png", plot_placement),
@@ -286,8 +283,16 @@ def main() -> None:
     for title, (name, draw) in plots.items():
         draw(a, plot_dir / name)
         rel[title] = f"{plot_dir.name}/{name}"
-    args.out.write_text(markdown(a, faults, rel))
-    print(json.dumps({"results": str(args.out), "plots": sorted(rel.values())}))
+    out.write_text(markdown(a, faults, rel))
+    return sorted(rel.values())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--bench", type=Path, default=ROOT / "docs" / "bench")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results.md")
+    args = ap.parse_args()
+    print(json.dumps({"results": str(args.out), "plots": main_with(args.bench, args.out)}))
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """A fake cell for the process tests: answers every query the steps make like the services would.
 
 Motion goals that end by themselves succeed a moment later (their status arrives on a thread);
-servo goals run until replaced; compliance reports settled once enabled; the vacuum rises when the
+servo goals run until replaced; compliance reports settled once enabled, and its state comes every
+20 ms while it runs, as robot states do (the robot's clock runs on); the vacuum rises when the
 output is on. Faults are injected by setting the attributes (``panel_found``, ``vacuum_rises``, ...);
 ``hang_on`` makes the queries of one step hang (a process 'killed' there never gets past it).
 """
@@ -47,10 +48,23 @@ class FakeCell:
         self.taught: dict[tuple[str, str], schemas.Pose] = {}  # vision's taught PBVS pairs
         self.pbvs_error = [0.0003, -0.0002, 0.001]  # the translation error vision reports while tracking [m]
         self.pbvs_seq = 0
+        self.compliance: schemas.ComplianceState | None = None  # while enabled: what it reports
 
     def attach(self, proc: Any) -> None:
         self.proc = proc
         self._joints()
+        threading.Thread(target=self._tick, daemon=True).start()
+
+    def _tick(self) -> None:
+        """The robot's 'state' every 20 ms, and compliance's while it runs (the process waits on both clocks)."""
+        while True:
+            time.sleep(0.02)
+            if self.hang.is_set():
+                continue
+            self._joints()
+            cs = self.compliance
+            if cs is not None:
+                self.proc.on_compliance(cs)
 
     def _joints(self) -> None:
         if self.proc is not None:
@@ -107,11 +121,12 @@ class FakeCell:
         if key == keys.ft_guard(c):
             return schemas.GuardReply(accepted=True)
         if key == keys.ft_compliance(c):
+            self.compliance = None
             if request.enabled:
                 def settled() -> None:
-                    self.proc.on_compliance(schemas.ComplianceState(stamp=0.0, force=request.force_after,
-                                                                    set_point=request.force_after, contact=True, speed=0.0,
-                                                                    settled=True))
+                    self.compliance = schemas.ComplianceState(stamp=0.0, force=request.force_after, set_point=request.force_after,
+                                                              contact=True, speed=0.0, settled=True)
+                    self.proc.on_compliance(self.compliance)
                 self._later(settled, 0.02)
             return schemas.ComplianceReply(accepted=True)
         if key == keys.ft_payload(c):

@@ -186,11 +186,13 @@ class ProcessConfig(_Strict):
                                                                      ["mid", "assembly_b", "tip_3x8"]])
     step_deadline_s: float = 180.0  # a step that takes longer is a fault
     step_deadlines_s: dict[str, float] = msgspec.field(default_factory=dict)  # per step name, overriding it
-    approach_height_m: float = 0.03  # the approach ends this far above the grasp pose [m]
+    approach_height_m: float = 0.015  # the approach ends this far above the grasp pose [m] (the nest's height is known)
     lift_height_m: float = 0.1  # lift: straight up off the pick-up nest [m]
     retreat_height_m: float = 0.3  # retreat: straight up off the placed panel [m]
-    pre_place_height_m: float = 0.05  # pre-place: above the placed grasp pose [m]
-    contact_force_n: float = 250.0  # contact: press the cups on with this force [N]
+    pre_place_height_m: float = 0.02  # pre-place: above the placed grasp pose [m] (the seed: 5 cm; the nests are within 2 mm)
+    # contact: press the cups on with this force [N]. The seed pressed 250 N; the cups seal from 2 mm (120 N for six),
+    # and what they are pressed with at the grip comes back as a push on the seated panel when the vacuum lets go
+    contact_force_n: float = 200.0
     place_force_n: float = 200.0  # place: seat the panel with this force (150 N before contact) [N]
     release_force_n: float = 20.0  # release: ease the press to this before the vacuum goes off [N]
     guard_force_n: list[float] = msgspec.field(default_factory=lambda: [300.0, 300.0, 450.0])  # ft guard, tool x y z [N]
@@ -203,7 +205,10 @@ class ProcessConfig(_Strict):
     vacuum_wait_s: float = 3.0  # wait this long for the vacuum to rise or fall [s]
     pbvs_gain: float = 1.0  # [1/s] PBVS gain for vision's law (used when PbvsTrack has a gain field); 0: no PBVS motion
     pbvs_tolerance_m: float = 0.001  # place: aligned within this [m]
-    transport_speed_scale: float = 0.5
+    transport_speed_scale: float = 1.0  # the planned transport, timed within the joint limits and shaped for the panel's mode
+    place_dwell_s: float = 0.3  # place: seated and aligned, the press runs on this long [s]
+    tool_speed_scale: float = 0.5  # straight tool lines of the empty gripper (approach, retreat), fraction of the joint limits
+    held_speed_scale: float = 0.3  # straight tool lines holding a panel (lift, pre-place; shaped for its mode)
     payload_gripper: str = "gripper"  # ft payload names: the empty gripper, and the gripper holding a panel
     payload_held: str = "gripper+{panel}"
 

@@ -24,6 +24,8 @@ import numpy as np
 
 import schemas
 
+SETTLE_FLOOR_N = 2.0  # the settle band is 5 % of the set point, but never narrower than this (a light touch of 20 N) [N]
+
 
 class ComplianceError(ValueError):
     """A ComplianceSet that cannot be run."""
@@ -81,7 +83,7 @@ class AdmittanceLaw:
                 self.contact = True
             error = self.set_point - push
             self.speed = float(np.clip(error / self.req.damping, -self.req.max_speed, self.req.max_speed))
-            if self.contact and abs(error) <= self.settle_band * self.set_point:
+            if self.contact and abs(error) <= max(self.settle_band * self.set_point, SETTLE_FLOOR_N):
                 if self.in_band_since is None:
                     self.in_band_since = stamp
             else:

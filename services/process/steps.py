@@ -296,7 +296,7 @@ def approach(ctx: Context) -> None:
     T_above = raised(ctx.stored_pose("T_world_grasp"), ctx.pc.approach_height_m)
     if np.linalg.norm(ctx.T_world_tool()[:3, 3] - T_above[:3, 3]) > 0.5:
         ctx.move_joints("above_pickup")  # from afar, a joint move: a straight tool line from home is not the way
-    ctx.move_tool(T_above, 0.3, ["pickup"])
+    ctx.move_tool(T_above, ctx.pc.tool_speed_scale, ["pickup"])
     reply = ctx.payload(ctx.pc.payload_gripper, tare=True)  # still and not touching: zero the sensor's bias for contact
     if not reply.ok:
         raise ctx.StepFailed(f"ft could not tare {ctx.pc.payload_gripper} before contact: {reply.reason}")
@@ -360,7 +360,7 @@ def lift(ctx: Context) -> None:
     T_panel_grasp = ctx.cell.panel(ctx.jp.panel).T_panel_grasp.matrix()
     ctx.scene(schemas.SceneUpdate(attach=ctx.jp.panel, T_tool_panel=pose_msg(np.linalg.inv(T_panel_grasp), "panel")))
     T_up = raised(ctx.stored_pose("T_world_grasp"), ctx.pc.lift_height_m)
-    ctx.move_tool(T_up, 0.2, ["pickup"])
+    ctx.move_tool(T_up, ctx.pc.held_speed_scale, ["pickup"])
     held = ctx.pc.payload_held.format(panel=ctx.jp.panel)
     reply = ctx.payload(held, tare=True)
     if not reply.ok:
@@ -394,7 +394,7 @@ def transport(ctx: Context) -> None:
 
 def pre_place(ctx: Context) -> None:
     assert ctx.jp is not None
-    ctx.move_tool(raised(ctx.T_world_place(), ctx.pc.pre_place_height_m), 0.2, ctx.nests_here())
+    ctx.move_tool(raised(ctx.T_world_place(), ctx.pc.pre_place_height_m), ctx.pc.held_speed_scale, ctx.nests_here())
 
 
 def pbvs_law_available() -> bool:
@@ -480,6 +480,9 @@ def place(ctx: Context) -> None:
     press(ctx, ctx.pc.place_force_n, sources, ctx.nests_here(), aligned,
           "panel seated" + (f" and aligned to {reference}" if "pbvs" in sources else ""),
           timeout_s=PBVS_SERVO_TIMEOUT_S if "pbvs" in sources else None)
+    if ctx.pc.place_dwell_s > 0:  # seated and aligned: the press runs on to its set point before the release
+        until = ctx.proc.robot_time() + ctx.pc.place_dwell_s
+        ctx.wait(lambda: ctx.proc.robot_time() >= until, "the dwell", ctx.pc.place_dwell_s + ctx.pc.service_timeout_s)
     err = fresh()
     if tracking and err is not None:
         ctx.record["placement_error"] = [round(float(x), 6) for x in err.translation_error]
@@ -514,7 +517,7 @@ def release(ctx: Context) -> None:
 
     def backed_off() -> bool:
         cs = ctx.proc.compliance
-        return bool(ctx.proc.compliance_seq > seq0 + 5 and cs is not None and cs.force <= light)
+        return bool(ctx.proc.compliance_seq > seq0 and cs is not None and cs.force <= light)
 
     try:
         ctx.wait(backed_off, f"cups backed off to {light:.0f} N", RELEASE_BACK_OFF_S)
@@ -540,7 +543,7 @@ def retreat(ctx: Context) -> None:
     assert ctx.jp is not None
     T_placed = np.asarray(ctx.context.get("T_world_panel_placed", ctx.T_world_place().tolist()))
     T_up = raised(T_placed @ ctx.cell.panel(ctx.jp.panel).T_panel_grasp.matrix(), ctx.pc.retreat_height_m)
-    ctx.move_tool(T_up, 0.3, [*ctx.nests_here(), ctx.panel_obstacle()])
+    ctx.move_tool(T_up, ctx.pc.tool_speed_scale, [*ctx.nests_here(), ctx.panel_obstacle()])
     reply = ctx.payload(ctx.pc.payload_gripper, tare=True)
     if not reply.ok:
         ctx.note(f"payload {ctx.pc.payload_gripper}: {reply.reason}")
