@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run run-realtime test lint bench schemas clean
+.PHONY: run run-realtime test lint bench results schemas clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -31,6 +31,13 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/loop_latency.py
+
+# docs/results.md and its plots: seed §6 reproduced on the lock-step simulator (20 rounds, ~40 min on 2 cores)
+# and the fault campaign; `bench/results.py` alone redraws the page from the JSON.
+results: $(STAMP)
+	$(BIN)/python -m bench.assembly --out docs/bench/assembly.json
+	$(BIN)/python -m bench.faults --out docs/bench/faults.json
+	$(BIN)/python -m bench.results
 
 schemas: $(STAMP)
 	$(BIN)/python -m schemas.export docs/schemas

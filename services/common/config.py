@@ -198,8 +198,8 @@ class ProcessConfig(_Strict):
     guard_force_n: list[float] = msgspec.field(default_factory=lambda: [300.0, 300.0, 450.0])  # ft guard, tool x y z [N]
     guard_torque_nm: list[float] = msgspec.field(default_factory=lambda: [300.0, 300.0, 300.0])  # [N m]
     guard_stale_s: float = 0.02  # the guard stops the robot when the sensor is silent this long [s]
-    compliance_damping: float = 20000.0  # [N/(m/s)]
-    compliance_max_speed: float = 0.01  # [m/s]
+    compliance_damping: float = 10000.0  # [N/(m/s)]: 15 mm/s before contact at 150 N, τ = D/k ≈ 0.17 s on the cups
+    compliance_max_speed: float = 0.015  # [m/s]
     grip_kpa: float = 45.0  # every cup pair at least this vacuum: gripped [kPa]
     release_kpa: float = 10.0  # every cup pair below this: released [kPa]
     vacuum_wait_s: float = 3.0  # wait this long for the vacuum to rise or fall [s]
