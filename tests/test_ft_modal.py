@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import schemas
 from services.common import config
 from services.ft.modal import ModeTracker, estimate_mode, matrix_pencil
 from services.sim_robot.physics import ContactModel, Panel, VacuumParams
@@ -75,3 +76,35 @@ def test_finds_the_simulated_panel_mode_within_5_percent() -> None:
     for fit in fits:
         assert fit.frequency_hz == pytest.approx(spec.mode_hz, rel=0.05)
         assert fit.damping == pytest.approx(spec.mode_damping, rel=0.25)
+
+
+def test_the_service_fits_only_a_still_robot_not_pressing() -> None:
+    """The core feeds its tracker only while the robot is still and no compliance presses: a swing seen while the
+    robot moves (or while the gripper pushes on something) is the motion's or the contact's own dynamics."""
+    from services.ft.backend import FtSample
+    from services.ft.load import Load, to_message
+    from services.ft.service import FtCore
+
+    core = FtCore(config.load(environ={}))
+    core.use_estimate(to_message("none", Load.zero()))
+    home = np.radians([0, 0, 0, 0, 90, 0]).tolist()
+    w = 2 * np.pi * 2.23
+    modes = []
+
+    def run(t0: float, seconds: float, speed: float) -> None:
+        for k in range(int(seconds / 0.004)):
+            t = t0 + k * 0.004
+            core.on_robot_state(schemas.JointState(stamp=t, seq=k, position=home, velocity=[speed] + [0.0] * 5))
+            torque = 2.0 * np.exp(-0.02 * w * (t - t0)) * np.sin(w * (t - t0))
+            out = core.on_sample(FtSample(np.array([0.0, 0.0, 0.0, torque, 0.0, 0.0]), k, 0, float(t)))
+            if out.mode is not None:
+                modes.append((t, out.mode))
+
+    run(0.0, 6.0, speed=0.2)  # a swing while joint 1 turns
+    assert modes == []
+    run(6.0, 6.0, speed=0.0)  # the same swing with the robot still
+    assert modes and all(m.frequency_hz == pytest.approx(2.23, rel=0.03) for _, m in modes)
+    n = len(modes)
+    assert core.set_compliance(schemas.ComplianceSet(enabled=True, force_before=150.0, force_after=200.0)).accepted
+    run(12.0, 6.0, speed=0.0)  # still, but pressing
+    assert len(modes) == n

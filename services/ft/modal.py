@@ -115,12 +115,16 @@ class ModeTracker:
         self.last: ModeFit | None = None
         self.fits = 0
 
+    def restart(self) -> None:
+        """Forget the window: the next fit is from samples after this (the robot moved, a sample was bad)."""
+        self._t.clear()
+        self._y.clear()
+        self._next_at = None
+
     def add(self, stamp: float, torque: np.ndarray) -> ModeFit | None:
         """Add one sample at robot time ``stamp`` [s]; a fit worth publishing when one is due, else None."""
         if self._t and stamp < self._t[-1]:  # the robot's clock went back (simulator restarted): start over
-            self._t.clear()
-            self._y.clear()
-            self._next_at = None
+            self.restart()
         self._t.append(stamp)
         self._y.append(np.asarray(torque, dtype=float))
         while self._t and self._t[0] < stamp - self.window_s:

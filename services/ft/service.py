@@ -178,7 +178,12 @@ class FtCore:
             out.stop = self.guard.check(tool, stamp, seq, status_error=bad)
             if out.stop is not None:
                 self.counters["stops"] += 1
-            if not bad:
+            if bad or self.law is not None or float(np.max(np.abs(self.dq))) > STILL_RAD_S:
+                # the mode is the held panel's free swing: a window the robot moved in, or pressed on something in (or
+                # a bad sample broke), fits the motion's or the contact's own dynamics (0.7 Hz and 1.8 Hz were seen on
+                # the job, and motion shaped the transport for them)
+                self.mode.restart()
+            else:
                 fit = self.mode.add(stamp, comp[3:])
                 if fit is not None:
                     out.mode = schemas.VibrationMode(stamp=stamp, frequency_hz=fit.frequency_hz, damping=fit.damping,
