@@ -53,14 +53,27 @@ def test_settles_at_200_n_without_exceeding_250() -> None:
 def test_approach_speed_is_capped() -> None:
     """Far from contact the commanded speed is the cap (max_speed), along the axis."""
     law = AdmittanceLaw(schemas.ComplianceSet(enabled=True, max_speed=0.005, axis=[0.0, 0.0, 2.0]))
-    twist, state = law.update(np.zeros(3), 0.0)
+    for k in range(10):
+        twist, state = law.update(np.zeros(3), k * 0.004)
     assert state.speed == pytest.approx(0.005) and twist.linear == pytest.approx([0.0, 0.0, 0.005])
+
+
+def test_the_commanded_speed_changes_at_most_at_the_acceleration_limit() -> None:
+    """From rest, at a change of set point and when samples stop, the speed moves by at most a_max·dt a cycle: a
+    step would be a step in the gripper's acceleration, which the sensor feels as its inertia."""
+    law = AdmittanceLaw(schemas.ComplianceSet(enabled=True, damping=10000.0, max_speed=0.015), max_acceleration=0.5)
+    speeds = [law.update(np.zeros(3), k * 0.004)[1].speed for k in range(20)]  # free air: towards 15 mm/s
+    speeds += [law.update(np.array([0.0, 0.0, -400.0]), 0.08 + k * 0.004)[1].speed for k in range(40)]  # pushed hard: back
+    speeds += [law.update(None, 0.24 + k * 0.004)[1].speed for k in range(40)]  # no samples: to a stand
+    assert np.max(np.abs(np.diff([0.0, *speeds]))) <= 0.5 * 0.004 + 1e-12
+    assert speeds[19] == pytest.approx(0.015) and speeds[59] == pytest.approx(-0.015) and speeds[-1] == 0.0
 
 
 def test_too_much_force_backs_off() -> None:
     """A push above the set point commands a speed away from the contact."""
     law = AdmittanceLaw(schemas.ComplianceSet(enabled=True))
-    _, state = law.update(np.array([0.0, 0.0, -400.0]), 0.0)
+    for k in range(3):
+        _, state = law.update(np.array([0.0, 0.0, -400.0]), k * 0.004)
     assert state.contact and state.speed < 0
 
 

@@ -169,6 +169,7 @@ class FtConfig(_Strict):
     mode_min_confidence: float = 0.5
     compliance_settle_s: float = 0.3  # within 5 % of the set point this long counts as settled
     compliance_filter_hz: float = 8.0  # low-pass of the measured push the admittance law sees [Hz]
+    compliance_max_acceleration: float = 0.5  # the law's commanded speed changes at most this fast [m/s²]
 
     def path(self, name: str) -> Path:
         """A directory setting as a path (relative ones are relative to the repository)."""

@@ -1,6 +1,6 @@
 """The admittance law of placement (seed §3.4–3.5, fig. 3): a generalised damper along one tool axis.
 
-    V_C = (F_d − F) / D · a,     |V_C| ≤ v_max
+    V_C = (F_d − F) / D · a,     |V_C| ≤ v_max,   |dV_C/dt| ≤ a_max
 
 with ``a`` the unit tool axis the tool pushes along, ``F = −f_tool · a`` the push the tool exerts
 on the environment (the compensated reaction force on the sensor points against the push), ``D``
@@ -35,7 +35,7 @@ class AdmittanceLaw:
     """The damper, its contact schedule and its settled flag."""
 
     def __init__(self, req: schemas.ComplianceSet, settle_s: float = 0.5, settle_band: float = 0.05,
-                 filter_hz: float = 8.0) -> None:
+                 filter_hz: float = 8.0, max_acceleration: float = 0.5) -> None:
         axis = np.asarray(req.axis, dtype=float)
         norm = float(np.linalg.norm(axis))
         if not np.isfinite(norm) or norm < 1e-9:
@@ -49,12 +49,20 @@ class AdmittanceLaw:
         self.speed = 0.0
         self.seq = 0
         self.filter_hz = filter_hz
+        self.max_acceleration = max_acceleration  # the commanded speed changes at most this fast [m/s²]
         self.filtered: float | None = None  # low-passed push [N]
         self.last_stamp: float | None = None
 
     @property
     def set_point(self) -> float:
         return self.req.force_after if self.contact else self.req.force_before
+
+    def _slew(self, wanted: float, dt: float) -> float:
+        """The speed ``wanted``, reached at ``max_acceleration``: a step in the commanded speed is a step in the
+        gripper's acceleration, and the sensor feels its inertia (95 kg at 15 mm/s in one 4 ms cycle: 350 N, which
+        tripped the 450 N guard at the release's switch from 200 N to 20 N)."""
+        step = self.max_acceleration * dt
+        return float(np.clip(wanted, self.speed - step, self.speed + step))
 
     def push(self, force_tool: np.ndarray) -> float:
         """The push along the axis [N] from the compensated force on the sensor, tool frame [N]."""
@@ -63,26 +71,26 @@ class AdmittanceLaw:
     def update(self, force_tool: np.ndarray | None, stamp: float) -> tuple[schemas.ServoTwist, schemas.ComplianceState]:
         """One step at robot time ``stamp`` [s]; ``force_tool`` None (no fresh sample) commands zero speed."""
         self.seq += 1
+        dt = max(0.0, stamp - self.last_stamp) if self.last_stamp is not None else 0.0
         if force_tool is None or not np.all(np.isfinite(force_tool)):
-            # no fresh sample this cycle: stand still; the settle clock neither runs on nor restarts
-            self.speed = 0.0
+            # no fresh sample this cycle: come to a stand; the settle clock neither runs on nor restarts
+            self.speed = self._slew(0.0, dt)
             push = self.filtered if self.filtered is not None else float("nan")
             if self.in_band_since is not None:
-                self.in_band_since += stamp - (self.last_stamp if self.last_stamp is not None else stamp)
+                self.in_band_since += dt
             self.last_stamp = stamp
         else:
             raw = self.push(force_tool)
             if self.filtered is None or self.last_stamp is None or self.filter_hz <= 0:
                 self.filtered = raw
             else:
-                dt = max(0.0, stamp - self.last_stamp)
                 self.filtered += (1.0 - np.exp(-2 * np.pi * self.filter_hz * dt)) * (raw - self.filtered)
             self.last_stamp = stamp
             push = self.filtered
             if not self.contact and abs(push) > self.req.contact_force:
                 self.contact = True
             error = self.set_point - push
-            self.speed = float(np.clip(error / self.req.damping, -self.req.max_speed, self.req.max_speed))
+            self.speed = self._slew(float(np.clip(error / self.req.damping, -self.req.max_speed, self.req.max_speed)), dt)
             if self.contact and abs(error) <= max(self.settle_band * self.set_point, SETTLE_FLOOR_N):
                 if self.in_band_since is None:
                     self.in_band_since = stamp

@@ -214,7 +214,8 @@ class FtCore:
                 return schemas.ComplianceReply(accepted=True)
             try:
                 self.law = AdmittanceLaw(req, settle_s=self.config.ft.compliance_settle_s,
-                                         filter_hz=self.config.ft.compliance_filter_hz)
+                                         filter_hz=self.config.ft.compliance_filter_hz,
+                                         max_acceleration=self.config.ft.compliance_max_acceleration)
             except ComplianceError as exc:
                 return schemas.ComplianceReply(accepted=False, reason=str(exc))
             reason = "" if self.identified else f"compensating {self.payload}: identify the load for an accurate force"
