@@ -150,6 +150,11 @@ def sim_truth(cell_id: str) -> str:
     return key(cell_id, "sim", "truth")
 
 
+def sim_fault(cell_id: str) -> str:
+    """Query to the simulator (tests only): :class:`schemas.SimFault` -> :class:`schemas.SimFaultReply`."""
+    return key(cell_id, "sim", "fault")
+
+
 def vision_localise(cell_id: str) -> str:
     """Query to vision: :class:`schemas.LocaliseRequest` -> :class:`schemas.LocaliseReply`."""
     return key(cell_id, "vision", "localise")

@@ -776,6 +776,26 @@ class SimTruth(Message):
     clearance_pair: Annotated[str, _d("which two bodies are that close")] = ""
 
 
+class SimFault(Message):
+    """Query to the simulator (tests and the fault campaign only): inject faults a real cell can have.
+
+    Each field left at its default changes nothing; the reply says what is injected now."""
+
+    camera: Annotated[str, _d("camera to change ('' for none): lost, it publishes no frame and fails every trigger")] = ""
+    camera_lost: Annotated[bool, _d("with ``camera``: true loses it, false brings it back")] = False
+    add: Annotated[list[SceneObject], _d("box obstacles put into the world (or moved, by name); in sim/truth's clearance")] = []
+    remove: Annotated[list[str], _d("names of injected obstacles to take out of the world")] = []
+
+
+class SimFaultReply(Message):
+    """Answer to :class:`SimFault`: what is injected now."""
+
+    accepted: Annotated[bool, _d("every change was made")]
+    reason: Annotated[str, _d("why not, when not accepted (nothing was changed)")] = ""
+    cameras_lost: Annotated[list[str], _d("cameras lost now")] = []
+    obstacles: Annotated[list[str], _d("injected obstacles in the world now")] = []
+
+
 ALL_MESSAGES: tuple[type[Message], ...] = (
     Pose, JointState, JointCommand, ArmRequest, ArmReply, EgmStats, DeviceEvent, ControllerState,
     Wrench, GuardSet, GuardReply, ProtectiveStop, IdentifyRequest, LoadEstimate, IdentifyReply, PayloadSelect,
@@ -784,5 +804,6 @@ ALL_MESSAGES: tuple[type[Message], ...] = (
     PanelPose, MoveJoints, Halt, Jog, TeleopInput, Servo, ServoTwist, MoveTool, FollowPath, SpeedOverride,
     SceneObject, SceneUpdate, SceneReply, PlanRequest, WaypointReport, PlanReply, GoalReply, MotionStatus, IoRequest, IoReply,
     JobPanel, ProcessCommand,
-    CommandReply, ProcessState, PanelRecord, ProcessEvent, ServiceHealth, SimTruth,
+    CommandReply, ProcessState, PanelRecord, ProcessEvent, ServiceHealth, SimTruth, SimFault,
+    SimFaultReply,
 )

@@ -87,6 +87,9 @@ SAMPLES: list[msgspec.Struct] = [
                         grip_attempts=1, note=""),
     schemas.ServiceHealth(stamp=1.0, service="motion", ok=True, loop_hz=250.0, counters={"x": 1.0}),
     schemas.SimTruth(stamp=1.0, q=[0.0] * 6, T_world_tool=POSE, panels=[POSE], nests=[POSE], egm_session=True),
+    schemas.SimFault(camera="overhead", camera_lost=True, add=[schemas.SceneObject(name="box", size=[0.5] * 3, pose=POSE)],
+                     remove=["old"]),
+    schemas.SimFaultReply(accepted=True, cameras_lost=["overhead"], obstacles=["box"]),
 ]
 
 

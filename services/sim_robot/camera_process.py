@@ -31,19 +31,31 @@ log = logging.getLogger("sim_robot.cameras")
 _CTX = mp.get_context("spawn")  # never fork a process that runs Zenoh's threads
 
 
+class CameraLost(RuntimeError):
+    """Fault injection (sim/fault): the camera gives no frame."""
+
+
 class CameraProcess:
     """The parent's handle: start, feed snapshots, stop."""
 
     def __init__(self, config: CellConfig, nests: dict[str, np.ndarray]) -> None:
         self._queue: Any = _CTX.Queue(maxsize=2)
         self._stop = _CTX.Event()
-        self._proc = _CTX.Process(target=_run, args=(config, nests, self._queue, self._stop), name="sim-cameras", daemon=True)
+        self._names = [c.name for c in config.description.cameras]
+        self._lost: Any = _CTX.Array("b", len(self._names))  # fault injection: 1 for a lost camera, shared
+        self._proc = _CTX.Process(target=_run, args=(config, nests, self._queue, self._stop, self._lost), name="sim-cameras",
+                                  daemon=True)
         self._proc.start()
         self.dropped = 0
 
     @property
     def alive(self) -> bool:
         return self._proc.is_alive()
+
+    def set_lost(self, lost: frozenset[str]) -> None:
+        """Fault injection (sim/fault): these cameras give no frame from now on (the others again)."""
+        for i, name in enumerate(self._names):
+            self._lost[i] = name in lost
 
     def send(self, snapshot: Snapshot) -> None:
         try:
@@ -63,9 +75,11 @@ class CameraProcess:
 class _Cameras:
     """In the child: the rig, the publishers, the trigger queries."""
 
-    def __init__(self, config: CellConfig, nests: dict[str, np.ndarray], bus: Bus) -> None:
+    def __init__(self, config: CellConfig, nests: dict[str, np.ndarray], bus: Bus, lost: Any = None) -> None:
         from services.sim_robot.camera_rig import CameraRig
 
+        self.names = [c.name for c in config.description.cameras]
+        self.lost = lost
         self.rig = CameraRig(config, nests, np.random.default_rng(config.sim.seed + 3))
         self.pubs = {c.name: bus.publisher(keys.camera_image(config.cell_id, c.name)) for c in self.rig.cameras}
         self.seq = dict.fromkeys(self.pubs, 0)
@@ -79,12 +93,19 @@ class _Cameras:
 
             bus.queryable(keys.camera_trigger(config.cell_id, cam.name), schemas.CameraTrigger, trigger, executor=self.worker)
 
+    def is_lost(self, name: str) -> bool:
+        return self.lost is not None and bool(self.lost[self.names.index(name)])
+
     def frame(self, cam: RigCamera, publish: bool = True) -> schemas.CameraFrame:
         snap = self.snapshot
         if snap is None:
             raise RuntimeError("no truth from the simulator yet")
+        if self.is_lost(cam.name):
+            raise CameraLost(f"camera {cam.name} lost (sim/fault)")
         with self.lock:
             image = self.rig.render(cam, snap)
+            if self.is_lost(cam.name):  # lost while rendering: the frame never left the camera
+                raise CameraLost(f"camera {cam.name} lost (sim/fault)")
             self.seq[cam.name] += 1
             seq = self.seq[cam.name]
         frame = schemas.CameraFrame(stamp=snap.stamp, camera=cam.name, width=image.shape[1], height=image.shape[0],
@@ -94,7 +115,7 @@ class _Cameras:
         return frame
 
 
-def _run(config: CellConfig, nests: dict[str, np.ndarray], snapshots: Any, stop: Any) -> None:
+def _run(config: CellConfig, nests: dict[str, np.ndarray], snapshots: Any, stop: Any, lost: Any = None) -> None:
     import os
 
     import cv2
@@ -104,7 +125,7 @@ def _run(config: CellConfig, nests: dict[str, np.ndarray], snapshots: Any, stop:
     os.nice(5)  # and the tick loop wins when they compete
     try:
         with Bus(config, "sim_cameras") as bus:
-            cams = _Cameras(config, nests, bus)
+            cams = _Cameras(config, nests, bus, lost)
             due = dict.fromkeys(cams.pubs, 0.0)
             parent = mp.parent_process()
             while not stop.is_set() and (parent is None or parent.is_alive()):  # never outlive the simulator
@@ -113,12 +134,15 @@ def _run(config: CellConfig, nests: dict[str, np.ndarray], snapshots: Any, stop:
                 except queue.Empty:
                     continue
                 for cam in cams.rig.cameras:
-                    if cam.spec.rate_hz <= 0:
-                        continue  # on trigger only
+                    if cam.spec.rate_hz <= 0 or cams.is_lost(cam.name):
+                        continue  # on trigger only, or lost (sim/fault)
                     stamp = cams.snapshot.stamp
                     if stamp >= due[cam.name]:
                         due[cam.name] = max(due[cam.name] + 1.0 / cam.spec.rate_hz, stamp)
-                        cams.frame(cam)
+                        try:
+                            cams.frame(cam)
+                        except CameraLost:
+                            pass  # lost while it rendered (sim/fault)
             cams.worker.shutdown(wait=False, cancel_futures=True)
     except KeyboardInterrupt:
         pass  # Ctrl-C reaches the whole process group: the parent stops us

@@ -81,6 +81,17 @@ class Scene:
                         best, pair = p[8], f"{name} - {obstacle}"
         return best, pair
 
+    # ---- fault injection (sim/fault): obstacles the cell description does not have -----------------
+
+    def add_obstacle(self, name: str, size: list[float], T_world_box: np.ndarray) -> None:
+        """Put a box into the world (or move it, by name); it counts for the clearance like the walls."""
+        if name in self.obstacles:
+            self.remove_obstacle(name)
+        self.obstacles[name] = self._box(size, T_world_box)
+
+    def remove_obstacle(self, name: str) -> None:
+        pb.removeBody(self.obstacles.pop(name), physicsClientId=self.c)
+
     def close(self) -> None:
         try:
             pb.disconnect(physicsClientId=self.c)

@@ -14,6 +14,11 @@ never holds up a tick.
 
 No answer for ``comm_timeout_s`` of robot time ends the EGM session (MCI stopped, the robot brakes
 and holds); the next answer starts a new session, as a RAPID loop around EGMRunJoint would.
+
+Fault injection for tests and the fault campaign (``sim/fault``, :class:`schemas.SimFault`): a camera
+lost (no frames, every trigger fails) or back, and box obstacles put into the world or taken out (the
+truth's clearance counts them like the walls). Links and services are faulted from outside (a proxy in
+the UDP links, SIGKILL), so only what the simulator alone can do lives here.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -32,7 +38,7 @@ import schemas
 from schemas import keys
 from services.common.bus import Bus
 from services.common.config import CellConfig
-from services.common.frames import matrix_to_pose
+from services.common.frames import matrix_to_pose, pose_to_matrix
 from services.common.service import Health
 from services.sim_robot.camera_process import CameraProcess
 from services.sim_robot.egm_controller import EgmControllerSocket, build_robot_message, parse_sensor_message
@@ -46,6 +52,7 @@ from services.sim_robot.snapshot import Snapshot, perturb
 
 log = logging.getLogger("sim_robot")
 CLEARANCE_EVERY = 25  # ticks between clearance queries (10 Hz)
+FAULT_APPLY_TIMEOUT_S = 5.0  # a sim/fault waits this long [s, wall] for the tick loop to take its obstacles
 SNAPSHOT_EVERY = 5  # ticks between snapshots sent to the camera process (50 Hz)
 
 
@@ -92,6 +99,12 @@ class SimController:
         self.clearance = (np.inf, "")
         self.T_world_tool = self.kin.fk(self.servo.q, "tool")
         self.wrench_sensor = np.zeros(6)  # true wrench in the sensor frame, this tick
+        # fault injection (sim/fault): changes of the world wait for the tick loop, which owns pybullet
+        self.cameras_lost: frozenset[str] = frozenset()
+        self.on_cameras_lost: Callable[[frozenset[str]], None] = lambda lost: None  # the camera process's, in main
+        self.injected: set[str] = set()
+        self.fault_lock = threading.Lock()
+        self.pending: list[tuple[schemas.SimFault, threading.Event]] = []
         self.feed_next()
         self.snapshot = self._snapshot()
 
@@ -157,6 +170,60 @@ class SimController:
             self.servo.set_target(newest.planned_rad, newest.speed_rad_s)
         return True
 
+    # ---- fault injection -----------------------------------------------------------------------
+
+    def fault(self, req: schemas.SimFault) -> schemas.SimFaultReply:
+        """A sim/fault query: checked, then the camera changed at once and obstacles at the next tick."""
+        d = self.config.description
+        cameras = {c.name for c in d.cameras}
+        fixed = {o.name for o in d.obstacles}
+        with self.fault_lock:
+            if req.camera and req.camera not in cameras:
+                return self._fault_reply(f"no camera {req.camera!r}; known: {sorted(cameras)}")
+            for obj in req.add:
+                if obj.name in fixed or not obj.name:
+                    return self._fault_reply(f"obstacle name {obj.name!r} is empty or one of the cell's: {sorted(fixed)}")
+                if len(obj.size) != 3 or min(obj.size) <= 0:
+                    return self._fault_reply(f"obstacle {obj.name!r}: size {obj.size} needs three positive extents")
+            unknown = [n for n in req.remove if n not in self.injected | {o.name for o in req.add}]
+            if unknown:
+                return self._fault_reply(f"no injected obstacle {unknown[0]!r}; injected: {sorted(self.injected)}")
+            if req.camera:
+                lost = set(self.cameras_lost)
+                (lost.add if req.camera_lost else lost.discard)(req.camera)
+                self.cameras_lost = frozenset(lost)
+                self.on_cameras_lost(self.cameras_lost)  # before the reply: no frame leaves a lost camera after it
+                log.warning("sim fault: camera %s %s", req.camera, "lost" if req.camera_lost else "back")
+            done = threading.Event()
+            if req.add or req.remove:
+                self.pending.append((req, done))
+            else:
+                done.set()
+        if not done.wait(FAULT_APPLY_TIMEOUT_S):
+            return self._fault_reply(f"the tick loop did not take the obstacles within {FAULT_APPLY_TIMEOUT_S:.0f} s")
+        with self.fault_lock:
+            return self._fault_reply("")
+
+    def _fault_reply(self, reason: str) -> schemas.SimFaultReply:
+        return schemas.SimFaultReply(accepted=not reason, reason=reason, cameras_lost=sorted(self.cameras_lost),
+                                     obstacles=sorted(self.injected))
+
+    def _apply_faults(self) -> None:
+        with self.fault_lock:
+            pending, self.pending = self.pending, []
+            for req, done in pending:
+                for obj in req.add:
+                    self.scene.add_obstacle(obj.name, list(obj.size), pose_to_matrix(obj.pose.p, obj.pose.q))
+                    self.injected.add(obj.name)
+                    log.warning("sim fault: obstacle %s (%s m) put into the world at %s", obj.name, obj.size, obj.pose.p)
+                for name in req.remove:
+                    self.scene.remove_obstacle(name)
+                    self.injected.discard(name)
+                    log.warning("sim fault: obstacle %s taken out of the world", name)
+                done.set()
+        if pending:
+            self.clearance = (np.inf, "")  # measured again at the next clearance tick
+
     # ---- the world --------------------------------------------------------------------------------
 
     def advance(self) -> None:
@@ -178,6 +245,8 @@ class SimController:
         self.contact.events.clear()
         if self.contact.held is None and not any(p.on == self.pickup for p in self.contact.panels):
             self.feed_next()
+        if self.pending:
+            self._apply_faults()
         if self.tick % CLEARANCE_EVERY == 0:
             held = self.contact.held
             self.scene.update(self.servo.q, self.T_world_tool,
@@ -294,8 +363,9 @@ def main(config: CellConfig, stop: threading.Event) -> None:
     rdt = RdtServer(sim.ft_sampler(), rdt_host, rdt_port, rate_hz=config.sim.rdt_rate_hz)
     threads: list[threading.Thread] = []
     try:
-        with Bus(config, "sim_robot") as bus, rws, rdt:
+        with Bus(config, "sim_robot") as bus, rws, rdt, ThreadPoolExecutor(1, thread_name_prefix="fault") as faults:
             truth_pub = bus.publisher(keys.sim_truth(config.cell_id))
+            bus.queryable(keys.sim_fault(config.cell_id), schemas.SimFault, sim.fault, executor=faults)
 
             def on_tick() -> None:
                 if sim.tick % truth_every == 0:
@@ -307,9 +377,13 @@ def main(config: CellConfig, stop: threading.Event) -> None:
                 return {"ok": sim.session_active, "detail": "" if sim.session_active else "no EGM session",
                         "loop_hz": 1.0 / sim.dt, "deadline_misses": int(sim.stats["missed_ticks"]),
                         "counters": sim.figures() | {"rdt_records": float(rdt.stats["records_sent"]),
-                                                     "cameras_alive": float(cameras is not None and cameras.alive)}}
+                                                     "cameras_alive": float(cameras is not None and cameras.alive),
+                                                     "cameras_lost": float(len(sim.cameras_lost)),
+                                                     "obstacles_injected": float(len(sim.injected))}}
 
             cameras = CameraProcess(config, sim.nests) if config.sim.cameras else None
+            if cameras is not None:
+                sim.on_cameras_lost = cameras.set_lost
             for t in threads:
                 t.start()
             with Health(bus, probe):
