@@ -3,8 +3,10 @@
 Starts the local Zenoh router (in this process), then every service as a child process with
 its output prefixed by its name; waits until each has declared its liveliness token; with
 ``--run-job`` starts the job and prints its progress. Ctrl-C (or SIGTERM) stops every service
-cleanly (SIGTERM, then SIGKILL after a grace period). If a service dies the launcher stops the
-others and exits non-zero.
+cleanly (SIGTERM, then SIGKILL after a grace period). A service that dies is started again, as
+compose's ``restart: unless-stopped`` does: after a backoff that doubles with each crash in a row
+(:data:`BACKOFF_S` up to :data:`BACKOFF_MAX_S`; a service that ran :data:`STABLE_S` counts as
+recovered), each restart logged; the rest of the cell keeps running.
 """
 
 from __future__ import annotations
@@ -42,6 +44,9 @@ SIM_SERVICES = {"sim_robot"}
 # Raising priority needs the right (root or CAP_SYS_NICE); without it they run at the default.
 NICE: dict[str, int] = {"egm_gateway": -10, "motion": -10, "sim_robot": -5, "vision": 5, "api": 5}
 GRACE_S = 5.0
+BACKOFF_S = 0.5  # first restart after this [s]; doubles with each crash in a row
+BACKOFF_MAX_S = 30.0
+STABLE_S = 30.0  # a service that ran this long before dying starts again from the first backoff
 _COLORS = ["36", "33", "35", "32", "34", "31", "96"]
 
 
@@ -52,7 +57,10 @@ class Launcher:
         self.stream = stream
         self.procs: dict[str, subprocess.Popen[bytes]] = {}
         self.out_lock = threading.Lock()
-        self.failed: str | None = None
+        self.started_at: dict[str, float] = {}
+        self.crashes: dict[str, int] = {}  # crashes in a row, by service
+        self.due: dict[str, float] = {}  # when an exited service is started again (monotonic [s])
+        self.restarts: dict[str, int] = {}
         self.color = stream.isatty() if hasattr(stream, "isatty") else False
 
     def say(self, name: str, line: str) -> None:
@@ -67,24 +75,40 @@ class Launcher:
 
     def start(self) -> None:
         for name in self.services:
-            argv = [sys.executable if a == "python" else a for a in SERVICES[name]]
-            proc = subprocess.Popen(argv, cwd=ROOT, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                    start_new_session=True)
-            _set_priority(proc.pid, NICE.get(name, 0))
-            self.procs[name] = proc
-            threading.Thread(target=self._pump, args=(name, proc), daemon=True).start()
+            self._spawn(name)
+
+    def _spawn(self, name: str) -> None:
+        argv = [sys.executable if a == "python" else a for a in SERVICES[name]]
+        proc = subprocess.Popen(argv, cwd=ROOT, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+        _set_priority(proc.pid, NICE.get(name, 0))
+        self.procs[name] = proc
+        self.started_at[name] = time.monotonic()
+        threading.Thread(target=self._pump, args=(name, proc), daemon=True).start()
 
     def _pump(self, name: str, proc: subprocess.Popen[bytes]) -> None:
         assert proc.stdout is not None
         for raw in proc.stdout:
             self.say(name, raw.decode(errors="replace").rstrip())
 
-    def dead(self) -> str | None:
-        """The first service that has exited, if any."""
-        for name, proc in self.procs.items():
-            if proc.poll() is not None:
-                return name
-        return None
+    def supervise(self) -> None:
+        """Start again every service that has exited, once its backoff has passed (call it every few 100 ms)."""
+        now = time.monotonic()
+        for name, proc in list(self.procs.items()):
+            if proc.poll() is None:
+                continue
+            if name not in self.due:
+                ran = now - self.started_at[name]
+                self.crashes[name] = 1 if ran >= STABLE_S else self.crashes.get(name, 0) + 1
+                delay = backoff(self.crashes[name])
+                self.due[name] = now + delay
+                self.say("cell", f"{name} exited with code {proc.returncode} after {ran:.1f} s: restarting it in "
+                                 f"{delay:.1f} s (crash {self.crashes[name]} in a row)")
+            elif now >= self.due[name]:
+                del self.due[name]
+                self._spawn(name)
+                self.restarts[name] = self.restarts.get(name, 0) + 1
+                self.say("cell", f"{name} restarted (pid {self.procs[name].pid}, restart {self.restarts[name]})")
 
     def stop(self) -> None:
         for proc in self.procs.values():
@@ -100,6 +124,11 @@ class Launcher:
                 proc.wait()
 
 
+def backoff(crashes: int) -> float:
+    """Seconds to wait before starting a service again after its ``crashes``-th crash in a row."""
+    return min(BACKOFF_S * 2.0 ** max(crashes - 1, 0), BACKOFF_MAX_S)
+
+
 def _set_priority(pid: int, nice: int) -> None:
     if nice:
         try:
@@ -113,8 +142,9 @@ def _wait_alive(bus: Bus, wanted: set[str], launcher: Launcher, timeout: float) 
     alive: set[str] = set()
     while time.monotonic() < deadline:
         alive = bus.alive_services(timeout=0.3)
-        if wanted <= alive or launcher.dead():
+        if wanted <= alive:
             break
+        launcher.supervise()
         time.sleep(0.2)
     return alive
 
@@ -124,9 +154,10 @@ def _wait_ready(bus: Bus, cell_id: str, wanted: set[str], launcher: Launcher, ti
     latest: dict[str, schemas.ServiceHealth] = {}
     bus.subscribe(keys.health_all(cell_id), schemas.ServiceHealth, lambda h: latest.__setitem__(h.service, h))
     deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and not launcher.dead():
+    while time.monotonic() < deadline:
         if all(name in latest and latest[name].ok for name in wanted):
             return {}
+        launcher.supervise()
         time.sleep(0.1)
     return {n: (latest[n].detail or "not ok") if n in latest else "no health yet" for n in wanted
             if n not in latest or not latest[n].ok}
@@ -156,7 +187,8 @@ def _run_job(bus: Bus, cell_id: str, job: str, launcher: Launcher, stop: threadi
         return False
     launcher.say("cell", f"job {job} started")
     last = ""
-    while not stop.is_set() and not launcher.dead():
+    while not stop.is_set():
+        launcher.supervise()
         seen.wait(0.5)
         seen.clear()
         if not states:
@@ -203,7 +235,6 @@ def main(argv: list[str] | None = None) -> int:
 
     launcher.say("cell", f"router on {', '.join(cfg.bus.router_listen)}; starting {', '.join(services)}")
     router = zenoh.open(zenoh_config(cfg.bus, router=True))
-    code = 0
     try:
         with Bus(cfg, "launcher") as bus:
             launcher.start()
@@ -225,17 +256,13 @@ def main(argv: list[str] | None = None) -> int:
                 if args.exit_when_done:
                     return 0 if ok else 1
             while not stop.is_set():
-                name = launcher.dead()
-                if name:
-                    launcher.say("cell", f"{name} exited with code {launcher.procs[name].returncode}: stopping the cell")
-                    code = 1
-                    break
-                stop.wait(0.5)
+                launcher.supervise()
+                stop.wait(0.2)
     finally:
         launcher.say("cell", "stopping")
         launcher.stop()
         router.close()
-    return code
+    return 0
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from services import launcher
 from tests import cellkit
 
 pytestmark = pytest.mark.slow
@@ -118,17 +119,50 @@ def test_cell_through_the_api(tmp_path: Path) -> None:
     assert not [c for c in children if Path(f"/proc/{c}").exists() and "zombie" not in Path(f"/proc/{c}/status").read_text()]
 
 
-def test_launcher_fails_when_a_service_dies(tmp_path: Path) -> None:
-    """If a service is killed the launcher stops the others and exits non-zero."""
+def _pid_of(launcher: int, service: str) -> int | None:
+    for c in _children(launcher):
+        try:
+            if f"services.{service}" in Path(f"/proc/{c}/cmdline").read_text():
+                return c
+        except OSError:
+            pass
+    return None
+
+
+def test_launcher_restarts_a_killed_service(tmp_path: Path) -> None:
+    """A service killed with SIGKILL is started again by the launcher (as compose's restart policy does), each restart
+    logged, the rest of the cell left running; a second crash in a row waits twice as long before its restart."""
     env = cellkit.cell_env()
     log = tmp_path / "cell.log"
     proc = _cell_up(env, log=log)
+    cfg = cellkit.load(env)
     try:
         cellkit.wait_until(lambda: "services alive" in log.read_text(), 60, 0.2, "cell up")
-        victim = next(c for c in _children(proc.pid) if "services.vision" in Path(f"/proc/{c}/cmdline").read_text())
-        os.kill(victim, signal.SIGKILL)
-        code = proc.wait(timeout=30)
+        others = {name: _pid_of(proc.pid, name) for name in ALL - {"vision"}}
+        pids = []
+        with cellkit.bus(cfg) as bus:
+            for crash in (1, 2):
+                victim = _pid_of(proc.pid, "vision")
+                assert victim is not None
+                pids.append(victim)
+                os.kill(victim, signal.SIGKILL)
+                cellkit.wait_until(lambda v=victim: (_pid_of(proc.pid, "vision") or v) != v, 60, 0.1,
+                                   f"vision started again after crash {crash}")
+                cellkit.wait_until(lambda: "vision" in bus.alive_services(), 60, 0.2, "vision's token back")
+        assert proc.poll() is None, "the launcher stopped"
+        assert {name: _pid_of(proc.pid, name) for name in others} == others, "another service was restarted"
+        text = log.read_text()
     finally:
         _stop(proc)
-    assert code == 1
-    assert "vision exited" in log.read_text()
+    assert f"vision exited with code -{int(signal.SIGKILL)}" in text
+    assert f"restarting it in {launcher.backoff(1):.1f} s (crash 1 in a row)" in text
+    assert f"restarting it in {launcher.backoff(2):.1f} s (crash 2 in a row)" in text
+    assert text.count("vision restarted (pid") == 2
+
+
+def test_restart_backoff_grows_and_is_bounded() -> None:
+    """The backoff doubles with each crash in a row, from BACKOFF_S, and never exceeds BACKOFF_MAX_S."""
+    delays = [launcher.backoff(n) for n in range(1, 20)]
+    assert delays[0] == launcher.BACKOFF_S
+    assert all(b == min(2 * a, launcher.BACKOFF_MAX_S) for a, b in zip(delays, delays[1:], strict=False))
+    assert max(delays) == launcher.BACKOFF_MAX_S
