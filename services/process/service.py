@@ -28,6 +28,7 @@ from schemas import ProcessCommandKind as Cmd
 from schemas import keys
 from services.common.bus import Bus, BusError
 from services.common.config import CellConfig
+from services.common.frames import matrix_to_pose
 from services.common.service import Health
 from services.process import jobs, machine
 from services.process.jobs import Job, JobError, PlanStep
@@ -44,6 +45,7 @@ PACKML = machine.PACKML
 MAX_STATUSES = 64
 AT_POSE_RAD = 0.01  # rewind: the robot is at a recorded pose when every joint is this close [rad]
 VACUUM_STEPS = ("grip", "release")  # rewinding back across these would change what the gripper holds
+HOLDING = ("transport", "pre_place", "place", "release")  # steps that begin with the panel held (and attached)
 
 
 class Interrupted(Exception):
@@ -85,6 +87,7 @@ class Process:
         self.events: list[schemas.ProcessEvent] = []
         self.panel_updates: list[schemas.PanelRecord] = []
         self.restarted_mid_job = False
+        self.ft_restarted = False  # ft was lost since the last step set its payload: see _sync_services
         self._restore()
 
     # ---- restore -------------------------------------------------------------------------------
@@ -325,6 +328,8 @@ class Process:
 
     def on_alive(self, service: str, alive: bool) -> None:
         needed = self.job.needs if self.job is not None else ("motion", "egm_gateway")
+        if not alive and service == "ft":
+            self.ft_restarted = True  # its load compensation (the held panel's tare) is gone with it
         if not alive and service in needed:
             self.fault(f"service {service} lost")
 
@@ -365,6 +370,7 @@ class Process:
             return
         from services.process.steps import Context, run_step
 
+        synced = False
         while True:
             with self.lock:
                 if not self._current(generation):
@@ -376,9 +382,16 @@ class Process:
             here = self._q()
             if here is not None:
                 self.store.record_start(job.id, index, here)  # committed before the step acts
+            with self.lock:
+                rec = self.records.get(step.panel)
+                if rec is not None and rec.get("status") == "failed":
+                    rec["status"] = "in progress"  # resumed after its fault: the panel is being worked on again
             ctx = Context(self, generation, step, index)
             t0, self.peak_force = self.robot_time(), 0.0
             try:
+                if not synced:
+                    self._sync_services(step, index)
+                    synced = True
                 run_step(ctx)
                 error = ""
             except Interrupted:
@@ -399,6 +412,74 @@ class Process:
                     threading.Thread(target=self._halt, daemon=True).start()
                     return
                 self._step_done(step, index)
+
+    def _sync_services(self, step: PlanStep, index: int) -> None:
+        """What a restarted motion or ft has forgotten, restored when a worker starts (start, resume, step)."""
+        self._sync_scene(step)
+        if self.ft_restarted:
+            self._sync_ft(step, index)
+
+    def _sync_ft(self, step: PlanStep, index: int) -> None:
+        """ft came back with the empty gripper's compensation: while the panel is held, the panel's weight would read
+        as a push (the guard trips, compliance regulates the wrong force). The held payload is selected and tared
+        again as lift does, which needs the panel in the air and still: in transport and pre_place, or at place's
+        start pose (5 cm above the nest, where rewind takes it); seated (place, release) it cannot be, and the step
+        fails saying how to go on. In release the panel rests on the nest and the guard is off: it goes on. A step
+        without the panel held (re)sets ft itself (approach and retreat tare)."""
+        job = self.job
+        if job is None or step.panel < 0 or step.name not in HOLDING or step.name == "release":
+            self.ft_restarted = False
+            return
+        start = self.store.start_pose(job.id, index)
+        here = self._q()
+        at_start = start is not None and here is not None and float(np.max(np.abs(np.subtract(here, start)))) <= AT_POSE_RAD
+        if step.name == "place" and not at_start:
+            raise StepFailed("ft restarted while the panel was held and it cannot be tared again near the nest: rewind "
+                             "to the start of place (above the nest), then resume")
+        cid, timeout = self.config.cell_id, self.pc.service_timeout_s + 10.0
+        held = self.pc.payload_held.format(panel=job.panels[step.panel].panel)
+        reply = self.bus.query(keys.ft_payload(cid), schemas.PayloadSelect(payload=held, tare=True), schemas.IdentifyReply,
+                               timeout)
+        if not reply.ok:  # no identified load of the held panel: its weight goes into the bias, as lift does
+            reply = self.bus.query(keys.ft_payload(cid), schemas.PayloadSelect(payload=self.pc.payload_gripper, tare=True),
+                                   schemas.IdentifyReply, timeout)
+        if not reply.ok:
+            raise StepFailed(f"ft restarted while the panel was held and could not be tared again: {reply.reason}")
+        with self.lock:
+            self.ft_restarted = False
+            self._event("info", f"ft restarted while the panel was held: tared again in {step.name}")
+
+    def _sync_scene(self, step: PlanStep) -> None:
+        """Motion's collision model as the job has left the cell, sent when a worker starts (start, resume, step).
+
+        A motion service restarted mid-job comes back with an empty scene: without this the resumed steps would
+        move the held panel, and past the panels placed, with barriers that know neither. The update is idempotent
+        (an obstacle added again is moved to where it is): placed panels (where release recorded them) are
+        obstacles, and the panel is attached from lift's end until release has placed it (lift attaches it itself).
+        """
+        job = self.job
+        if job is None or not job.panels or step.panel < 0:
+            return
+        add = []
+        held = ""
+        T_tool_panel = None
+        for i, jp in enumerate(job.panels):
+            spec = self.cell.panel(jp.panel)
+            placed = self.records.get(i, {}).get("context", {}).get("T_world_panel_placed")
+            if placed is not None:
+                T_box = np.array(placed, dtype=float)
+                T_box[:3, 3] -= T_box[:3, 2] * spec.thickness / 2  # the panel frame is on its top face
+                p, q = matrix_to_pose(T_box)
+                add.append(schemas.SceneObject(name=f"panel-{job.id}-{i}", size=[spec.size[0], spec.size[1], spec.thickness],
+                                               pose=schemas.Pose(parent="world", child="box", p=p.tolist(), q=q.tolist())))
+            elif i == step.panel and step.name in HOLDING:
+                held = jp.panel
+                p, q = matrix_to_pose(np.linalg.inv(spec.T_panel_grasp.matrix()))
+                T_tool_panel = schemas.Pose(parent="tool", child="panel", p=p.tolist(), q=q.tolist())
+        update = schemas.SceneUpdate(add=add, attach=held or "-", T_tool_panel=T_tool_panel)
+        reply = self.bus.query(keys.motion_scene(self.config.cell_id), update, schemas.SceneReply, self.pc.service_timeout_s)
+        if not reply.accepted:
+            raise StepFailed(f"motion refused the job's scene: {reply.reason}")
 
     def _step_done(self, step: PlanStep, index: int) -> None:
         assert self.job is not None
@@ -489,8 +570,8 @@ class Process:
         if step is None or step.panel < 0 or self.job is None:
             return
         rec = self.record(step.panel)
-        if status:
-            rec["status"] = status
+        if status and not (status == "failed" and rec.get("status") == "placed"):
+            rec["status"] = status  # a fault after release (retreat, home) leaves the panel placed
         if note:
             rec["note"] = (rec["note"] + "; " if rec["note"] else "") + note
         self.store.save_panel(self.job.id, step.panel, rec)
