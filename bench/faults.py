@@ -1,0 +1,138 @@
+"""The fault campaign of tests/e2e with more seeded random moments; prints JSON counts per fault kind.
+
+    .venv/bin/python -m bench.faults [--rounds 2] [--seed 1] [--out docs/bench/faults.json]
+
+Each round is a fresh cell under the launcher (tests/e2e/faultkit.py: lock-step simulator, UDP proxies in
+the EGM and RDT links, a monitor of sim/truth) running two one-panel jobs, the configured job's two panels
+(tip onto assembly_a, then mid onto assembly_b against the tip's board), each taking the whole campaign of
+tests/e2e/test_faults.py (the overhead camera lost before localize, then one fault per step at a seeded step
+and moment: a SIGKILL of each cell service, bad API input, EGM packets dropped and delayed, the EGM link cut,
+the F/T stream lost in a guarded step, an obstacle in the transport path). Per fault kind: how often it was
+injected, ended held, ended faulted, was ridden out (the job carried on), the job completed after its
+recovery, panel records lost (must be 0), limit violations against ground truth (must be 0: true contact
+force in the tool frame over the guard's limits, true clearance to walls, floor and post under motion's
+security distance, an injected obstacle touched; the smallest true clearance to it is reported), recovery
+time (injection until the job runs again, wall clock) and the reasons the process gave.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import sys
+import tempfile
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import schemas  # noqa: E402
+from tests.e2e import faultkit  # noqa: E402
+
+PANELS = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref"),
+          schemas.JobPanel(panel="mid", nest="assembly_b", reference="tip_3x8")]
+
+
+def _job(c: faultkit.Cell, faults: list[faultkit.Fault], rng: random.Random, panel: schemas.JobPanel) -> dict[str, Any]:
+    """One job with its faults: outcomes, records lost, violations by fault, or the error that ended it."""
+    out: dict[str, Any] = {"panel": panel.panel, "faults": [f.kind for f in faults]}
+    try:
+        job, outcomes = faultkit.run_job(c, faults, rng, [panel])
+        out["completed"] = True
+        out["record_problems"] = faultkit.check_records(c, job, 1)
+    except AssertionError as exc:  # the job did not complete (or a wait ran out): counted, the round goes on
+        out["completed"] = False
+        out["error"] = str(exc)[:500]
+        outcomes = []
+    out["outcomes"] = [o.__dict__ for o in outcomes]
+    out["violations"] = faultkit.limit_violations(c)
+    near = faultkit.obstacle_clearance(c)
+    out["obstacle_clearance_m"] = round(near, 4) if near is not None else None
+    return out
+
+
+def run_round(r: int, seed: int) -> dict[str, Any]:
+    rng = random.Random(seed * 1000 + r)
+    t0 = time.monotonic()
+    jobs = []
+    with tempfile.TemporaryDirectory(prefix="faults-") as d:
+        try:
+            with faultkit.Cell(Path(d), seed=seed * 1000 + r) as c:
+                for panel in PANELS:
+                    jobs.append(_job(c, faultkit.campaign(), rng, panel))
+                    if not jobs[-1]["completed"]:
+                        break  # the cell is in an unknown state: the next round starts a fresh one
+        except Exception as exc:  # noqa: BLE001 - a round that cannot even start is reported, not fatal
+            jobs.append({"completed": False, "error": f"{type(exc).__name__}: {exc}"[:500],
+                         "trace": traceback.format_exc()[-1500:], "faults": [], "outcomes": [], "violations": []})
+    return {"round": r, "wall_s": round(time.monotonic() - t0, 1), "jobs": jobs}
+
+
+def counts(rounds: list[dict[str, Any]]) -> dict[str, Any]:
+    kinds = list(faultkit.all_faults())
+    per: dict[str, dict[str, Any]] = {k: {"injected": 0, "ended_held": 0, "ended_faulted": 0, "rode_out": 0,
+                                          "completed_after_recovery": 0, "records_lost": 0, "limit_violations": 0,
+                                          "problems": 0, "recovery_s": [], "reasons": {}} for k in kinds}
+    for rnd in rounds:
+        for job in rnd["jobs"]:
+            lost = len(job.get("record_problems", [])) if job["completed"] else 1
+            for o in job["outcomes"]:
+                k = per[o["kind"]]
+                if o["ended"] == "not injected":
+                    continue
+                k["injected"] += 1
+                k["ended_held"] += o["ended"] == "held"
+                k["ended_faulted"] += o["ended"] == "fault"
+                k["rode_out"] += o["ended"] == "continued"
+                k["completed_after_recovery"] += bool(job["completed"] and o["recovered"])
+                k["records_lost"] += lost
+                k["problems"] += len(o["problems"])
+                k["recovery_s"].append(o["recovery_s"])
+                reason = o["reason"][:120]
+                k["reasons"][reason] = k["reasons"].get(reason, 0) + 1
+            for v in job["violations"]:
+                kind = v.split("/", 1)[0] if "/" in v.split(":", 1)[0] else ""
+                if kind in per:
+                    per[kind]["limit_violations"] += 1
+    for k in per.values():
+        times = k.pop("recovery_s")
+        k["recovery_s"] = {"mean": round(sum(times) / len(times), 1), "max": max(times)} if times else None
+    return per
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--rounds", type=int, default=2, help="fresh cells, each running two jobs, each job every fault")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--out", type=Path)
+    args = ap.parse_args()
+    t0 = time.monotonic()
+    rounds = []
+    for r in range(args.rounds):
+        rounds.append(run_round(r, args.seed))
+        print(json.dumps({"round": r, "wall_s": rounds[-1]["wall_s"],
+                          "completed": [j["completed"] for j in rounds[-1]["jobs"]]}), file=sys.stderr, flush=True)
+    jobs = [j for rnd in rounds for j in rnd["jobs"]]
+    result = {
+        "rounds": args.rounds, "seed": args.seed, "wall_s": round(time.monotonic() - t0, 1),
+        "jobs": len(jobs), "jobs_completed": sum(j["completed"] for j in jobs),
+        "obstacle_clearance_min_m": min((j["obstacle_clearance_m"] for j in jobs if j.get("obstacle_clearance_m") is not None),
+                                        default=None),
+        "baseline_violations": [v for j in jobs for v in j["violations"] if "/" not in v.split(":", 1)[0]],
+        "by_fault": counts(rounds),
+        "errors": [j["error"] for j in jobs if not j["completed"]],
+        "problems": [f"{o['kind']} in {o['step']}: {p}" for j in jobs for o in j["outcomes"] for p in o["problems"]],
+    }
+    text = json.dumps(result, indent=2)
+    print(text)
+    if args.out:
+        args.out.write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()

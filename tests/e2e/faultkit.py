@@ -1,0 +1,861 @@
+"""The fault campaign's kit: a whole cell under the launcher, a UDP man in the middle, a truth monitor.
+
+- :class:`UdpProxy` sits between a UDP client and its server (the simulated controller and the
+  gateway's EGM port; ft and the simulated Net F/T's RDT port) and forwards both ways; it can drop a
+  fraction of the datagrams, delay them, or cut the link.
+- :class:`TruthMonitor` follows ``sim/truth`` and the process state: the largest true contact force (in
+  the tool frame, against the guard's per-axis limits) and the smallest true clearance to the cell's
+  walls, floor and post (``SimTruth.clearance``: the simulator's pybullet distance from the robot's links,
+  the gripper and a held panel to the obstacles of the cell description, and to boxes injected with
+  ``sim/fault``; nests and placed panels are not in it: the process presses on them on purpose, and
+  motion keeps its own 0.02 m from them), per process step.
+- :class:`Cell` runs ``cell up`` (services/launcher.py, which restarts a killed service as compose's
+  ``restart: unless-stopped`` does) on the lock-step simulator with the proxies in the EGM and RDT links,
+  and gives the bus, the services' pids, SIGKILL, commands and waits.
+- The campaign: a :class:`Fault` says where it may go, how it is injected and undone, and what the process's
+  reason must name; :func:`schedule` gives each a seeded step (one per step); :func:`run_job` starts a job,
+  injects each at a seeded moment of its step and recovers (undo: the launcher restarts the service, the link
+  is restored, the obstacle removed; the robot still by the truth; motion's scene checked; clear, resume), then
+  runs the job to its end; :func:`check_records` and :func:`limit_violations` judge it.
+
+Everything waits with a deadline; nothing here judges how long a step took.
+"""
+
+from __future__ import annotations
+
+import heapq
+import json
+import os
+import random
+import select
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import schemas
+from bench.job import lockstep_env
+from schemas import keys
+from services.common.bus import Bus, BusError
+from services.common.frames import pose_to_matrix
+from services.common.localcell import ROOT, load
+
+SERVICES = ("egm_gateway", "motion", "vision", "ft", "process", "api", "sim_robot")
+CELL_SERVICES = ("egm_gateway", "motion", "vision", "ft", "process", "api")  # the ones the campaign kills
+STEPS = ("home", "localize", "approach", "contact", "grip", "lift", "transport", "pre_place", "place", "release",
+         "retreat")
+UP_TIMEOUT_S = 180.0  # a loaded 2-core machine starts the seven services in well under this
+STEP_TIMEOUT_S = 600.0  # the longest any wait for the job's progress may take before the test says so
+
+
+def host_port(text: str) -> tuple[str, int]:
+    host, _, port = text.rpartition(":")
+    return host, int(port)
+
+
+# ---- the UDP man in the middle ------------------------------------------------------------------------
+
+
+class UdpProxy:
+    """Forward datagrams from a client to ``upstream`` and the answers back, with drops, delays or a cut.
+
+    The client is whoever sends to :attr:`address` (the last sender is answered); the server sees the
+    proxy's own upstream socket as its client. Counters: ``forwarded``, ``dropped``, ``delayed``, ``cut``.
+    """
+
+    def __init__(self, upstream: tuple[str, int], seed: int = 0) -> None:
+        self.upstream = upstream
+        self.front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.front.bind(("127.0.0.1", 0))
+        self.back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.back.bind(("127.0.0.1", 0))
+        self.client: tuple[str, int] | None = None
+        self.rng = random.Random(seed)
+        self.lock = threading.Lock()
+        self.drop = 0.0  # fraction of datagrams dropped, each way
+        self.delay_s = (0.0, 0.0)  # each datagram held back uniformly within this [s]
+        self.is_cut = False
+        self.counts = {"forwarded": 0, "dropped": 0, "delayed": 0, "cut": 0}
+        self._queue: list[tuple[float, int, socket.socket, bytes, tuple[str, int]]] = []
+        self._n = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="udp-proxy", daemon=True)
+        self._thread.start()
+
+    @property
+    def address(self) -> str:
+        host, port = self.front.getsockname()
+        return f"{host}:{port}"
+
+    def impair(self, drop: float = 0.0, delay_s: tuple[float, float] = (0.0, 0.0)) -> None:
+        with self.lock:
+            self.drop, self.delay_s, self.is_cut = drop, delay_s, False
+
+    def cut(self) -> None:
+        with self.lock:
+            self.is_cut = True
+
+    def restore(self) -> None:
+        with self.lock:
+            self.drop, self.delay_s, self.is_cut = 0.0, (0.0, 0.0), False
+
+    def _forward(self, sock: socket.socket, data: bytes, to: tuple[str, int]) -> None:
+        with self.lock:
+            if self.is_cut:
+                self.counts["cut"] += 1
+                return
+            if self.drop and self.rng.random() < self.drop:
+                self.counts["dropped"] += 1
+                return
+            lo, hi = self.delay_s
+            delay = self.rng.uniform(lo, hi) if hi > 0 else 0.0
+        if delay > 0:
+            self._n += 1
+            heapq.heappush(self._queue, (time.monotonic() + delay, self._n, sock, data, to))
+            self.counts["delayed"] += 1
+            return
+        self._send(sock, data, to)
+
+    def _send(self, sock: socket.socket, data: bytes, to: tuple[str, int]) -> None:
+        try:
+            sock.sendto(data, to)
+            self.counts["forwarded"] += 1
+        except OSError:
+            pass  # the far end is not there (yet): UDP loses it, as the wire would
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            timeout = 0.1
+            if self._queue:
+                timeout = max(0.0, min(timeout, self._queue[0][0] - time.monotonic()))
+            readable, _, _ = select.select([self.front, self.back], [], [], timeout)
+            for sock in readable:
+                try:
+                    data, addr = sock.recvfrom(65536)
+                except OSError:
+                    continue
+                if sock is self.front:
+                    self.client = addr
+                    self._forward(self.back, data, self.upstream)
+                elif self.client is not None:
+                    self._forward(self.front, data, self.client)
+            now = time.monotonic()
+            while self._queue and self._queue[0][0] <= now:
+                _, _, sock, data, to = heapq.heappop(self._queue)
+                self._send(sock, data, to)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self.front.close()
+        self.back.close()
+
+
+# ---- the truth monitor ----------------------------------------------------------------------------------
+
+
+@dataclass
+class Extremes:
+    """What the truth showed during one phase (a step, or held/fault/...)."""
+
+    force_tool_n: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # largest |f| per tool axis [N]
+    clearance_m: float = np.inf  # smallest clearance to the cell's walls, floor and post [m]
+    clearance_pair: str = ""
+    obstacle_clearance_m: float = np.inf  # smallest clearance to an injected obstacle [m]
+    obstacle_pair: str = ""
+    samples: int = 0
+
+
+class TruthMonitor:
+    """Ground truth per process phase: true contact force in the tool frame and true clearance."""
+
+    def __init__(self, bus: Bus, injected: Callable[[], set[str]] = set) -> None:
+        self.lock = threading.Lock()
+        self.phase = "idle"
+        self.tag = ""  # the fault injected last ('' before any): extremes are kept per fault and phase
+        self.by_phase: dict[str, Extremes] = {}
+        self.injected = injected  # names of obstacles put in the simulator's world by the test
+        self.truth: schemas.SimTruth | None = None
+        self.recent: deque[tuple[float, np.ndarray]] = deque(maxlen=200)  # (robot time [s], q [rad])
+        bus.subscribe(keys.sim_truth(bus.cell_id), schemas.SimTruth, self.on_truth)
+
+    def set_phase(self, state: schemas.ProcessState) -> None:
+        with self.lock:
+            self.phase = state.step if state.state in STEPS and state.step else state.state
+
+    def on_truth(self, t: schemas.SimTruth) -> None:
+        R = pose_to_matrix(t.T_world_tool.p, t.T_world_tool.q)[:3, :3]
+        f_tool = np.abs(R.T @ np.asarray(t.contact_force, dtype=float))
+        obstacle = t.clearance_pair.rpartition(" - ")[2]
+        with self.lock:
+            self.truth = t
+            self.recent.append((t.stamp, np.asarray(t.q, dtype=float)))
+            e = self.by_phase.setdefault(f"{self.tag}/{self.phase}" if self.tag else self.phase, Extremes())
+            e.samples += 1
+            e.force_tool_n = [max(a, float(b)) for a, b in zip(e.force_tool_n, f_tool, strict=True)]
+            if not t.clearance_pair:
+                return  # no clearance query yet
+            if obstacle in self.injected():
+                if t.clearance < e.obstacle_clearance_m:
+                    e.obstacle_clearance_m, e.obstacle_pair = t.clearance, t.clearance_pair
+            elif t.clearance < e.clearance_m:
+                e.clearance_m, e.clearance_pair = t.clearance, t.clearance_pair
+
+    def still(self, speed_rad_s: float, window_s: float = 0.1) -> bool:
+        """No joint moved faster than ``speed_rad_s`` over the last ``window_s`` of robot time."""
+        with self.lock:
+            if not self.recent:
+                return False
+            t1, q1 = self.recent[-1]
+            older = [(t, q) for t, q in self.recent if t <= t1 - window_s]
+            if not older:
+                return False
+            t0, q0 = older[-1]
+        return bool(np.max(np.abs(q1 - q0)) / (t1 - t0) < speed_rad_s)
+
+    def snapshot(self) -> dict[str, Extremes]:
+        with self.lock:
+            return {k: Extremes(list(v.force_tool_n), v.clearance_m, v.clearance_pair, v.obstacle_clearance_m,
+                                v.obstacle_pair, v.samples) for k, v in self.by_phase.items()}
+
+    def violations(self, force_limit_n: list[float], security_m: float, obstacle_security_m: float) -> list[str]:
+        """Every phase whose true force passed a guard limit or whose clearance went below its security distance."""
+        out = []
+        for phase, e in self.snapshot().items():
+            for axis, f, limit in zip("xyz", e.force_tool_n, force_limit_n, strict=True):
+                if f > limit:
+                    out.append(f"{phase}: true contact force {f:.0f} N along tool {axis} over the guard's {limit:.0f} N")
+            if e.clearance_m < security_m:
+                out.append(f"{phase}: true clearance {e.clearance_m:.3f} m ({e.clearance_pair}) under {security_m} m")
+            if e.obstacle_clearance_m <= obstacle_security_m:
+                out.append(f"{phase}: true clearance {e.obstacle_clearance_m:.3f} m ({e.obstacle_pair}) under "
+                           f"{obstacle_security_m} m")
+        return out
+
+
+# ---- the cell ------------------------------------------------------------------------------------------
+
+
+def _children(pid: int) -> list[int]:
+    out: list[int] = []
+    for task in Path(f"/proc/{pid}/task").glob("*/children"):
+        try:
+            out += [int(c) for c in task.read_text().split()]
+        except OSError:
+            pass
+    return out
+
+
+class Cell:
+    """``cell up`` on the lock-step simulator with proxies in the EGM and RDT links; see the module docstring."""
+
+    def __init__(self, work: Path, seed: int = 0, **extra: str) -> None:
+        self.work = work
+        env = lockstep_env(work, CELL__API__RECORDINGS_DIR=str(work / "recordings"),
+                           CELL__API__AUDIT_LOG=str(work / "audit.jsonl"), **extra)
+        self.egm = UdpProxy(("127.0.0.1", int(env["CELL__EGM__PORT"])), seed)
+        self.rdt = UdpProxy(host_port(env["CELL__SIM__RDT_BIND"]), seed + 1)
+        env["CELL__SIM__EGM_REMOTE"] = self.egm.address
+        env["CELL__FT__RDT_ADDRESS"] = self.rdt.address
+        self.env = env
+        self.cfg = load(env)
+        self.cid = self.cfg.cell_id
+        self.api = f"http://127.0.0.1:{env['CELL__API__PORT']}/api/v1"
+        self.log_path = work / "cell.log"
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.bus: Bus | None = None
+        self.lock = threading.Lock()
+        self.state: schemas.ProcessState | None = None
+        self.states: list[schemas.ProcessState] = []  # every change of state or step
+        self.state_since = 0.0  # when the last change came (monotonic [s])
+        self.events: list[schemas.ProcessEvent] = []
+        self.records: dict[tuple[str, int], schemas.PanelRecord] = {}  # the latest on process/panels, by (job, index)
+        self.health: dict[str, schemas.ServiceHealth] = {}
+        self.obstacles: set[str] = set()
+        self.panels: list[schemas.JobPanel] = list(ONE_PANEL)  # the running job's
+        self.monitor: TruthMonitor | None = None
+
+    # ---- up and down ----
+
+    def __enter__(self) -> Cell:
+        full = dict(os.environ, PYTHONPATH=str(ROOT), **self.env)
+        self.proc = subprocess.Popen([sys.executable, "-m", "services.launcher", "up"], cwd=ROOT, env=full,
+                                     stdout=open(self.log_path, "wb"), stderr=subprocess.STDOUT,  # noqa: SIM115
+                                     start_new_session=True)
+        # the launcher's router must be up before this session connects to it
+        self.wait(lambda: "router on" in self.log(), 60, "the launcher's router")
+        bus = self.bus = Bus(self.cfg, "faults")
+        self.monitor = TruthMonitor(bus, lambda: self.obstacles)
+        bus.subscribe(keys.process_state(self.cid), schemas.ProcessState, self._on_state)
+        bus.subscribe(keys.process_events(self.cid), schemas.ProcessEvent, self.events.append)
+        bus.subscribe(keys.process_panels(self.cid), schemas.PanelRecord,
+                      lambda r: self.records.__setitem__((r.job, r.panel_index), r))
+        bus.subscribe(keys.health_all(self.cid), schemas.ServiceHealth, lambda h: self.health.__setitem__(h.service, h))
+        self.wait(lambda: "services alive and ready" in self.log(), UP_TIMEOUT_S, "every service alive and ready")
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.bus is not None:
+            self.bus.close()
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+        self.egm.close()
+        self.rdt.close()
+
+    def log(self) -> str:
+        return self.log_path.read_text(errors="replace")
+
+    def _on_state(self, st: schemas.ProcessState) -> None:
+        with self.lock:
+            last = self.states[-1] if self.states else None
+            if last is None or (last.state, last.step_index, last.job, last.reason) != (st.state, st.step_index, st.job,
+                                                                                         st.reason):
+                self.states.append(st)
+                self.state_since = time.monotonic()
+            self.state = st
+        if self.monitor is not None:
+            self.monitor.set_phase(st)
+
+    # ---- waits ----
+
+    @staticmethod
+    def wait(predicate: Callable[[], object], timeout: float, what: str, period: float = 0.1) -> None:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return
+            time.sleep(period)
+        raise AssertionError(f"{what}: not within {timeout:.0f} s")
+
+    def current(self) -> schemas.ProcessState:
+        with self.lock:
+            assert self.state is not None, "no process state yet"
+            return self.state
+
+    def wait_state(self, ok: Callable[[schemas.ProcessState], bool], what: str,
+                   timeout: float = STEP_TIMEOUT_S) -> schemas.ProcessState:
+        self.wait(lambda: self.state is not None and ok(self.state), timeout, f"{what} (last: {self._last()})")
+        return self.current()
+
+    def _last(self) -> str:
+        st = self.state
+        return f"{st.state} step {st.step_index} {st.step} {st.reason!r}" if st else "no state"
+
+    # ---- services ----
+
+    def pid(self, service: str) -> int | None:
+        assert self.proc is not None
+        for c in _children(self.proc.pid):
+            try:
+                cmd = Path(f"/proc/{c}/cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            if f"services.{service}".encode() in cmd:
+                return c
+        return None
+
+    def kill(self, service: str) -> int:
+        """SIGKILL the service's process; its pid."""
+        pid = self.pid(service)
+        assert pid is not None, f"{service} is not running"
+        os.kill(pid, signal.SIGKILL)
+        return pid
+
+    def alive(self) -> set[str]:
+        assert self.bus is not None
+        return self.bus.alive_services(timeout=0.5)
+
+    def wait_back(self, service: str, old_pid: int, timeout: float = UP_TIMEOUT_S) -> None:
+        """The launcher started ``service`` again: a new process, its liveliness token, and its health ok."""
+        self.wait(lambda: (self.pid(service) or old_pid) != old_pid, timeout, f"{service} restarted by the launcher")
+        t0 = time.monotonic()
+        self.health.pop(service, None)
+        self.wait(lambda: service in self.alive() and service in self.health and self.health[service].ok,
+                  max(1.0, timeout - (time.monotonic() - t0)), f"{service} alive and ok again")
+
+    def wait_healthy(self, services: tuple[str, ...] = SERVICES, timeout: float = UP_TIMEOUT_S) -> None:
+        self.wait(lambda: set(services) <= self.alive() and all(s in self.health and self.health[s].ok for s in services),
+                  timeout, f"{', '.join(services)} alive and ok")
+
+    # ---- commands ----
+
+    def command(self, kind: str, **kw: Any) -> schemas.CommandReply:
+        assert self.bus is not None
+        cmd = schemas.ProcessCommand(command=schemas.ProcessCommandKind(kind), user="faults", **kw)
+        return self.bus.query(keys.process_command(self.cid), cmd, schemas.CommandReply, 10.0)
+
+    def command_ok(self, kind: str, **kw: Any) -> None:
+        """A command that must be accepted; retried while the process is not answering yet (restarting)."""
+        deadline = time.monotonic() + 60.0
+        while True:
+            try:
+                reply = self.command(kind, **kw)
+                break
+            except BusError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.5)
+        assert reply.accepted, f"{kind} refused in {reply.state}: {reply.reason}"
+
+    def sim_fault(self, req: schemas.SimFault) -> schemas.SimFaultReply:
+        assert self.bus is not None
+        reply = self.bus.query(keys.sim_fault(self.cid), req, schemas.SimFaultReply, 10.0)
+        assert reply.accepted, reply.reason
+        self.obstacles = set(reply.obstacles)
+        return reply
+
+    def scene(self, update: schemas.SceneUpdate) -> schemas.SceneReply:
+        assert self.bus is not None
+        reply = self.bus.query(keys.motion_scene(self.cid), update, schemas.SceneReply, 10.0)
+        assert reply.accepted, reply.reason
+        return reply
+
+    def stored_records(self, job: str) -> dict[int, dict[str, Any]]:
+        """The panel records of ``job`` in the process's SQLite store (read only)."""
+        con = sqlite3.connect(f"file:{self.work / 'process.db'}?mode=ro", uri=True, timeout=10.0)
+        try:
+            rows = con.execute("SELECT panel_index, record FROM panels WHERE job = ?", (job,)).fetchall()
+        finally:
+            con.close()
+        return {int(i): json.loads(r) for i, r in rows}
+
+
+@contextmanager
+def cell(work: Path, seed: int = 0, **extra: str) -> Iterator[Cell]:
+    with Cell(work, seed, **extra) as c:
+        yield c
+
+
+# ---- the campaign: faults, where they go, how each is recovered -------------------------------------------
+
+ONE_PANEL = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")]
+MOVING = ("home", "approach", "lift", "transport", "pre_place", "retreat")  # steps the robot moves through freely
+GUARDED = ("contact", "place")  # steps ft's guard watches
+STILL_RAD_S = 0.005  # the robot is still when no joint moves faster than this [rad/s, robot time]
+OBSTACLE = "fault_box"
+
+
+@dataclass
+class Fault:
+    """One kind of fault: where it may be injected, how, what the process must say, how it is undone."""
+
+    kind: str
+    steps: tuple[str, ...]  # the steps it may be injected in
+    inject: Callable[[Cell, random.Random], None]
+    undo: Callable[[Cell], None]
+    causes: tuple[str, ...]  # a fault's or hold's reason names one of these
+    must_stop: bool = True  # the process must end held or faulted (else it may also carry on)
+    must_continue: bool = False  # the job must carry on as if nothing had happened
+    at_start: bool = False  # injected just before the job starts (its first use is in ``steps``)
+    delay_s: tuple[float, float] = (0.0, 1.0)  # injected this long after the step began (seeded) [s, wall]
+
+
+@dataclass
+class Outcome:
+    """What one injected fault did, and whether the job came back from it."""
+
+    kind: str
+    step: str  # the step it was injected in
+    ended: str = ""  # 'held', 'fault', or 'continued' (the job went on by itself)
+    reason: str = ""
+    recovered: bool = False
+    recovery_s: float = 0.0  # from the injection until the job runs again [s, wall]
+    problems: list[str] = field(default_factory=list)
+
+
+def _kill(service: str) -> Fault:
+    pids: dict[str, int] = {}
+
+    def inject(c: Cell, _rng: random.Random) -> None:
+        pids[service] = c.kill(service)
+
+    def undo(c: Cell) -> None:
+        c.wait_back(service, pids[service])  # the launcher restarts it
+
+    causes = {"process": ("process service restarted",), "api": (), "egm_gateway": ("egm_gateway", "robot state"),
+              "ft": ("service ft", "from ft", "ft ")}.get(service, (service,))
+    return Fault(f"kill_{service}", STEPS + ("home",), inject, undo, causes, must_stop=service != "api")
+
+
+def _egm_impaired() -> Fault:
+    def inject(c: Cell, _rng: random.Random) -> None:
+        c.egm.impair(drop=0.2, delay_s=(0.010, 0.030))
+        time.sleep(3.0)  # a few seconds of a bad link, then it heals by itself
+        c.egm.restore()
+
+    return Fault("egm_drop_delay", MOVING, inject, lambda c: None, ("watchdog", "EGM", "egm", "robot state", "motion"),
+                 must_stop=False)
+
+
+def _egm_cut() -> Fault:
+    return Fault("egm_cut", MOVING, lambda c, _rng: c.egm.cut(), lambda c: c.egm.restore(),
+                 ("robot state", "egm", "EGM", "watchdog"))
+
+
+def _ft_lost() -> Fault:
+    return Fault("ft_lost", GUARDED, lambda c, _rng: c.rdt.cut(), lambda c: c.rdt.restore(), ("ft",),
+                 delay_s=(0.5, 2.0))
+
+
+def _camera_lost(camera: str, step: str) -> Fault:
+    """A camera lost just before the job, so ``step`` finds it gone. (Lost while localize is grabbing its three
+    frames, vision localises from the frames it already has and the job rides it out.)"""
+
+    def inject(c: Cell, _rng: random.Random) -> None:
+        c.sim_fault(schemas.SimFault(camera=camera, camera_lost=True))
+
+    def undo(c: Cell) -> None:
+        c.sim_fault(schemas.SimFault(camera=camera, camera_lost=False))
+
+    return Fault(f"camera_{camera}_lost", (step,), inject, undo, (camera,), at_start=True)
+
+
+def _obstacle() -> Fault:
+    """A box dropped into the transport path ahead of the held panel, in motion's scene and the simulator's world.
+
+    It goes on the path's first arc waypoint (services/common/transport.py: radius 1.7 m round the base, 1.4 m
+    up, a third of the turn from the pick-up side), at the held panel's height: the robot must stop short of it."""
+
+    def inject(c: Cell, _rng: random.Random) -> None:
+        cell = c.cfg.cell()
+        start = cell.nest("pickup").T_world_nest.matrix()[:3, 3]
+        goal = cell.nest(c.panels[0].nest).T_world_nest.matrix()[:3, 3]
+        a0, a1 = np.arctan2(start[1], start[0]), np.arctan2(goal[1], goal[0])
+        a = a0 + (a1 - a0) / 3
+        pose = schemas.Pose(parent="world", child="box", p=[1.7 * float(np.cos(a)), 1.7 * float(np.sin(a)), 1.3],
+                            q=[1.0, 0.0, 0.0, 0.0])
+        box = schemas.SceneObject(name=OBSTACLE, size=[0.4, 0.4, 0.4], pose=pose)
+        c.sim_fault(schemas.SimFault(add=[box]))
+        c.scene(schemas.SceneUpdate(add=[box]))
+
+    def undo(c: Cell) -> None:
+        c.scene(schemas.SceneUpdate(remove=[OBSTACLE]))
+        c.sim_fault(schemas.SimFault(remove=[OBSTACLE]))
+
+    return Fault("obstacle_in_path", ("transport",), inject, undo, ("blocked", OBSTACLE, "feasible"), delay_s=(1.0, 3.0))
+
+
+BIG = 2 * 1024 * 1024  # an oversize body [bytes]
+# (method, path, body: JSON-able or raw bytes, the 4xx expected); none may change anything
+BAD_REQUESTS: list[tuple[str, str, Any, int]] = [
+    ("POST", "/process/commands", b"{not json", 422),
+    ("POST", "/process/commands", {"command": 5}, 422),
+    ("POST", "/process/commands", {"command": "fly"}, 422),
+    ("POST", "/process/commands", {"command": "resume", "unknown": 1}, 422),
+    ("POST", "/process/commands", [1, 2, 3], 422),
+    ("POST", "/process/commands", {"command": "start", "job": "x" * 100}, 422),
+    ("POST", "/process/commands", {"command": "start", "job": "x" * BIG}, 422),
+    ("POST", "/process/commands", b"\xff\xfe" * (BIG // 2), 422),
+    ("POST", "/process/commands", {"command": "resume"}, 409),  # illegal while a step runs
+    ("POST", "/process/commands", {"command": "clear"}, 409),
+    ("POST", "/process/commands", {"command": "reset"}, 409),
+    ("POST", "/process/commands", {"command": "rewind"}, 409),
+    ("POST", "/process/commands", {"command": "start"}, 409),
+    ("POST", "/motion/teleop", {"frame": 7}, 422),
+    ("POST", "/motion/teleop", {"frame": "tool", "speed_scale": "fast"}, 422),
+    ("POST", "/motion/speed", {"bogus": True}, 422),
+    ("GET", "/process/nothing", None, 404),
+    ("DELETE", "/process/commands", None, 405),
+]
+
+
+def bad_api_requests(c: Cell) -> list[str]:
+    """Every request of BAD_REQUESTS answered with its 4xx as RFC 9457 problem details; what was not."""
+    import httpx
+
+    problems = []
+    for method, path, body, want in BAD_REQUESTS:
+        kw: dict[str, Any] = {"content": body, "headers": {"content-type": "application/json"}} if isinstance(
+            body, bytes) else ({"json": body} if body is not None else {})
+        label = f"{method} {path} {str(body)[:40]!r}"
+        try:
+            r = httpx.request(method, c.api + path, timeout=30.0, **kw)
+        except httpx.HTTPError as exc:
+            problems.append(f"{label}: {type(exc).__name__}: {exc}")
+            continue
+        if r.status_code != want:
+            problems.append(f"{label}: {r.status_code} (wanted {want}): {r.text[:200]}")
+            continue
+        if not r.headers.get("content-type", "").startswith("application/problem+json"):
+            problems.append(f"{label}: {r.status_code} as {r.headers.get('content-type')}, not problem details")
+            continue
+        doc = r.json()
+        if doc.get("status") != want or not doc.get("title") or "detail" not in doc:
+            problems.append(f"{label}: problem document without status/title/detail: {doc}")
+    return problems
+
+
+def _bad_api_input() -> Fault:
+    found: list[str] = []
+
+    def inject(c: Cell, _rng: random.Random) -> None:
+        found[:] = bad_api_requests(c)
+
+    def undo(c: Cell) -> None:
+        assert not found, "bad API input: " + "; ".join(found)
+
+    return Fault("bad_api_input", STEPS, inject, undo, (), must_stop=False, must_continue=True)
+
+
+def kills() -> list[Fault]:
+    return [_kill(s) for s in CELL_SERVICES]
+
+
+def service_faults() -> list[Fault]:
+    """A SIGKILL of each cell service, and a burst of bad API input."""
+    return [*kills(), _bad_api_input()]
+
+
+def link_and_sensor_faults() -> list[Fault]:
+    return [_camera_lost("overhead", "localize"), _egm_impaired(), _ft_lost(), _obstacle(), _egm_cut()]
+
+
+def campaign() -> list[Fault]:
+    """Every fault of the campaign, for one job: one at its start, the others one per step."""
+    return service_faults() + link_and_sensor_faults()
+
+
+def all_faults() -> dict[str, Fault]:
+    return {f.kind: f for f in campaign()}
+
+
+def schedule(faults: list[Fault], rng: random.Random, plan: list[str]) -> list[tuple[int, Fault]]:
+    """Each fault at a seeded step of ``plan`` it may go in, one fault per step, in the plan's order."""
+    taken: set[int] = set()
+    out: list[tuple[int, Fault]] = []
+    for f in sorted(faults, key=lambda f: len([s for s in plan if s in f.steps])):  # the choosiest first
+        free = [i for i, s in enumerate(plan) if s in f.steps and i not in taken and i > 0]  # the first home: no move
+        assert free, f"no step left for {f.kind} in {plan}"
+        i = rng.choice(free)
+        taken.add(i)
+        out.append((i, f))
+    return sorted(out, key=lambda x: x[0])
+
+
+def robot_still(c: Cell) -> bool:
+    """No joint moved faster than STILL_RAD_S over the last 0.1 s of robot time (truth)."""
+    assert c.monitor is not None
+    return c.monitor.still(STILL_RAD_S)
+
+
+def run_job(c: Cell, faults: list[Fault], rng: random.Random, panels: list[schemas.JobPanel] = ONE_PANEL) -> tuple[
+        str, list[Outcome]]:
+    """Start a job, inject each fault at its seeded moment, recover from it, and run the job to its end.
+
+    Returns the job id and one :class:`Outcome` per fault; the job must complete (AssertionError otherwise)."""
+    c.panels = list(panels)
+    prior = c.state.job if c.state is not None else ""
+
+    def start() -> None:
+        c.command_ok("start", job="assembly", panels=panels)
+        c.wait_state(lambda s: s.job != prior and s.state in STEPS and bool(s.steps), "the job started")
+
+    outcomes = []
+    first = [f for f in faults if f.at_start]
+    assert len(first) <= 1, "one fault at the start of a job at most"
+    if first:
+        outcomes.append(inject_and_recover(c, first[0], rng, then=start))
+    else:
+        start()
+    st = c.current()
+    job, plan = st.job, list(st.steps)
+    planned = schedule([f for f in faults if not f.at_start], rng, plan)
+    for n, (index, fault) in enumerate(planned):
+        limit = planned[n + 1][0] if n + 1 < len(planned) else len(plan)
+        if arm(c, job, plan, fault, index, limit, rng):
+            outcomes.append(inject_and_recover(c, fault, rng))
+        else:
+            outcomes.append(Outcome(fault.kind, "", "not injected", problems=[f"the job ended before a step of {fault.steps}"]))
+    unprompted(c.wait_state(lambda s: s.job == job and s.state in ("complete", "fault", "held", "stopped"), "the job ended"))
+    assert c.current().state == "complete", f"job ended {c.current().state}: {c.current().reason}"
+    return job, outcomes
+
+
+def unprompted(st: schemas.ProcessState) -> None:
+    """A job that stops with no fault injected since the last recovery is a finding: say so and end the run."""
+    if st.state in ("fault", "held", "stopped"):
+        raise AssertionError(f"the job went {st.state} unprompted at step {st.step_index} ({st.step}): {st.reason}")
+
+
+def arm(c: Cell, job: str, plan: list[str], fault: Fault, index: int, limit: int, rng: random.Random) -> bool:
+    """Wait for step ``index`` and the fault's seeded delay; when the job has moved past the steps the fault may go
+    in by then (steps take what they take), for the next such step before ``limit`` (the next fault's). False when
+    there is none left."""
+    i = index
+    while True:
+
+        def reached(s: schemas.ProcessState, i: int = i) -> bool:
+            return s.job == job and (s.step_index >= i or s.state in ("complete", "fault", "held", "stopped"))
+
+        st = c.wait_state(reached, f"step {i} ({plan[i]}) reached for {fault.kind}")
+        unprompted(st)
+        if st.state == "complete":
+            return False
+        time.sleep(rng.uniform(*fault.delay_s))
+        st = c.current()
+        unprompted(st)
+        if st.state in STEPS and st.step in fault.steps:
+            return True
+        later = [j for j in range(st.step_index + 1, limit) if plan[j] in fault.steps]
+        if not later:
+            return False
+        i = later[0]
+
+
+def inject_and_recover(c: Cell, fault: Fault, rng: random.Random, then: Callable[[], None] | None = None) -> Outcome:
+    """Inject ``fault`` (then call ``then``: the job's start, for a fault injected before it), see how the process
+    ends, undo the fault, check the robot is still, clear and resume; the outcome, with any problem found."""
+    before = c.current()
+    out = Outcome(fault.kind, before.step if before.state in STEPS else fault.steps[0])
+    t0 = time.monotonic()
+    if c.monitor is not None:
+        c.monitor.tag = fault.kind
+    fault.inject(c, rng)
+    if then is not None:
+        then()
+    stopped = ("held", "fault")
+    if fault.must_stop:
+        st = c.wait_state(lambda s: s.state in (*stopped, "complete"), f"{fault.kind}: the process held or faulted")
+        if st.state == "complete":
+            out.problems.append("the job completed as if nothing had happened")
+    else:  # it may carry on: look for a while
+        end = time.monotonic() + 3.0
+        while time.monotonic() < end and c.current().state not in stopped:
+            time.sleep(0.1)
+        st = c.current()
+    out.ended = st.state if st.state in stopped else "continued"
+    if fault.must_continue and out.ended != "continued":
+        out.problems.append(f"the job {st.state}: {st.reason}")
+    out.reason = st.reason if st.state in stopped else ""
+    if st.state in stopped and fault.causes and not any(w in st.reason for w in fault.causes):
+        out.problems.append(f"{st.state} for {st.reason!r}, which names none of {fault.causes}")
+    try:
+        fault.undo(c)
+    except AssertionError as exc:
+        out.problems.append(str(exc))
+    if out.ended != "continued":
+        try:
+            c.wait(lambda: robot_still(c), 60, f"{fault.kind}: the robot still")
+        except AssertionError as exc:
+            out.problems.append(str(exc))
+        c.wait_healthy()
+        resume(c)
+    else:
+        c.wait_healthy()
+    st = c.wait_state(lambda s: s.state in STEPS or s.state == "complete", f"{fault.kind}: the job running again")
+    out.recovery_s = round(time.monotonic() - t0, 1)
+    out.recovered = True
+    problem = scene_problem(c, st)
+    if problem:
+        out.problems.append(problem)
+    return out
+
+
+HOLDING = ("transport", "pre_place", "place", "release")  # the gripper holds the panel when these begin
+NOT_HOLDING = ("home", "localize", "approach", "contact", "retreat")
+
+
+def scene_problem(c: Cell, st: schemas.ProcessState, timeout: float = 10.0) -> str:
+    """Motion's collision model holds the panel exactly when the gripper truly does (checked once the resumed
+    step has begun; grip and lift change it themselves): '' when it does, else what is wrong."""
+    if st.step not in HOLDING + NOT_HOLDING or c.monitor is None:
+        return ""
+    want_held = st.step in HOLDING
+    last = ""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        truth = c.monitor.truth
+        attached = c.scene(schemas.SceneUpdate()).attached
+        if truth is not None and bool(truth.held_panel) == want_held and bool(attached) == want_held:
+            return ""
+        last = (f"in {st.step} after recovery motion's scene holds {attached!r}, the gripper truly holds "
+                f"{truth.held_panel if truth else '?'!r}")
+        time.sleep(0.2)
+    return last
+
+
+def resume(c: Cell) -> None:
+    """Clear (from a fault) and resume; when the resumed step refuses to go on from where the robot stands and says
+    to rewind (ft restarted with the panel seated), rewind to the step's start and resume from there."""
+    if c.current().state == "fault":
+        c.command_ok("clear")
+        c.wait_state(lambda s: s.state == "held", "held after clear")
+    c.command_ok("resume")
+    st = c.wait_state(lambda s: s.state in ("fault", "complete") or (s.state in STEPS and _running_a_while(c)),
+                      "resumed")
+    if st.state == "fault" and "rewind" in st.reason:
+        c.command_ok("clear")
+        c.wait_state(lambda s: s.state == "held", "held after clear")
+        c.command_ok("rewind")
+        c.wait_state(lambda s: s.state == "held" and "rewound" in s.reason, "rewound to the step's start")
+        c.command_ok("resume")
+    elif st.state == "fault":
+        raise AssertionError(f"the resumed step {st.step} faulted: {st.reason}")
+
+
+def _running_a_while(c: Cell) -> bool:
+    """The resumed step has been running for a second (past its first checks) without a fault."""
+    with c.lock:
+        last = c.states[-1] if c.states else None
+        since = c.state_since
+    return last is not None and last.state in STEPS and time.monotonic() - since > 1.0
+
+
+def check_records(c: Cell, job: str, panels: int) -> list[str]:
+    """Every panel of the job placed, in the SQLite store and on process/panels alike; the problems found."""
+    problems = []
+    stored = c.stored_records(job)
+    c.wait(lambda: all((job, i) in c.records and c.records[(job, i)].status == "placed" for i in range(panels)), 10,
+           "every panel record published as placed")
+    for i in range(panels):
+        if i not in stored:
+            problems.append(f"panel {i}: no record in the store")
+            continue
+        bus, db = c.records[(job, i)], stored[i]
+        for name in ("panel", "nest", "reference", "status", "step_times", "grip_attempts"):
+            if getattr(bus, name) != db.get(name):
+                problems.append(f"panel {i}: {name} {getattr(bus, name)!r} on process/panels, {db.get(name)!r} stored")
+        if db.get("status") != "placed":
+            problems.append(f"panel {i}: stored status {db.get('status')!r}")
+        missing = [s for s in STEPS if s not in db.get("step_times", {})]
+        if missing:
+            problems.append(f"panel {i}: no time recorded for steps {missing}")
+    return problems
+
+
+OBSTACLE_LIMIT_M = 0.0  # an injected obstacle must never be touched; see limit_violations
+
+
+def limit_violations(c: Cell) -> list[str]:
+    """The guard's force limits and motion's security distance to walls, floor and post, against the truth.
+
+    An injected obstacle is in motion's scene with the scene's 0.02 m security distance; motion keeps that from
+    its model of the held panel (the nominal grasp), while the true panel hangs a few millimetres off it (grasp
+    and localisation error, flex): the limit checked against the truth is no contact, and the smallest true
+    clearance is reported (bench/faults.py)."""
+    assert c.monitor is not None
+    m, p = c.cfg.motion, c.cfg.process
+    return c.monitor.violations(list(p.guard_force_n), m.security_distance, OBSTACLE_LIMIT_M)
+
+
+def obstacle_clearance(c: Cell) -> float | None:
+    """The smallest true clearance to an injected obstacle seen so far [m]; None if none was near."""
+    assert c.monitor is not None
+    near = [e.obstacle_clearance_m for e in c.monitor.snapshot().values() if e.obstacle_pair]
+    return min(near) if near else None

@@ -1,0 +1,61 @@
+"""The fault campaign (issue 10, item 3): the whole cell under the launcher, faults injected at seeded moments.
+
+One one-panel job (tip onto assembly_a) takes every fault in turn: the overhead camera lost before localize
+looks, then one fault per step at a seeded step and moment (tests/e2e/faultkit.py): a SIGKILL of each cell
+service, a burst of bad API input, EGM packets dropped and delayed, the EGM link cut, the F/T stream lost in
+a guarded step, an obstacle dropped into the transport path. ``FAULT_SEED`` picks another schedule;
+``bench/faults.py`` runs many rounds and counts.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+from pathlib import Path
+
+import pytest
+
+from tests.e2e import faultkit
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(1200)]
+SEED = int(os.environ.get("FAULT_SEED", "10"))
+
+
+def test_every_fault_during_one_job(tmp_path: Path) -> None:
+    """Each fault ends the way it must, and the job completes after each recovery:
+
+    - a needed service killed (egm_gateway, motion, vision, ft) faults the job naming it; the process killed comes
+      back held at its step; the api killed leaves the job running; the launcher restarts each (logged);
+    - bad API input (malformed JSON, wrong types, unknown commands and fields, commands illegal while a step runs,
+      2 MB bodies, unknown routes and methods) is answered 4xx with problem details, the job untouched;
+    - the overhead camera lost: localize fails naming the camera; the F/T stream lost in contact or place: ft's
+      protective stop faults it; the EGM link cut: the step fails on the lost robot state; EGM packets dropped
+      (20 %) and delayed (10-30 ms) for 3 s: ridden out, or a fault naming the cause; an obstacle in the transport
+      path (motion's scene and the simulator's world): the robot stops short of it, the step fails saying so;
+    - after each: the robot is still (truth), motion's collision model holds the panel exactly when the gripper
+      does; then clear and resume;
+    - at the end: the job completed, its panel record is in the SQLite store and on process/panels alike and says
+      placed; the true contact force (tool frame) never passed the guard's limits, the true clearance to the
+      walls, floor and post never went under motion's security distance, the obstacle was never touched.
+    """
+    rng = random.Random(SEED)
+    with faultkit.cell(tmp_path, seed=SEED) as c:
+        job, outcomes = faultkit.run_job(c, faultkit.campaign(), rng)
+        assert sorted(o.kind for o in outcomes) == sorted(f.kind for f in faultkit.campaign())
+        for o in outcomes:
+            assert not o.problems, o
+            assert o.recovered, o
+        ended = {o.kind: o.ended for o in outcomes}
+        for kind in ("kill_egm_gateway", "kill_motion", "kill_vision", "kill_ft", "camera_overhead_lost", "ft_lost",
+                     "obstacle_in_path", "egm_cut"):
+            assert ended[kind] == "fault", (kind, outcomes)
+        assert ended["kill_process"] == "held"
+        assert ended["kill_api"] == ended["bad_api_input"] == "continued"
+        assert ended["egm_drop_delay"] in ("continued", "fault")
+        assert all(f"{s} restarted" in c.log() for s in faultkit.CELL_SERVICES)
+        assert c.egm.counts["dropped"] > 0 and c.egm.counts["delayed"] > 0 and c.egm.counts["cut"] > 0
+        assert c.rdt.counts["cut"] > 0
+        assert faultkit.check_records(c, job, len(faultkit.ONE_PANEL)) == []
+        assert faultkit.limit_violations(c) == []
+        near = faultkit.obstacle_clearance(c)  # it was in the way: the truth saw the robot close to it
+        assert near is not None and near < 0.5, near
