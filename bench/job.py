@@ -115,6 +115,9 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
             if time.monotonic() > end:
                 raise RuntimeError(f"cell not up: alive {bus.alive_services()}, health {sorted(health)}")
             time.sleep(0.5)
+        # one overhead frame before the job: the simulator's renderer sets up its 20 MP frame buffer on the first one
+        # (seconds of wall, and robot time runs on meanwhile), which is not the cell's cycle; vision is not asked
+        bus.query(keys.camera_trigger(cid, "overhead"), schemas.CameraTrigger(publish=False), schemas.CameraFrame, 60.0)
         t0 = time.monotonic()
         reply = bus.query(keys.process_command(cid), schemas.ProcessCommand(command=schemas.ProcessCommandKind.START,
                                                                            job="assembly", user="bench"),

@@ -49,6 +49,7 @@ class FakeCell:
         self.pbvs_error = [0.0003, -0.0002, 0.001]  # the translation error vision reports while tracking [m]
         self.pbvs_seq = 0
         self.compliance: schemas.ComplianceState | None = None  # while enabled: what it reports
+        self.seal_force = 0.0  # the vacuum rises only while the cups are pressed with at least this [N]
 
     def attach(self, proc: Any) -> None:
         self.proc = proc
@@ -138,7 +139,9 @@ class FakeCell:
                 self.vacuum_on = request.value > 0.5
                 return schemas.IoReply(ok=True, signal=request.signal, value=request.value)
             if request.signal in tool.pressure_inputs:
-                v = 60.0 if (self.vacuum_on and self.vacuum_rises) or (not self.vacuum_on and not self.vacuum_falls) else 0.0
+                pressed = self.compliance.force if self.compliance is not None else 0.0
+                rises = self.vacuum_rises and pressed >= self.seal_force
+                v = 60.0 if (self.vacuum_on and rises) or (not self.vacuum_on and not self.vacuum_falls) else 0.0
                 return schemas.IoReply(ok=True, signal=request.signal, value=v)
             return schemas.IoReply(ok=False, signal=request.signal, reason="unknown signal")
         if key == keys.motion_scene(c):

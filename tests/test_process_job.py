@@ -193,6 +193,19 @@ def test_grip_retries_once_then_faults(env) -> None:
     until(proc, m.COMPLETE)
 
 
+def test_grip_retries_pressing_harder(env) -> None:
+    """Cups that do not seal at the contact force (a tilted panel): the second attempt presses with the retry force,
+    seals, and the job goes on; the record says two attempts and why."""
+    proc, fake = make(env)
+    fake.seal_force = proc.pc.grip_retry_force_n
+    cmd(proc, Cmd.START, job="assembly", panels=[schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")])
+    until(proc, m.COMPLETE)
+    sets = [r.force_after for _, r in fake.requests if isinstance(r, schemas.ComplianceSet) and r.enabled]
+    assert sets[:3] == [proc.pc.contact_force_n, proc.pc.contact_force_n, proc.pc.grip_retry_force_n]  # contact, grip 1, 2
+    rec = proc.store.panel(proc.state().job, 0)
+    assert rec["grip_attempts"] == 2 and f"attempt 1 at {proc.pc.contact_force_n:.0f} N" in rec["note"]
+
+
 def test_release_not_checked_faults(env) -> None:
     proc, fake = make(env)
     fake.vacuum_falls = False

@@ -194,6 +194,7 @@ class ProcessConfig(_Strict):
     # contact: press the cups on with this force [N]. The seed pressed 250 N; the cups seal from 2 mm (120 N for six),
     # and what they are pressed with at the grip comes back as a push on the seated panel when the vacuum lets go
     contact_force_n: float = 200.0
+    grip_retry_force_n: float = 250.0  # grip: the second attempt presses this hard (the seed's force) [N]
     place_force_n: float = 200.0  # place: seat the panel with this force (150 N before contact) [N]
     release_force_n: float = 20.0  # release: ease the press to this before the vacuum goes off [N]
     guard_force_n: list[float] = msgspec.field(default_factory=lambda: [300.0, 300.0, 450.0])  # ft guard, tool x y z [N]

@@ -334,18 +334,19 @@ def contact(ctx: Context) -> None:
 
 
 def grip(ctx: Context) -> None:
-    """Cups pressed (again, after a pause or restart), vacuum on, every cup pair checked; one retry, else a fault."""
-    press(ctx, ctx.pc.contact_force_n, ["compliance"], ["pickup"])
+    """Cups pressed (again, after a pause or restart), vacuum on, every cup pair checked; one retry pressing harder
+    (a panel lying tilted leaves the cups at one end short of their seal), else a fault."""
     out = ctx.cell.description.tool.vacuum_output
     kpa: list[float] = []
-    for attempt in (1, 2):
+    for attempt, force in ((1, ctx.pc.contact_force_n), (2, ctx.pc.grip_retry_force_n)):
         ctx.record["grip_attempts"] = attempt
+        press(ctx, force, ["compliance"], ["pickup"])
         ctx.io(out, write=1.0)
         ok, kpa = ctx.wait_vacuum(lambda v: bool(v) and min(v) >= ctx.pc.grip_kpa, ctx.pc.vacuum_wait_s)
         ctx.record["grip_kpa"] = [round(v, 1) for v in kpa]
         if ok:
             return
-        ctx.note(f"grip attempt {attempt}: vacuum {kpa} kPa below {ctx.pc.grip_kpa:.0f} kPa")
+        ctx.note(f"grip attempt {attempt} at {force:.0f} N: vacuum {kpa} kPa below {ctx.pc.grip_kpa:.0f} kPa")
         ctx.io(out, write=0.0)
         ctx.sleep(0.3)
     ctx.compliance_off_quietly()
