@@ -258,6 +258,10 @@ class ComplianceSet(Message):
     contact_force: Annotated[float, Meta(ge=0.0, le=1000.0, description="force that counts as contact [N]")] = 50.0
     damping: Annotated[float, Meta(gt=0.0, description="generalised damper [N/(m/s)]; ≥ 20 kN s/m on 60 kN/m cups")] = 20000.0
     max_speed: Annotated[float, Meta(gt=0.0, le=0.25, description="largest compliance speed [m/s]")] = 0.03
+    torque_damping: Annotated[float, Meta(ge=0.0, description=(
+        "levelling after contact: the tool turns about the two axes across ``axis`` at (measured torque) / this "
+        "[N m s/rad], so every cup presses alike on a panel lying tilted; 0: off"))] = 0.0
+    max_angular_speed: Annotated[float, Meta(gt=0.0, le=0.5, description="largest levelling speed [rad/s]")] = 0.02
 
 
 class ComplianceReply(Message):

@@ -96,3 +96,25 @@ def test_no_fresh_force_commands_zero() -> None:
 def test_axis_without_direction_is_refused() -> None:
     with pytest.raises(ComplianceError):
         AdmittanceLaw(schemas.ComplianceSet(enabled=True, axis=[0.0, 0.0, 0.0]))
+
+
+def test_levelling_turns_away_from_the_cups_that_press_harder() -> None:
+    """With torque_damping, after contact the law turns the tool about x and y by the torque across its axis (a
+    harder push at +x reads as +τy and turns about +y, lifting the +x end); never before contact, never about the
+    axis itself, at most max_angular_speed, and reached at the angular slew limit."""
+    req = schemas.ComplianceSet(enabled=True, damping=10000.0, torque_damping=1000.0, max_angular_speed=0.02)
+    law = AdmittanceLaw(req, filter_hz=0.0)
+    twist, _ = law.update(np.array([0.0, 0.0, 0.0, 5.0, 5.0, 5.0]), 0.0)  # free air: no contact yet
+    assert twist.angular == [0.0, 0.0, 0.0]
+    omegas = []
+    for k in range(1, 200):
+        twist, state = law.update(np.array([0.0, 0.0, -200.0, -40.0, 120.0, 50.0]), k * 0.004)  # +x and −y press harder
+        omegas.append(twist.angular)
+    w = np.asarray(omegas)
+    assert state.contact and w[-1] == pytest.approx([-0.02 / np.sqrt(10.0), 0.06 / np.sqrt(10.0), 0.0])  # at the cap
+    assert np.all(w[:, 2] == 0.0)
+    assert np.max(np.linalg.norm(np.diff(w, axis=0), axis=1)) <= 0.2 * 0.004 + 1e-12
+    plain = AdmittanceLaw(schemas.ComplianceSet(enabled=True), filter_hz=0.0)  # torque_damping 0: no levelling
+    for k in range(50):
+        twist, _ = plain.update(np.array([0.0, 0.0, -200.0, -4.0, 12.0, 0.0]), k * 0.004)
+    assert twist.angular == [0.0, 0.0, 0.0]

@@ -202,6 +202,9 @@ class ProcessConfig(_Strict):
     guard_stale_s: float = 0.02  # the guard stops the robot when the sensor is silent this long [s]
     compliance_damping: float = 10000.0  # [N/(m/s)]: 15 mm/s before contact at 150 N, τ = D/k ≈ 0.17 s on the cups
     compliance_max_speed: float = 0.015  # [m/s]
+    # pick-up: the law turns the gripper about its x and y at (torque) / this until the cups press alike [N m s/rad]:
+    # τ = D_r / k_r ≈ 0.2 s on the cups' 32 kN m/rad; 0 turns it off
+    compliance_torque_damping: float = 6000.0
     grip_kpa: float = 45.0  # every cup pair at least this vacuum: gripped [kPa]
     release_kpa: float = 10.0  # every cup pair below this: released [kPa]
     vacuum_wait_s: float = 3.0  # wait this long for the vacuum to rise or fall [s]

@@ -145,7 +145,7 @@ class FtCore:
             if self.law is None:
                 return None
             fresh = time.monotonic() - self.tool_wrench_at <= self.config.ft.sample_timeout_s
-            force = self.tool_wrench[:3] if fresh and self.tool_wrench is not None else None
+            force = self.tool_wrench if fresh and self.tool_wrench is not None else None  # force and torque (levelling)
             if force is None:
                 self.counters["compliance_stale"] += 1
             return self.law.update(force, js.stamp)

@@ -173,9 +173,10 @@ class Context:
         if not reply.accepted:
             raise self.StepFailed(f"ft refused the guard: {reply.reason}")
 
-    def compliance(self, enabled: bool, before: float = 150.0, after: float = 200.0) -> None:
+    def compliance(self, enabled: bool, before: float = 150.0, after: float = 200.0, level: bool = False) -> None:
         req = schemas.ComplianceSet(enabled=enabled, force_before=before, force_after=after,
-                                    damping=self.pc.compliance_damping, max_speed=self.pc.compliance_max_speed)
+                                    damping=self.pc.compliance_damping, max_speed=self.pc.compliance_max_speed,
+                                    torque_damping=self.pc.compliance_torque_damping if level else 0.0)
         reply = self.query(keys.ft_compliance(self.cid), req, schemas.ComplianceReply, "ft compliance")
         if not reply.accepted:
             raise self.StepFailed(f"ft refused compliance: {reply.reason}")
@@ -303,14 +304,15 @@ def approach(ctx: Context) -> None:
 
 
 def press(ctx: Context, force: float, sources: list[str], ignore: list[str], until: Callable[[], bool] | None = None,
-          what: str = "", timeout_s: float | None = None) -> None:
+          what: str = "", timeout_s: float | None = None, level: bool = False) -> None:
     """ft's compliance through motion's servo mode until the push settles at ``force`` (and ``until``, if given).
 
     The servo goal and the law are left running on success: the next step works with the cups pressed (a Halt
     holds with the nest's barrier back on, which lifts the gripper out of its buffer). On an interruption or a
-    failure the law is switched off (the pause or fault has halted motion)."""
+    failure the law is switched off (the pause or fault has halted motion). ``level``: the law also turns the
+    tool about its x and y until the cups press alike (the pick-up, on a panel lying tilted)."""
     seq0 = ctx.proc.compliance_seq
-    ctx.compliance(True, before=150.0, after=force)
+    ctx.compliance(True, before=150.0, after=force, level=level)
     try:
         kw = {"timeout_s": timeout_s} if timeout_s is not None else {}
         ctx.send(schemas.Servo(sources=sources, ignore_obstacles=ignore, goal_id=f"process-{ctx.step.name}-{ctx.index}", **kw))
@@ -330,7 +332,7 @@ def press(ctx: Context, force: float, sources: list[str], ignore: list[str], unt
 def contact(ctx: Context) -> None:
     """Force-guarded descent: ft's compliance through motion's servo mode until the cups press with ~250 N."""
     ctx.guard(True)
-    press(ctx, ctx.pc.contact_force_n, ["compliance"], ["pickup"])
+    press(ctx, ctx.pc.contact_force_n, ["compliance"], ["pickup"], level=True)
 
 
 def grip(ctx: Context) -> None:
@@ -340,7 +342,7 @@ def grip(ctx: Context) -> None:
     kpa: list[float] = []
     for attempt, force in ((1, ctx.pc.contact_force_n), (2, ctx.pc.grip_retry_force_n)):
         ctx.record["grip_attempts"] = attempt
-        press(ctx, force, ["compliance"], ["pickup"])
+        press(ctx, force, ["compliance"], ["pickup"], level=True)
         ctx.io(out, write=1.0)
         ok, kpa = ctx.wait_vacuum(lambda v: bool(v) and min(v) >= ctx.pc.grip_kpa, ctx.pc.vacuum_wait_s)
         ctx.record["grip_kpa"] = [round(v, 1) for v in kpa]
