@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 import time
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 import schemas
 from services.common import config
 from services.common.frames import matrix_to_pose
+from services.egm_gateway.service import Gateway
 from services.motion.service import MotionController
+from services.motion.timing import PathTiming, joint_move
+from services.sim_robot.servo import ServoModel
 
 CFG = config.load(environ={"CELL__MOTION__STATE_TIMEOUT_S": "30"})  # a loaded machine must not look like a lost robot
 CELL = CFG.cell()
@@ -226,3 +232,117 @@ def test_a_hold_keeps_the_obstacles_its_goal_left_out() -> None:
     robot.goal(schemas.Halt())
     robot.tick(200)
     assert np.linalg.norm(robot.tool()[:3, 3] - here) < 1e-4
+
+
+RETREAT_A = np.radians([122.2, 34.7, -13.0, 0.0, 68.2, -57.8])  # the retreat pose over assembly nest A
+ABOVE_PICKUP_WIDE = np.radians([-58.0, 20.0, -5.0, 0.0, 75.0, -58.0])
+
+
+def test_a_long_swing_slowed_by_a_wall_never_turns_back() -> None:
+    """Joint 1 swung 122° and back by 180° with the 2 m gripper passes the left wall, whose barrier slows it: joint
+    1's command moves monotonically towards its target (the trajectory waits for the robot; nothing pulls the
+    robot back to a reference it overshot) and both goals succeed. (The other joints may give way to the
+    barrier, so only the swinging joint is held to this.)"""
+    robot = Robot(CELL.joint_pose("home"))
+    for target in (RETREAT_A, ABOVE_PICKUP_WIDE):
+        start = robot.q.copy()
+        direction = np.sign(target[0] - start[0])
+        robot.goal(schemas.MoveJoints(target=list(target), speed_scale=0.5))
+        last, slowed = robot.q[0], 1.0
+        while robot.ctl.goal_active:
+            robot.tick()
+            assert (robot.q[0] - last) * direction >= -1e-5, np.degrees(robot.q[0] - last)
+            last = robot.q[0]
+            slowed = min(slowed, getattr(robot.ctl.active, "rate", 1.0))  # the trajectory's clock
+        assert robot.ctl.status.state == schemas.GoalState.SUCCEEDED, robot.ctl.status.reason
+        assert np.allclose(robot.q, target, atol=1e-3)
+    assert slowed < 0.9  # the wall did slow it: this is the case the test is about
+
+
+def test_the_trajectory_waits_for_a_robot_held_back_by_the_operator() -> None:
+    """A shared path whose operator releases the speed mid-stretch: the robot brakes within its limits and
+    stops, moving forward only (the reference stays with it), and resumes when the speed comes back."""
+    robot = Robot(CELL.joint_pose("home"))
+    target = CELL.joint_pose("home") + np.radians([60.0, 10.0, -10.0, 0.0, 0.0, 30.0])
+    traj = joint_move(robot.q, np.zeros(6), np.zeros(6), target, robot.ctl.v_max * 0.5, robot.ctl.a_max * 0.5,
+                      robot.ctl.j_max * 0.5)
+    robot.ctl.paths["p"] = (PathTiming(np.array([robot.q, target]), robot.ctl.v_max * 0.5, robot.ctl.a_max * 0.5,
+                                       robot.ctl.j_max * 0.5), frozenset())
+    assert traj.duration > 0
+    robot.goal(schemas.FollowPath(path_id="p", shared=True))
+    direction = np.sign(target - robot.q)
+    last = robot.q.copy()
+    for k in range(3000):
+        if k < 300 or k > 800:
+            robot.ctl.inputs.put_speed(schemas.SpeedOverride(stamp=0, scale=1.0))
+        else:
+            robot.ctl.inputs.put_speed(schemas.SpeedOverride(stamp=0, scale=0.0))
+        robot.tick()
+        assert np.all((robot.q - last) * direction >= -1e-5), np.degrees(robot.q - last)
+        last = robot.q.copy()
+        if k == 790:
+            assert np.max(np.abs(robot.ctl.v_cmd)) < 1e-6  # stopped while the operator held it
+        if not robot.ctl.goal_active:
+            break
+    assert robot.ctl.status.state == schemas.GoalState.SUCCEEDED, robot.ctl.status.reason
+
+
+class ServoRobot(Robot):
+    """The simulator's joint servo (it lags and is limited like the drives) behind the gateway's own checks: every
+    command motion sends must be one the gateway forwards (lead on the measured position, speed, acceleration)."""
+
+    def __init__(self, q: np.ndarray) -> None:
+        kin = CELL.kinematics
+        self.servo = ServoModel(q, kin.q_lower, kin.q_upper, kin.v_max, CELL.acceleration_limits,
+                                CFG.sim.servo_bandwidth_hz)
+        self.gateway = SimpleNamespace(config=CFG, q_lower=kin.q_lower, q_upper=kin.q_upper, v_max=kin.v_max,
+                                       a_max=CELL.acceleration_limits, dt=DT, forwarded=(0.0, np.asarray(q, float), np.zeros(6)))
+        self.refusals: list[str] = []
+        super().__init__(q)
+
+    def tick(self, n: int = 1) -> schemas.JointCommand:
+        for _ in range(n):
+            self.seq += 1
+            measured = self.servo.q.copy()
+            cmd = self.ctl.step(schemas.JointState(stamp=self.seq * DT, seq=self.seq, position=list(measured),
+                                                   velocity=list(self.servo.v), armed=True))
+            refusal = Gateway._validate(self.gateway, SimpleNamespace(q=measured), cmd)
+            if refusal:
+                self.refusals.append(f"{self.seq * DT:.3f} s: {refusal}")
+            self.servo.set_target(np.asarray(cmd.position), np.asarray(cmd.velocity))
+            self.servo.step(DT)
+            self.q = np.asarray(cmd.position)
+        return cmd
+
+
+@settings(max_examples=6, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+@example(seed=-1)  # the two moves of the job that the gateway refused (see the test above)
+def test_long_joint_moves_near_the_walls_are_never_refused_by_the_gateway(seed: int) -> None:
+    """Random long joint-1 swings (90° to 250°) with the gripper, sometimes holding a panel, past the walls and
+    nests at random speed scales, tracked by the simulator's servo: the gateway forwards every command, and the
+    goal ends without being aborted."""
+    rng = np.random.default_rng(max(seed, 0))
+    if seed < 0:
+        moves = [(CELL.joint_pose("home"), RETREAT_A, 0.5), (RETREAT_A, ABOVE_PICKUP_WIDE, 0.5)]
+        panel = False
+    else:
+        j1 = rng.uniform(-160, 160)
+        j1_to = np.clip(j1 + rng.choice([-1, 1]) * rng.uniform(90, 250), -165, 165)
+        start = np.radians([j1, rng.uniform(-10, 40), rng.uniform(-30, 10), rng.uniform(-30, 30), rng.uniform(50, 100),
+                            rng.uniform(-90, 90)])
+        target = np.radians([j1_to, rng.uniform(-10, 40), rng.uniform(-30, 10), rng.uniform(-30, 30),
+                             rng.uniform(50, 100), rng.uniform(-90, 90)])
+        moves = [(start, target, float(rng.uniform(0.3, 1.0)))]
+        panel = bool(rng.integers(2))
+    robot = ServoRobot(moves[0][0])
+    if panel:
+        grasp = matrix_to_pose(np.linalg.inv(CELL.panel("tip").T_panel_grasp.matrix()))
+        robot.ctl.scene(schemas.SceneUpdate(attach="tip", T_tool_panel=schemas.Pose(parent="tool", child="panel",
+                                                                                 p=list(grasp[0]), q=list(grasp[1]))))
+    for _, target, scale in moves:
+        reply = robot.ctl.accept(schemas.MoveJoints(target=list(target), speed_scale=scale))
+        assert reply.accepted, reply.reason
+        status = robot.run(limit=int(4 * reply.duration / DT) + 2000)
+        assert not robot.refusals, robot.refusals[:3]
+        assert status.state != schemas.GoalState.ABORTED, status.reason

@@ -34,6 +34,11 @@ from services.motion.control.barriers import Clearance
 from services.motion.control.problem import Problem, Solver, Task
 
 WRIST_JOINT = 6  # manipulability is taken at joint 6's origin: where the frame is does not move a singularity
+# The commands' acceleration bound, a share of the drives' limits: the drive's servo needs the rest to
+# correct its lag. A command at the drives' own limit (a catch-up, then the trajectory's braking at
+# 0.85 of it) left the simulator's servo no way back: it overshot the command by 5° (the gateway's
+# lead check allows 4.8° on joint 1) and the gateway held the robot.
+COMMAND_ACCELERATION_SHARE = 0.9
 
 
 @dataclass
@@ -62,7 +67,7 @@ class SafeController:
         self.tool_frame = self.model.getFrameId("tool")
         self.collision = CollisionModel(cell)
         self.v_max = np.asarray(kin.v_max, dtype=float)
-        self.a_max = cell.acceleration_limits * acceleration_scale
+        self.a_max = cell.acceleration_limits * COMMAND_ACCELERATION_SHARE * acceleration_scale  # [rad/s²]
         self.q_lower, self.q_upper = kin.q_lower, kin.q_upper
         self.clearances = {
             "cell": Clearance(config.influence_distance, config.security_distance),

@@ -129,26 +129,51 @@ class Hold(Mode):
                        state=schemas.GoalState.SUCCEEDED if still else schemas.GoalState.ACTIVE)
 
 
+def approach(error: np.ndarray, a: np.ndarray, dt: float) -> np.ndarray:
+    """Per joint, the speed that closes ``error`` [rad] in one cycle of ``dt`` [s], or, where that
+    could not be stopped in time, the fastest from which braking at ``a`` [rad/s²] in steps of dt
+    still stops within it: a correction that never overshoots, so never turns back."""
+    adt = np.asarray(a, dtype=float) * dt
+    e = np.abs(error)
+    braking = adt * (np.sqrt(0.25 + 2.0 * e / (adt * dt)) - 0.5)
+    return np.sign(error) * np.minimum(e / dt, braking)
+
+
 class FollowJoints(Mode):
     """A timed joint trajectory (a ruckig move or a planned path), tracked through the QP.
 
-    The trajectory's own clock τ runs at α (the QP's scaling) times the operator's speed, so when a
-    barrier slows the robot the reference waits for it instead of running away.
+    The task is q̇ = q̇_c + α k q̇_ref: the trajectory's velocity, times its rate k and the QP's
+    scaling α, plus a correction towards the reference that can always be braked
+    (:func:`approach`). k follows the operator's override, and drops to what the robot did when
+    the QP held it back; it changes no faster than the joints can follow along the path (with a
+    share of their acceleration), so a released deadman brakes every joint together and a robot
+    a barrier slowed speeds up again smoothly. The trajectory's own clock τ advances by how far the
+    command actually went along it (the new position projected on the reference's tangent), never
+    by what was asked: when a barrier or the acceleration bound slows the robot, or the operator
+    lets go, the reference stays with the robot instead of stopping ahead of or behind it, and the
+    robot is never pulled back to it.
     """
 
     name = "trajectory"
+    CORRECTION_SHARE = 0.5  # of the acceleration limits, for the correction and for changing the override
+    TANGENT_FLOOR = 1e-3  # [rad/s]: slower than this the reference is at rest, and τ runs at α k
 
-    def __init__(self, traj, tolerance: float, settle_timeout: float, speed_scale: float = 1.0,
+    def __init__(self, traj, tolerance: float, settle_timeout: float, a_max: np.ndarray, speed_scale: float = 1.0,
                  shared: bool = False, inputs: Inputs | None = None, deadman_s: float = 0.1,
                  ignore: frozenset[str] = frozenset(), stall_s: float = 2.0, name: str = "trajectory") -> None:
         self.traj, self.tolerance = traj, tolerance
         self.settle_timeout, self.speed_scale = settle_timeout, speed_scale
+        self.a_correction = np.asarray(a_max, dtype=float) * self.CORRECTION_SHARE
         self.shared, self.inputs, self.deadman_s = shared, inputs, deadman_s
         self.ignore, self.stall_s, self.name = ignore, stall_s, name
         self.tau = 0.0
         self.rate = 1.0  # dτ/dt of the last cycle
+        self.scale = 0.0 if shared else 1.0  # the override as applied (k)
         self.stalled_for = 0.0
         self.ended_at: float | None = None
+        self._q_ref = np.zeros(6)  # this cycle's reference [rad] and its velocity at clock rate 1 [rad/s]
+        self._v_ref = np.zeros(6)
+        self._q = np.zeros(6)  # the configuration this cycle's command starts from [rad]
 
     def _override(self) -> float:
         if not self.shared or self.inputs is None:
@@ -156,22 +181,34 @@ class FollowJoints(Mode):
         return self.inputs.speed_scale(self.deadman_s)
 
     def want(self, ctx: Context, stamp: float) -> Want:
-        # dead-beat: the velocity that puts the command on the reference at the next tick (the
-        # QP's acceleration bound keeps a catch-up smooth)
-        q_ref, _, _ = self.traj.sample(self.tau + self.rate * ctx.dt)
-        dq_d = (q_ref - ctx.q) / ctx.dt
-        return Want(JointVelocityTask(dq_d), self.speed_scale)
+        q_ref, _, _ = self.traj.sample(self.tau)
+        q_next, _, _ = self.traj.sample(self.tau + ctx.dt)
+        # the chord to the next cycle's reference: dead-beat at α k = 1 (no lag behind the timing)
+        v_ref = (q_next - q_ref) / ctx.dt
+        self._q_ref, self._v_ref, self._q = q_ref, v_ref, ctx.q.copy()
+        # k changes by at most what the joints can follow along the path (k̇ |q̇_ref| ≤ share · a)
+        with np.errstate(divide="ignore"):
+            k_rate = float(np.min(self.a_correction / np.abs(v_ref)))
+        self.scale += float(np.clip(self._override() - self.scale, -k_rate * ctx.dt, k_rate * ctx.dt))
+        correction = approach(q_ref - ctx.q, self.a_correction, ctx.dt)
+        return Want(JointVelocityTask(self.scale * v_ref, offset=correction), self.speed_scale)
 
     def advance(self, step: Step, q_meas: np.ndarray, stamp: float, dt: float) -> Outcome:
+        # how far along the reference the command went: the projection of its new position on the
+        # tangent (regularised where the reference is at rest, at a start or a stop: there τ runs at α k)
+        v = self._v_ref
+        moved = self._q + step.dq * dt - self._q_ref
+        floor = self.TANGENT_FLOOR**2
+        rate = (float(moved @ v) / dt + floor * min(step.alpha, 1.0) * self.scale) / (float(v @ v) + floor)
+        self.rate = float(np.clip(rate, 0.0, 1.0))
         self.tau = min(self.tau + self.rate * dt, self.traj.duration)
-        # next cycle's clock rate: the QP's scaling and the operator's override, changed smoothly
-        wanted = min(step.alpha, 1.0) * self._override()
-        self.rate += float(np.clip(wanted - self.rate, -dt / 0.2, dt / 0.2))
-        self.rate = max(self.rate, 0.0)
+        # held back (a barrier, the acceleration bound): speed up again from there as k may change,
+        # not at once at the bound, where the next barrier row would brake it again (bang-bang)
+        self.scale = min(self.scale, self.rate)
         error = float(np.max(np.abs(self.traj.target - q_meas)))
         progress = self.tau / self.traj.duration if self.traj.duration > 0 else 1.0
         if self.tau < self.traj.duration:
-            held_back = step.alpha < 0.02 and self._override() > 0.02
+            held_back = self.rate < 0.02 and self._override() > 0.02
             self.stalled_for = self.stalled_for + dt if held_back else 0.0
             if self.stalled_for > self.stall_s:
                 return Outcome(progress, error, schemas.GoalState.FAILED,

@@ -22,7 +22,7 @@ from services.common.cell import Cell
 from services.common.config import MotionConfig
 from services.common.frames import clamp_norm, pose_to_matrix
 from services.motion.control import QpError, TwistTask
-from services.motion.controller import SafeController
+from services.motion.controller import COMMAND_ACCELERATION_SHARE, SafeController
 from services.motion.timing import PathTiming, Shaper, TimingError, shaper
 
 PREVIEW_POINTS = 200  # joints and tool positions returned for the operator's preview
@@ -54,7 +54,8 @@ class Planner:
         # limits come back when the path is timed), so the virtual robot keeps to the segments
         self.safe = SafeController(cell, config, self.step_s, acceleration_scale=PLAN_ACCELERATION_SCALE)
         self.collision = self.safe.collision
-        self.v_max, self.a_max, self.j_max = self.safe.v_max, cell.acceleration_limits, cell.jerk_limits
+        self.v_max, self.j_max = self.safe.v_max, cell.jerk_limits
+        self.a_max = cell.acceleration_limits * COMMAND_ACCELERATION_SHARE  # the loop's QP bound
         self.mode_hz = config.mode_hz  # replaced by the identified mode when ft publishes one
         self.mode_damping = config.mode_damping
         self.mode_source = "configured"

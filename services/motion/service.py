@@ -57,9 +57,9 @@ class MotionController:
         self.config = config
         self.dt = config.description.robot.egm_cycle_s
         self.q_lower, self.q_upper = kin.q_lower, kin.q_upper
-        self.v_max, self.a_max = kin.v_max, cell.acceleration_limits
-        self.j_max = cell.jerk_limits
         self.safe = SafeController(cell, mc, self.dt, distance_full_every=mc.distance_full_every)
+        self.v_max, self.a_max = kin.v_max, self.safe.a_max  # the QP's bounds (the drives keep a margin)
+        self.j_max = cell.jerk_limits
         self.planner = Planner(cell, mc, self.dt)
         self.plan_lock = threading.Lock()  # the planner (its own collision model) plans one request at a time
         self.inputs = modes.Inputs()
@@ -130,7 +130,7 @@ class MotionController:
                                  f"[{np.degrees(self.q_lower[j]):.1f}, {np.degrees(self.q_upper[j]):.1f}] deg")
             s = goal.speed_scale * TIMING_MARGIN
             traj = joint_move(q0, v0, np.zeros(6), target, self.v_max * s, self.a_max * s, self.j_max * s)
-            return modes.FollowJoints(traj, goal.tolerance, mc.settle_timeout_s,
+            return modes.FollowJoints(traj, goal.tolerance, mc.settle_timeout_s, self.a_max,
                                       ignore=frozenset(goal.ignore_obstacles))
         if isinstance(goal, schemas.Jog):
             _finite(goal.pivot, "pivot")
@@ -146,7 +146,7 @@ class MotionController:
             line = PathTiming(path, self.v_max * s, self.a_max * s, self.j_max * s, shaping,
                               s_path=self.planner.tool_arc_length(path), spacing=TOOL_SPACING)
             tol = goal.tolerance * 2.0  # [m] → joint tolerance ~ tool error / 0.5 m lever
-            return modes.FollowJoints(line, tol, mc.settle_timeout_s,
+            return modes.FollowJoints(line, tol, mc.settle_timeout_s, self.a_max,
                                       ignore=frozenset(goal.ignore_obstacles), name="move_tool")
         if isinstance(goal, schemas.FollowPath):
             with self.lock:
@@ -157,7 +157,7 @@ class MotionController:
             start_error = float(np.max(np.abs(planned.q_path[0] - q0)))
             if start_error > 0.01:
                 raise ValueError(f"path {goal.path_id} starts {np.degrees(start_error):.1f} deg from where the robot is; re-plan")
-            return modes.FollowJoints(planned, 1e-3, mc.settle_timeout_s, speed_scale=goal.speed_scale,
+            return modes.FollowJoints(planned, 1e-3, mc.settle_timeout_s, self.a_max, speed_scale=goal.speed_scale,
                                       shared=goal.shared, inputs=self.inputs, deadman_s=mc.deadman_s,
                                       ignore=ignore | frozenset(goal.ignore_obstacles), name="path")
         raise ValueError(f"unknown goal {type(goal).__name__}")

@@ -39,13 +39,18 @@ class TwistTask:
 
 @dataclass
 class JointVelocityTask:
-    """‖q̇ − α dq_d‖² + ε (α − 1)²: follow a joint velocity, scaled by α = α_r = α_p.
+    """‖q̇ − q̇_o − α dq_d‖² + ε (α − α_d)²: follow a joint velocity scaled by α = α_r = α_p, plus an offset.
 
-    The tie α_p = α_r is the equality :meth:`equality` (one scaling for a joint motion).
+    ``offset`` q̇_o [rad/s] is not scaled (a trajectory's correction towards its reference: slowing
+    the trajectory must not slow the return to it); ``alpha_target`` α_d is the scaling wanted
+    when nothing binds (1, or the operator's speed override). The tie α_p = α_r is the equality
+    :meth:`equality` (one scaling for a joint motion).
     """
 
     dq_d: np.ndarray
     eps: float = 0.05
+    offset: np.ndarray | None = None
+    alpha_target: float = 1.0
 
     def objective(self, ctx: Context) -> Objective:
         M = np.zeros((NQ, NX))
@@ -54,8 +59,9 @@ class JointVelocityTask:
         H = 2.0 * M.T @ M
         H[I_AR, I_AR] += 2.0 * self.eps
         H[I_AP, I_AP] += 2.0 * self.eps  # keeps H positive definite; α_p follows α_r
-        c = np.zeros(NX)
-        c[I_AR], c[I_AP] = -2.0 * self.eps, -2.0 * self.eps
+        c = np.zeros(NX) if self.offset is None else -2.0 * M.T @ np.asarray(self.offset, dtype=float)
+        c[I_AR] -= 2.0 * self.eps * self.alpha_target
+        c[I_AP] -= 2.0 * self.eps * self.alpha_target
         return Objective(H, c)
 
     @staticmethod
