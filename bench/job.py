@@ -24,7 +24,7 @@ import numpy as np
 
 import schemas
 from schemas import keys
-from services.common.bus import Bus
+from services.common.bus import Bus, BusError
 from services.common.frames import pose_to_matrix
 from services.common.localcell import LOCKSTEP, cell_env, load, router, services
 
@@ -117,7 +117,15 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
             time.sleep(0.5)
         # one overhead frame before the job: the simulator's renderer sets up its 20 MP frame buffer on the first one
         # (seconds of wall, and robot time runs on meanwhile), which is not the cell's cycle; vision is not asked
-        bus.query(keys.camera_trigger(cid, "overhead"), schemas.CameraTrigger(publish=False), schemas.CameraFrame, 60.0)
+        warm_until = time.monotonic() + 120
+        while True:  # the camera's queryable comes up after the simulator's liveliness token
+            try:
+                bus.query(keys.camera_trigger(cid, "overhead"), schemas.CameraTrigger(publish=False), schemas.CameraFrame, 60.0)
+                break
+            except BusError:
+                if time.monotonic() > warm_until:
+                    raise
+                time.sleep(0.5)
         t0 = time.monotonic()
         reply = bus.query(keys.process_command(cid), schemas.ProcessCommand(command=schemas.ProcessCommandKind.START,
                                                                            job="assembly", user="bench"),
