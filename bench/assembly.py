@@ -149,7 +149,7 @@ def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int) -> dict[str,
     """Per panel type over the rounds: mean and std of the cycle and stages, placement statistics, forces, vibration,
     each with its goal and whether it was met."""
     out: dict[str, Any] = {}
-    names = [p["panel"] for p in rounds[0]]
+    names = [p["panel"] for p in max(rounds, key=len)]
     for k, name in enumerate(names):
         entries = [r[k] for r in rounds if len(r) > k]
         placed = [e for e in entries if e["status"] == "placed" and e["error_xy_mm"] is not None]
@@ -224,13 +224,20 @@ def main() -> None:
     for k in range(n):
         seed = args.seed + k
         with tempfile.TemporaryDirectory(prefix="assembly-") as d:
-            result = job.run(Path(d), args.timeout, trace_on=True, CELL__SIM__SEED=str(seed))
+            try:
+                result = job.run(Path(d), args.timeout, trace_on=True, CELL__SIM__SEED=str(seed))
+            except Exception as exc:  # a round that could not run is a result too: recorded, and the next one runs
+                print(f"round {k + 1}/{n} seed {seed}: could not run: {exc}", file=sys.stderr)
+                runs.append({"round": k, "seed": seed, "final": "error", "reason": str(exc), "wall_s": 0.0, "panels": [],
+                             "events": []})
+                rounds.append([])
+                continue
         figures = round_figures(result)
         rounds.append(figures)
         runs.append({"round": k, "seed": seed, "final": result["final"], "reason": result["reason"],
                      "wall_s": result["wall_s"], "panels": figures,
                      "events": result["events"][-10:] if result["final"] != "complete" else []})
-        if k == 0:
+        if not first_traces:
             first_traces = traces(result)
         brief = [(f["panel"], f["cycle_s"], f["error_xy_mm"], f["error_yaw_deg"]) for f in figures]
         print(f"round {k + 1}/{n} seed {seed}: {result['final']} in {result['wall_s']:.0f} s wall; {brief}", file=sys.stderr)

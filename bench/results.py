@@ -33,8 +33,8 @@ def _met(ok: bool) -> str:
 
 
 def plot_timing(a: dict[str, Any], path: Path) -> None:
-    runs = a["runs"][: a["timing_rounds"]]
-    names = [p["panel"] for p in runs[0]["panels"]]
+    runs = [r for r in a["runs"][: a["timing_rounds"]] if r["panels"]]
+    names = [p["panel"] for p in runs[0]["panels"]] if runs else []
     fig, axes = plt.subplots(1, len(names), figsize=(5 * len(names), 3.6), sharey=True)
     for ax, (k, name) in zip(np.atleast_1d(axes), enumerate(names), strict=True):
         bottom = np.zeros(len(runs))
@@ -57,12 +57,13 @@ def plot_timing(a: dict[str, Any], path: Path) -> None:
 
 
 def plot_placement(a: dict[str, Any], path: Path) -> None:
-    names = [p["panel"] for p in a["runs"][0]["panels"]]
+    names = list(a["summary"])
     fig, axes = plt.subplots(1, len(names) + 1, figsize=(4.2 * (len(names) + 1), 3.8))
     goal_mm, goal_deg = a["goals"]["placement_mm"], a["goals"]["placement_deg"]
     for k, name in enumerate(names):
         ax = axes[k]
-        xy = np.array([r["panels"][k]["error_xy_mm"] for r in a["runs"] if r["panels"][k]["error_xy_mm"] is not None])
+        xy = np.array([r["panels"][k]["error_xy_mm"] for r in a["runs"]
+                       if len(r["panels"]) > k and r["panels"][k]["error_xy_mm"] is not None]).reshape(-1, 2)
         ax.add_patch(plt.Circle((0, 0), goal_mm, fill=False, color="red", ls=":", label=f"goal {goal_mm} mm"))
         ax.add_patch(plt.Rectangle((-1, -1), 2, 2, fill=False, color="grey", ls="--", label="paper's 1 mm"))
         if len(xy):
@@ -82,7 +83,8 @@ def plot_placement(a: dict[str, Any], path: Path) -> None:
         ax.legend(fontsize=7, loc="upper left")
     ax = axes[-1]
     for k in range(len(names)):
-        yaw = [r["panels"][k]["error_yaw_deg"] for r in a["runs"] if r["panels"][k]["error_yaw_deg"] is not None]
+        yaw = [r["panels"][k]["error_yaw_deg"] for r in a["runs"]
+               if len(r["panels"]) > k and r["panels"][k]["error_yaw_deg"] is not None]
         ax.plot(np.arange(1, len(yaw) + 1), yaw, "o-", ms=3, label=f"panel {k + 1}")
     for s in (-1, 1):
         ax.axhline(s * goal_deg, color="red", ls=":", lw=1)

@@ -48,7 +48,8 @@ def test_round_figures_split_the_job_into_panels_and_stages() -> None:
     idx = np.minimum((t // 1.0).astype(int), len(steps) - 1)
     force = np.where(np.isin(idx, [4, 9]), 200.0, 0.0)
     force[(idx == 4) & (t % 1.0 < 0.1)] = 230.0  # the place step's peak, early
-    vib = np.where(idx == 3, 0.004, 0.0) + np.where((idx == 4) & (t % 1.0 < 0.5), 0.0003, 0.0)
+    vib = (np.where((idx == 3) & (t % 1.0 < 0.8), 0.004, 0.0) + np.where((idx == 3) & (t % 1.0 >= 0.8), 0.0003, 0.0)
+           + np.where((idx == 4) & (t % 1.0 < 0.5), 0.0002, 0.0))
     series = np.column_stack([t, idx, force, np.full_like(t, 0.4), vib, np.zeros((t.size, 3))])
     step_rows = job.step_figures(series, {}, steps)
     panel = {"status": "placed", "placement_error_xy_mm": [0.1, 0.2], "placement_error_yaw_deg": 0.01, "nest": "a",
@@ -58,7 +59,8 @@ def test_round_figures_split_the_job_into_panels_and_stages() -> None:
                                                          relative_error_yaw_deg=0.0, relative_to_panel=0)]}
     first, second = assembly.round_figures(result)
     assert first["place_peak_force_n"] == 230.0 and first["place_settled_force_n"] == 200.0
-    assert first["residual_vibration_mm"] == pytest.approx(0.3)  # the 2 s after the transport's path, not during it
+    assert first["residual_vibration_mm"] == pytest.approx(0.3)  # the mode's amplitude as the path ends, not during it
+    assert first["after_transport_max_mm"] == pytest.approx(0.2) and first["place_start_vibration_mm"] == pytest.approx(0.2)
     assert first["transport_vibration_mm"] == pytest.approx(4.0)
     assert first["stage_s"] == {"pick-up": 1.0, "transport": 1.0, "placement": 2.0}
     assert second["error_xy_mm"] == [0.0, 0.1] and second["error_against"] == "panel 0 as placed"
