@@ -240,7 +240,8 @@ def main() -> None:
         if not first_traces:
             first_traces = traces(result)
         brief = [(f["panel"], f["cycle_s"], f["error_xy_mm"], f["error_yaw_deg"]) for f in figures]
-        print(f"round {k + 1}/{n} seed {seed}: {result['final']} in {result['wall_s']:.0f} s wall; {brief}", file=sys.stderr)
+        why = f" ({result['reason']})" if result["final"] != "complete" else ""
+        print(f"round {k + 1}/{n} seed {seed}: {result['final']}{why} in {result['wall_s']:.0f} s wall; {brief}", file=sys.stderr)
     out = {"bench": "assembly", "rounds": n, "timing_rounds": min(args.rounds, n), "first_seed": args.seed,
            "wall_s": round(time.monotonic() - t_start, 1), "completed": sum(r["final"] == "complete" for r in runs),
            "goals": GOALS, "paper": PAPER, "summary": summary(rounds, args.rounds), "runs": runs, "traces": first_traces}
