@@ -46,7 +46,7 @@ class FakeCell:
         self.attached = ""
         self.q = list(Q0)
         self.taught: dict[tuple[str, str], schemas.Pose] = {}  # vision's taught PBVS pairs
-        self.pbvs_error = [0.0003, -0.0002, 0.001]  # the translation error vision reports while tracking [m]
+        self.pbvs_error = [0.00012, -0.00008, 0.001]  # the translation error vision reports while tracking [m]
         self.pbvs_seq = 0
         self.compliance: schemas.ComplianceState | None = None  # while enabled: what it reports
         self.seal_force = 0.0  # the vacuum rises only while the cups are pressed with at least this [N]

@@ -209,7 +209,7 @@ class ProcessConfig(_Strict):
     release_kpa: float = 10.0  # every cup pair below this: released [kPa]
     vacuum_wait_s: float = 3.0  # wait this long for the vacuum to rise or fall [s]
     pbvs_gain: float = 1.0  # [1/s] PBVS gain for vision's law (used when PbvsTrack has a gain field); 0: no PBVS motion
-    pbvs_tolerance_m: float = 0.001  # place: aligned within this [m]
+    pbvs_tolerance_m: float = 0.0002  # place: aligned within this [m] (as measured; the goal is 0.5 mm, true)
     transport_speed_scale: float = 1.0  # the planned transport, timed within the joint limits and shaped for the panel's mode
     place_dwell_s: float = 0.3  # place: seated and aligned, the press runs on this long [s]
     tool_speed_scale: float = 0.5  # straight tool lines of the empty gripper (approach, retreat), fraction of the joint limits

@@ -42,7 +42,7 @@ def _errors():  # the service's exceptions, imported late (service imports this 
 
 PBVS_AXES = [True, True, False, False, False, True]  # x, y, rz of the reference board: compliance owns the push axis
 PBVS_SERVO_TIMEOUT_S = 0.3  # vision publishes at the camera's rate (10 Hz): a twist stays good for three frames
-PBVS_ROTATION_TOLERANCE_RAD = np.radians(0.1)  # place: aligned about the board normal within this
+PBVS_ROTATION_TOLERANCE_RAD = np.radians(0.02)  # place: aligned about the board normal within this (the goal: 0.05°)
 
 
 def pose_msg(T: np.ndarray, child: str = "tool", parent: str = "world") -> schemas.Pose:
