@@ -4,7 +4,7 @@
 
 Each round is a fresh cell under the launcher (tests/e2e/faultkit.py: lock-step simulator, UDP proxies in
 the EGM and RDT links, a monitor of sim/truth) running two one-panel jobs, the configured job's two panels
-(tip onto assembly_a, then mid onto assembly_b against the tip's board), each taking the whole campaign of
+(tip onto assembly_a, then mid onto assembly_b), each taking the whole campaign of
 tests/e2e/test_faults.py (the overhead camera lost before localize, then one fault per step at a seeded step
 and moment: a SIGKILL of each cell service, bad API input, EGM packets dropped and delayed, the EGM link cut,
 the F/T stream lost in a guarded step, an obstacle in the transport path). Per fault kind: how often it was
@@ -34,8 +34,10 @@ if str(ROOT) not in sys.path:
 import schemas  # noqa: E402
 from tests.e2e import faultkit  # noqa: E402
 
+# a job's reference must be its nest's board or one of its own panels' (services/process/jobs.py): the second
+# job, of one panel, aligns to assembly_b's own board
 PANELS = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref"),
-          schemas.JobPanel(panel="mid", nest="assembly_b", reference="tip_3x8")]
+          schemas.JobPanel(panel="mid", nest="assembly_b", reference="nest_b_ref")]
 
 
 def _job(c: faultkit.Cell, faults: list[faultkit.Fault], rng: random.Random, panel: schemas.JobPanel) -> dict[str, Any]:
@@ -48,7 +50,8 @@ def _job(c: faultkit.Cell, faults: list[faultkit.Fault], rng: random.Random, pan
     except AssertionError as exc:  # the job did not complete (or a wait ran out): counted, the round goes on
         out["completed"] = False
         out["error"] = str(exc)[:500]
-        outcomes = []
+        outcomes = c.outcomes
+        out["trail"] = [f"{s.state} {s.step_index} {s.step} {s.reason}"[:200] for s in c.states[-12:]]
     out["outcomes"] = [o.__dict__ for o in outcomes]
     out["violations"] = faultkit.limit_violations(c)
     near = faultkit.obstacle_clearance(c)
@@ -115,8 +118,9 @@ def main() -> None:
     rounds = []
     for r in range(args.rounds):
         rounds.append(run_round(r, args.seed))
-        print(json.dumps({"round": r, "wall_s": rounds[-1]["wall_s"],
-                          "completed": [j["completed"] for j in rounds[-1]["jobs"]]}), file=sys.stderr, flush=True)
+        print(json.dumps({"round": r, "wall_s": rounds[-1]["wall_s"], "completed": [j["completed"] for j in rounds[-1]["jobs"]],
+                          "errors": [j.get("error", "") for j in rounds[-1]["jobs"] if not j["completed"]]}),
+              file=sys.stderr, flush=True)
     jobs = [j for rnd in rounds for j in rnd["jobs"]]
     result = {
         "rounds": args.rounds, "seed": args.seed, "wall_s": round(time.monotonic() - t0, 1),

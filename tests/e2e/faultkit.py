@@ -284,6 +284,7 @@ class Cell:
         self.health: dict[str, schemas.ServiceHealth] = {}
         self.obstacles: set[str] = set()
         self.panels: list[schemas.JobPanel] = list(ONE_PANEL)  # the running job's
+        self.outcomes: list[Outcome] = []  # the running job's, so far
         self.monitor: TruthMonitor | None = None
 
     # ---- up and down ----
@@ -303,6 +304,11 @@ class Cell:
                       lambda r: self.records.__setitem__((r.job, r.panel_index), r))
         bus.subscribe(keys.health_all(self.cid), schemas.ServiceHealth, lambda h: self.health.__setitem__(h.service, h))
         self.wait(lambda: "services alive and ready" in self.log(), UP_TIMEOUT_S, "every service alive and ready")
+        # one frame of each camera before any job, as bench/job.py does: the simulator's renderer sets up its frame
+        # buffers on the first (seconds of wall on a loaded machine), which localize's 10 s must not pay for
+        for cam in self.cfg.description.cameras:
+            bus.query(keys.camera_trigger(self.cid, cam.name), schemas.CameraTrigger(publish=False), schemas.CameraFrame,
+                      UP_TIMEOUT_S)
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -449,6 +455,8 @@ MOVING = ("home", "approach", "lift", "transport", "pre_place", "retreat")  # st
 GUARDED = ("contact", "place")  # steps ft's guard watches
 STILL_RAD_S = 0.005  # the robot is still when no joint moves faster than this [rad/s, robot time]
 OBSTACLE = "fault_box"
+OBSTACLE_AHEAD_RAD = np.radians(75.0)  # the box goes this far round the arc ahead of the tool (2.2 m at 1.7 m)
+OBSTACLE_BEFORE_END_RAD = np.radians(30.0)  # and no nearer the target nest's azimuth than this
 
 
 @dataclass
@@ -479,7 +487,7 @@ class Outcome:
     problems: list[str] = field(default_factory=list)
 
 
-def _kill(service: str) -> Fault:
+def _kill(service: str, avoid: tuple[str, ...] = ()) -> Fault:
     pids: dict[str, int] = {}
 
     def inject(c: Cell, _rng: random.Random) -> None:
@@ -490,7 +498,8 @@ def _kill(service: str) -> Fault:
 
     causes = {"process": ("process service restarted",), "api": (), "egm_gateway": ("egm_gateway", "robot state"),
               "ft": ("service ft", "from ft", "ft ")}.get(service, (service,))
-    return Fault(f"kill_{service}", STEPS + ("home",), inject, undo, causes, must_stop=service != "api")
+    steps = tuple(s for s in STEPS if s not in avoid)
+    return Fault(f"kill_{service}", steps, inject, undo, causes, must_stop=service != "api")
 
 
 def _egm_impaired() -> Fault:
@@ -529,16 +538,24 @@ def _camera_lost(camera: str, step: str) -> Fault:
 def _obstacle() -> Fault:
     """A box dropped into the transport path ahead of the held panel, in motion's scene and the simulator's world.
 
-    It goes on the path's first arc waypoint (services/common/transport.py: radius 1.7 m round the base, 1.4 m
-    up, a third of the turn from the pick-up side), at the held panel's height: the robot must stop short of it."""
+    The transport turns the tool round the base on an arc (services/common/transport.py: 1.7 m from the base axis,
+    1.4 m up) from the pick-up nest's side to the target nest's: the box goes on that arc, at the held panel's
+    height, OBSTACLE_AHEAD_RAD further round than the tool is now (the 2 m panel reaches 1.4 m from the tool), and
+    no nearer the end than OBSTACLE_BEFORE_END_RAD. The robot must stop short of it."""
 
     def inject(c: Cell, _rng: random.Random) -> None:
+        assert c.monitor is not None and c.monitor.truth is not None
         cell = c.cfg.cell()
         start = cell.nest("pickup").T_world_nest.matrix()[:3, 3]
         goal = cell.nest(c.panels[0].nest).T_world_nest.matrix()[:3, 3]
-        a0, a1 = np.arctan2(start[1], start[0]), np.arctan2(goal[1], goal[0])
-        a = a0 + (a1 - a0) / 3
-        pose = schemas.Pose(parent="world", child="box", p=[1.7 * float(np.cos(a)), 1.7 * float(np.sin(a)), 1.3],
+        a0, a1 = float(np.arctan2(start[1], start[0])), float(np.arctan2(goal[1], goal[0]))
+        turn = 1.0 if a1 > a0 else -1.0
+        p = c.monitor.truth.T_world_tool.p
+        a = float(np.arctan2(p[1], p[0]))
+        ahead = a + turn * OBSTACLE_AHEAD_RAD
+        last = a1 - turn * OBSTACLE_BEFORE_END_RAD
+        ahead = min(ahead, last) if turn > 0 else max(ahead, last)
+        pose = schemas.Pose(parent="world", child="box", p=[1.7 * float(np.cos(ahead)), 1.7 * float(np.sin(ahead)), 1.3],
                             q=[1.0, 0.0, 0.0, 0.0])
         box = schemas.SceneObject(name=OBSTACLE, size=[0.4, 0.4, 0.4], pose=pose)
         c.sim_fault(schemas.SimFault(add=[box]))
@@ -548,7 +565,7 @@ def _obstacle() -> Fault:
         c.scene(schemas.SceneUpdate(remove=[OBSTACLE]))
         c.sim_fault(schemas.SimFault(remove=[OBSTACLE]))
 
-    return Fault("obstacle_in_path", ("transport",), inject, undo, ("blocked", OBSTACLE, "feasible"), delay_s=(1.0, 3.0))
+    return Fault("obstacle_in_path", ("transport",), inject, undo, ("blocked", OBSTACLE, "feasible"), delay_s=(0.5, 2.0))
 
 
 BIG = 2 * 1024 * 1024  # an oversize body [bytes]
@@ -613,22 +630,23 @@ def _bad_api_input() -> Fault:
     return Fault("bad_api_input", STEPS, inject, undo, (), must_stop=False, must_continue=True)
 
 
-def kills() -> list[Fault]:
-    return [_kill(s) for s in CELL_SERVICES]
+def kills(avoid: tuple[str, ...] = ()) -> list[Fault]:
+    return [_kill(s, avoid) for s in CELL_SERVICES]
 
 
-def service_faults() -> list[Fault]:
-    """A SIGKILL of each cell service, and a burst of bad API input."""
-    return [*kills(), _bad_api_input()]
+def service_faults(avoid: tuple[str, ...] = ()) -> list[Fault]:
+    """A SIGKILL of each cell service (in any step but ``avoid``), and a burst of bad API input."""
+    return [*kills(avoid), _bad_api_input()]
 
 
 def link_and_sensor_faults() -> list[Fault]:
     return [_camera_lost("overhead", "localize"), _egm_impaired(), _ft_lost(), _obstacle(), _egm_cut()]
 
 
-def campaign() -> list[Fault]:
-    """Every fault of the campaign, for one job: one at its start, the others one per step."""
-    return service_faults() + link_and_sensor_faults()
+def campaign(avoid: tuple[str, ...] = ()) -> list[Fault]:
+    """Every fault of the campaign, for one job: one at its start, the others one per step (a kill in none of
+    ``avoid``)."""
+    return service_faults(avoid) + link_and_sensor_faults()
 
 
 def all_faults() -> dict[str, Fault]:
@@ -666,7 +684,7 @@ def run_job(c: Cell, faults: list[Fault], rng: random.Random, panels: list[schem
         c.command_ok("start", job="assembly", panels=panels)
         c.wait_state(lambda s: s.job != prior and s.state in STEPS and bool(s.steps), "the job started")
 
-    outcomes = []
+    outcomes = c.outcomes = []  # kept on the cell: a run that fails half-way still tells what it did
     first = [f for f in faults if f.at_start]
     assert len(first) <= 1, "one fault at the start of a job at most"
     if first:
@@ -734,10 +752,7 @@ def inject_and_recover(c: Cell, fault: Fault, rng: random.Random, then: Callable
         st = c.wait_state(lambda s: s.state in (*stopped, "complete"), f"{fault.kind}: the process held or faulted")
         if st.state == "complete":
             out.problems.append("the job completed as if nothing had happened")
-    else:  # it may carry on: look for a while
-        end = time.monotonic() + 3.0
-        while time.monotonic() < end and c.current().state not in stopped:
-            time.sleep(0.1)
+    else:  # it may carry on (its injection is its own while: a bad link for seconds, a burst of requests)
         st = c.current()
     out.ended = st.state if st.state in stopped else "continued"
     if fault.must_continue and out.ended != "continued":

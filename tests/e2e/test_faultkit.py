@@ -77,12 +77,14 @@ def test_proxy_forwards_both_ways_then_drops_delays_and_cuts() -> None:
 
 def test_schedule_puts_each_fault_in_one_of_its_steps() -> None:
     """For any seed: every step-bound fault of the campaign gets a step it may go in, no step gets two, the first
-    (no-move) home none, and they come in the plan's order."""
+    (no-move) home none, no kill a step it avoids, and they come in the plan's order."""
     plan = [*faultkit.STEPS, "home"]
-    faults = [f for f in faultkit.campaign() if not f.at_start]
-    for seed in range(50):
-        planned = faultkit.schedule(faults, random.Random(seed), plan)
-        indices = [i for i, _ in planned]
-        assert sorted({f.kind for _, f in planned}) == sorted(f.kind for f in faults)
-        assert indices == sorted(set(indices)) and 0 not in indices
-        assert all(plan[i] in f.steps for i, f in planned)
+    for avoid in ((), ("release",)):
+        faults = [f for f in faultkit.campaign(avoid) if not f.at_start]
+        for seed in range(50):
+            planned = faultkit.schedule(faults, random.Random(seed), plan)
+            indices = [i for i, _ in planned]
+            assert sorted({f.kind for _, f in planned}) == sorted(f.kind for f in faults)
+            assert indices == sorted(set(indices)) and 0 not in indices
+            assert all(plan[i] in f.steps for i, f in planned)
+            assert not any(plan[i] in avoid for i, f in planned if f.kind.startswith("kill_"))
