@@ -60,6 +60,10 @@ class Planner:
         self.mode_damping = config.mode_damping
         self.mode_source = "configured"
 
+    def reset_mode(self) -> None:
+        """Shape for the configured mode again (a new grasp: what ft identified was another panel's)."""
+        self.mode_hz, self.mode_damping, self.mode_source = self.config.mode_hz, self.config.mode_damping, "configured"
+
     def set_mode(self, frequency_hz: float, damping: float) -> None:
         """Shape for this mode from now on (ft's identification of the held panel)."""
         self.mode_hz, self.mode_damping, self.mode_source = frequency_hz, damping, "identified"

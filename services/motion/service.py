@@ -45,6 +45,8 @@ ARM_RETRY_S = 0.2  # at most this often an arm request [s]
 ARM_TIMEOUT_S = 0.5
 PATHS_KEPT = 16  # planned paths remembered for FollowPath
 TIMING_MARGIN = 0.95  # trajectories are timed within this fraction of the limits the QP enforces
+MODE_DAMPING_MAX = 0.2  # an identified mode more damped than this is not a panel's (a few %)
+MODE_BAND = (0.67, 1.5)  # an identified mode this far from the held panel's configured one at most (ratio)
 
 
 class MotionController:
@@ -192,9 +194,21 @@ class MotionController:
         log.warning("protective stop from %s: %s", stop.source, stop.reason)
 
     def on_mode(self, mode: schemas.VibrationMode) -> None:
-        """ft identified the held panel's mode: shape the next plans for it (a confident estimate only)."""
-        if mode.confidence >= 0.5 and 0.1 <= mode.frequency_hz <= 50.0 and 0.0 <= mode.damping < 1.0:
-            self.planner.set_mode(mode.frequency_hz, mode.damping)
+        """ft identified the held panel's mode: shape the next plans for it (a confident estimate, of a panel held,
+        plausible for that panel; each grasp starts again from the panel's configured mode, see :meth:`scene`).
+
+        A fit of something else shapes for nothing: in a job ft published 1.97 Hz at damping 0.85 while no panel
+        was held, and the next panel's transport, ZVD-shaped for that, left 9 mm of swing instead of 0.05 mm.
+        """
+        panel = self.planner.collision.attached_panel
+        if not panel or mode.confidence < 0.5 or not 0.0 <= mode.damping <= MODE_DAMPING_MAX:
+            log.debug("vibration mode %.3f Hz, damping %.3f not taken (panel %r)", mode.frequency_hz, mode.damping, panel)
+            return
+        nominal = self.planner.cell.panel(panel).mode_hz or self.config.motion.mode_hz
+        if nominal and not MODE_BAND[0] <= mode.frequency_hz / nominal <= MODE_BAND[1]:
+            log.debug("vibration mode %.3f Hz not taken: %s's is %.2f Hz", mode.frequency_hz, panel, nominal)
+            return
+        self.planner.set_mode(mode.frequency_hz, mode.damping)
 
     def plan(self, request: schemas.PlanRequest) -> schemas.PlanReply:
         with self.lock:
@@ -216,6 +230,8 @@ class MotionController:
             try:
                 for model in (self.safe.collision, self.planner.collision):
                     _apply_scene(model, update)
+                if update.attach:
+                    self.planner.reset_mode()  # a new grasp: its panel's own mode until ft identifies it
             except (CollisionError, ValueError) as exc:
                 return schemas.SceneReply(accepted=False, reason=str(exc), obstacles=sorted(self.safe.collision.obstacles),
                                           attached=self.safe.collision.attached_panel)
