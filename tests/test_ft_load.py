@@ -184,3 +184,23 @@ def test_store_names_the_missing_and_refuses_bad_names(tmp_path) -> None:
     (tmp_path / "broken.json").write_text("{not json")
     with pytest.raises(FtError, match="broken.json"):
         store.load("broken")
+
+
+def test_a_restarted_ft_carries_on_with_the_payload_in_use(tmp_path) -> None:
+    """A payload selected on the bus (tare included) is saved as the one in use; a new FtCore on the same data
+    directory (ft restarted mid-job, a panel on the cups) compensates it, not the configured payload. Unit uses
+    of use_estimate leave nothing behind."""
+    from services.ft.service import select_payload
+
+    cfg = config.load(environ={"CELL__FT__DATA_DIR": str(tmp_path)})
+    held = to_message("gripper+tip", Load(95.0, np.array([0.0, 0.0, 0.25]), np.array([1.0, 2.0, 3.0]), np.zeros(3)))
+    LoadStore(tmp_path).save(held)
+    core = FtCore(cfg)
+    assert core.payload.startswith("nominal")  # nothing saved for the configured 'gripper'
+    core.use_estimate(to_message("scratch", Load.zero()))
+    assert not (tmp_path / LoadStore.IN_USE).exists()
+    assert select_payload(core, schemas.PayloadSelect(payload="gripper+tip")).ok
+    again = FtCore(cfg)
+    assert again.payload == "gripper+tip" and again.load.mass == 95.0 and list(again.load.force_bias) == [1.0, 2.0, 3.0]
+    (tmp_path / LoadStore.IN_USE).write_text("{not json")
+    assert FtCore(cfg).payload.startswith("nominal")  # a damaged file is logged, and the configured payload used

@@ -206,6 +206,31 @@ def test_grip_retries_pressing_harder(env) -> None:
     assert rec["grip_attempts"] == 2 and f"attempt 1 at {proc.pc.contact_force_n:.0f} N" in rec["note"]
 
 
+def test_release_re_run_after_the_vacuum_went_off(env) -> None:
+    """A release re-run with the vacuum already off (the cell stopped between the vacuum off and the step's end):
+    it does not press for the held panel's set point again; the empty gripper's load goes back in, the cups settle
+    on the light touch, and the job completes with the panel placed."""
+    proc, fake = make(env)
+    one = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")]
+    assert cmd(proc, Cmd.STEP, job="assembly", panels=one).accepted
+    until(proc, m.HELD)
+    while proc.state().step != "release":
+        assert cmd(proc, Cmd.STEP).accepted
+        cellkit.wait_until(lambda: proc.state_name == m.HELD and proc.state().reason.startswith("step mode"), 20, what="held")
+    fake.vacuum_on = False  # it went off before the stop
+    n = len(fake.requests)
+    assert cmd(proc, Cmd.RESUME).accepted
+    until(proc, m.COMPLETE)
+    after = [r for _, r in fake.requests[n:]]
+    assert not any(isinstance(r, schemas.IoRequest) and r.op == "write" for r in after)  # the vacuum is not touched
+    payloads = [r.payload for r in after if isinstance(r, schemas.PayloadSelect)]
+    assert payloads[0] == proc.pc.payload_gripper
+    sets = [r.force_after for r in after if isinstance(r, schemas.ComplianceSet) and r.enabled]
+    assert sets == [proc.pc.release_force_n]
+    rec = proc.store.panel(proc.state().job, 0)
+    assert rec["status"] == "placed" and "vacuum is off already" in rec["note"]
+
+
 def test_release_not_checked_faults(env) -> None:
     proc, fake = make(env)
     fake.vacuum_falls = False

@@ -146,9 +146,28 @@ class LoadStore:
     def save(self, msg: schemas.LoadEstimate) -> Path:
         """Write ``msg`` to its file: a temporary file in the same directory, fsync'd, then renamed over it."""
         path = self._path(msg.payload)
+        self._write(path, msgspec.to_builtins(msg))
+        return path
+
+    IN_USE = "in-use.state"  # the load being compensated (tare included), for a restarted ft to carry on with
+
+    def save_in_use(self, msg: schemas.LoadEstimate) -> None:
+        """Remember ``msg`` as the load in use (atomically; not a payload file, so ``names`` does not list it)."""
+        self._write(self.directory / self.IN_USE, msgspec.to_builtins(msg))
+
+    def load_in_use(self) -> schemas.LoadEstimate | None:
+        """The load in use when ft last ran, if it was saved (None when not, or damaged: logged by the caller)."""
+        try:
+            return msgspec.json.decode((self.directory / self.IN_USE).read_bytes(), type=schemas.LoadEstimate)
+        except FileNotFoundError:
+            return None
+        except Exception as exc:  # noqa: BLE001 - a damaged file is named, not a crash
+            raise FtError(f"{self.directory / self.IN_USE}: not a load estimate: {exc}") from None
+
+    def _write(self, path: Path, data_obj: object) -> None:
         self.directory.mkdir(parents=True, exist_ok=True)
-        data = json.dumps(msgspec.to_builtins(msg), indent=2)
-        fd, tmp = tempfile.mkstemp(prefix=f".{msg.payload}.", suffix=".tmp", dir=self.directory)
+        data = json.dumps(data_obj, indent=2)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp", dir=self.directory)
         try:
             with os.fdopen(fd, "w") as f:
                 f.write(data + "\n")
@@ -158,7 +177,6 @@ class LoadStore:
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
             raise
-        return path
 
     def load(self, payload: str) -> schemas.LoadEstimate:
         path = self._path(payload)

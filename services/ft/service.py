@@ -117,6 +117,15 @@ class FtCore:
 
     def _initial_load(self, payload: str) -> None:
         try:
+            in_use = self.store.load_in_use()
+        except FtError as exc:
+            log.error("%s: starting from the configured payload", exc)
+            in_use = None
+        if in_use is not None:  # a restart: carry on compensating what the gripper held (the process re-tares later)
+            self.use_estimate(in_use)
+            log.warning("payload %s in use before the restart: compensating it (%.2f kg)", in_use.payload, in_use.mass)
+            return
+        try:
             self.use_estimate(self.store.load(payload))
         except FtError as exc:
             tool = self.config.description.tool
@@ -126,9 +135,17 @@ class FtCore:
             log.warning("%s: compensating the nominal gripper (%.1f kg, no bias) until a load is identified", exc,
                         tool.mass)
 
-    def use_estimate(self, est: schemas.LoadEstimate) -> None:
+    def use_estimate(self, est: schemas.LoadEstimate, remember: bool = False) -> None:
+        """Compensate ``est`` from now on; ``remember`` (a selection or identification asked for on the bus): save it
+        as the load in use, so a restarted ft carries on with it (a tared held panel's weight would otherwise read
+        as a 343 N pull, and the process's press would push that much harder)."""
         with self.lock:
             self.payload, self.load, self.identified, self.estimate = est.payload, from_message(est), True, est
+        if remember:
+            try:
+                self.store.save_in_use(est)
+            except OSError as exc:
+                log.error("could not save the payload in use (%s): a restart would start from the configured one", exc)
 
     # ---- inputs -------------------------------------------------------------------------------------
 
@@ -333,7 +350,7 @@ def identify(core: FtCore, move: Callable[[list[float], float, float], None], re
         path = core.store.save(est)
     except (OSError, FtError) as exc:
         return schemas.IdentifyReply(ok=False, reason=f"identified but not saved: {exc}", load=est)
-    core.use_estimate(est)
+    core.use_estimate(est, remember=True)
     log.info("load %s identified: %.3f kg at %s m, residuals %.3f N / %.4f N m; saved to %s", req.payload, est.mass,
              np.round(est.com, 4).tolist(), est.residual_force_rms, est.residual_torque_rms, path)
     return schemas.IdentifyReply(ok=True, load=est)
@@ -361,7 +378,7 @@ def select_payload(core: FtCore, req: schemas.PayloadSelect) -> schemas.Identify
         load = from_message(est)
         grav = Load(load.mass, load.com, np.zeros(3), np.zeros(3)).wrench(g)
         est = to_message(est.payload, load.with_bias(w[:3] - grav[:3], w[3:] - grav[3:]), stamp=core.stamp)
-    core.use_estimate(est)
+    core.use_estimate(est, remember=True)
     log.info("payload %s in use (%.2f kg)%s", est.payload, est.mass, ", tared" if req.tare else "")
     return schemas.IdentifyReply(ok=True, load=est)
 

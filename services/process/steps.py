@@ -500,20 +500,32 @@ def release(ctx: Context) -> None:
     pushes on the seated panel too, so the press is eased to a light touch first, and compliance keeps running
     while the cups let go (the panel's weight, no longer on them, reads as a push and backs them off)."""
     assert ctx.jp is not None
-    press(ctx, ctx.pc.release_force_n, ["compliance"], ctx.nests_here())
     spec = ctx.cell.panel(ctx.jp.panel)
-    T_world_panel = ctx.T_world_tool() @ np.linalg.inv(spec.T_panel_grasp.matrix())  # seated, before the cups move
-    ctx.guard(False)  # the compensation is off by the panel's weight once the cups let go
-    ctx.io(ctx.cell.description.tool.vacuum_output, write=0.0)
-    ok, kpa = ctx.wait_vacuum(lambda v: max(v, default=0.0) < ctx.pc.release_kpa, ctx.pc.vacuum_wait_s)
-    if not ok:
-        ctx.compliance_off_quietly()
-        raise ctx.StepFailed(f"release failed: vacuum {kpa} kPa still above {ctx.pc.release_kpa:.0f} kPa")
+    if max(ctx.vacuum(), default=0.0) >= ctx.pc.release_kpa:
+        press(ctx, ctx.pc.release_force_n, ["compliance"], ctx.nests_here())
+        T_world_panel = ctx.T_world_tool() @ np.linalg.inv(spec.T_panel_grasp.matrix())  # seated, before the cups move
+        ctx.context["T_world_panel_seated"] = T_world_panel.tolist()
+        ctx.guard(False)  # the compensation is off by the panel's weight once the cups let go
+        ctx.io(ctx.cell.description.tool.vacuum_output, write=0.0)
+        ok, kpa = ctx.wait_vacuum(lambda v: max(v, default=0.0) < ctx.pc.release_kpa, ctx.pc.vacuum_wait_s)
+        if not ok:
+            ctx.compliance_off_quietly()
+            raise ctx.StepFailed(f"release failed: vacuum {kpa} kPa still above {ctx.pc.release_kpa:.0f} kPa")
+        reply = ctx.payload(ctx.pc.payload_gripper, tare=False)
+    else:
+        # re-run after the vacuum went off (a resume, a restart): the panel lies in the nest, the cups may still
+        # touch it; with the empty gripper's load back in, compliance settles them on a light touch first
+        ctx.note("the vacuum is off already: the panel lies in the nest; backing the cups off")
+        ctx.guard(False)
+        reply = ctx.payload(ctx.pc.payload_gripper, tare=False)
+        press(ctx, ctx.pc.release_force_n, ["compliance"], ctx.nests_here())
+        seated = ctx.context.get("T_world_panel_seated")
+        T_world_panel = (np.asarray(seated) if seated is not None
+                         else ctx.T_world_tool() @ np.linalg.inv(spec.T_panel_grasp.matrix()))
     # let go, the cups spring back onto the panel with what they were pressed with at the grip: compliance backs
     # them off to the light touch before it stops, so the retreat does not start from that push. The held
-    # payload's compensation (tared with the panel on the cups) would now read the panel's missing weight as a
-    # push: the empty gripper's saved load goes back in first.
-    reply = ctx.payload(ctx.pc.payload_gripper, tare=False)
+    # payload's compensation (tared with the panel on the cups) would read the panel's missing weight as a
+    # push: the empty gripper's saved load went back in first (above).
     if not reply.ok:
         ctx.note(f"payload {ctx.pc.payload_gripper}: {reply.reason}")
     seq0, light = ctx.proc.compliance_seq, 2.0 * ctx.pc.release_force_n
