@@ -41,10 +41,11 @@ def lockstep_env(work: Path, **extra: str) -> dict[str, str]:
                "torque_bias": [0.0] * 3, "residual_force_rms": 0.0, "residual_torque_rms": 0.0, "poses": 0, "stamp": 0.0}
     (ft / "gripper.json").write_text(json.dumps(nominal))
     # the guard's staleness is wall clock while robot time is the simulator's: in lock-step on a loaded machine the
-    # sensor's UDP stream can pause for longer than a real one ever would, so the bench allows 2 s (the cell: 20 ms)
+    # sensor's UDP stream can pause for longer than a real one ever would, so the bench allows 1 s, the most GuardSet
+    # takes (the cell: 20 ms)
     env = cell_env("job", **LOCKSTEP, CELL__FT__DATA_DIR=str(ft),
                    CELL__VISION__DATA_DIR=str(work / "vision"), CELL__PROCESS__DB=str(work / "process.db"),
-                   CELL__PROCESS__GUARD_STALE_S="2.0", **extra)
+                   CELL__PROCESS__GUARD_STALE_S="1.0", **extra)
     env["CELL__FT__RDT_ADDRESS"] = env["CELL__SIM__RDT_BIND"]
     return env
 
