@@ -255,17 +255,23 @@ def markdown(a: dict[str, Any], faults: dict[str, Any] | None, plots: dict[str, 
 
     if faults:
         lines += ["## Fault campaign", "",
-                  f"From `docs/bench/faults.json` (`bench/faults.py`, {faults.get('rounds', '?')} rounds).", ""]
-        rows = faults.get("kinds") or faults.get("faults") or {}
-        if isinstance(rows, dict) and rows:
-            cols = sorted({c for v in rows.values() if isinstance(v, dict) for c in v})
-            lines += ["| fault | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
-            for kind, v in rows.items():
-                if isinstance(v, dict):
-                    lines.append(f"| {kind} | " + " | ".join(str(v.get(c, "")) for c in cols) + " |")
-            lines.append("")
-        else:
-            lines += ["```json", json.dumps(faults, indent=1)[:4000], "```", ""]
+                  f"From `docs/bench/faults.json` (`bench/faults.py`, {faults.get('rounds', '?')} rounds, "
+                  f"{faults.get('jobs', '?')} jobs, {faults.get('jobs_completed', '?')} completed). Each fault at a seeded "
+                  "moment of a job on the lock-step cell; limits are checked against ground truth.", ""]
+        cols = ["injected", "ended_held", "ended_faulted", "rode_out", "completed_after_recovery", "records_lost",
+                "limit_violations"]
+        rows = faults.get("by_fault") or {}
+        lines += ["| fault | " + " | ".join(c.replace("_", " ") for c in cols) + " | recovery [s] mean / max | reasons |",
+                  "|---|" + "---|" * (len(cols) + 2)]
+        for kind, v in rows.items():
+            rec = v.get("recovery_s") or {}
+            rec_text = f"{rec.get('mean', '—')} / {rec.get('max', '—')}" if rec else "—"
+            reasons = "; ".join(f"{r} ({n})" for r, n in (v.get("reasons") or {}).items())
+            lines.append(f"| {kind} | " + " | ".join(str(v.get(c, "")) for c in cols) + f" | {rec_text} | {reasons} |")
+        for key in ("errors", "problems", "baseline_violations"):
+            if faults.get(key):
+                lines += ["", f"{key.replace('_', ' ').capitalize()}:", *[f"- {e}" for e in faults[key]]]
+        lines.append("")
     return "\n".join(lines) + "\n"
 
 

@@ -80,11 +80,17 @@ def test_results_page_and_plots_from_the_json(tmp_path) -> None:
     bench_dir = tmp_path / "bench"
     bench_dir.mkdir()
     (bench_dir / "assembly.json").write_text(json.dumps(data))
+    faults = {"rounds": 2, "jobs": 4, "jobs_completed": 4, "errors": [], "problems": [], "baseline_violations": [],
+              "by_fault": {"kill_motion": {"injected": 2, "ended_held": 0, "ended_faulted": 2, "rode_out": 0,
+                                           "completed_after_recovery": 2, "records_lost": 0, "limit_violations": 0,
+                                           "reasons": {"service motion lost": 2}, "recovery_s": {"mean": 6.1, "max": 7.0}}}}
+    (bench_dir / "faults.json").write_text(json.dumps(faults))
     out = tmp_path / "results.md"
     results.main_with(bench_dir, out)
     text = out.read_text()
     assert "| cycle per panel [s] | 1 (tip) | 40.0 ± 0.0" in text and "112.6 ± 18.9" in text
     assert text.count("✓") >= 8 and "✗" not in text
+    assert "| kill_motion | 2 | 0 | 2 | 0 | 2 | 0 | 0 | 6.1 / 7.0 | service motion lost (2) |" in text
     for png in ("fig14_timing", "fig11_placement", "fig8_force", "fig9_pbvs", "fig12_vibration"):
         assert (tmp_path / "results" / f"{png}.png").stat().st_size > 5000
         assert f"results/{png}.png" in text
