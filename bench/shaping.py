@@ -12,6 +12,12 @@ Variants:
 - ``slow``: the paper's approach (no shaper; keep the motion's bandwidth below the mode), here as a
   jerk limit so low that each acceleration ramp lasts a whole mode period (j = a·f).
 
+And ``job``: the transport as the process runs it, planned by motion itself (``motion/plan``, ZVD):
+from the grasp over the pick-up nest after the 0.1 m lift, the default waypoints from the grasp
+(its first and last stretches vertical), then the pre-place tool line down to 2 cm above the nest
+(held speed, shaped); its residual is taken after the pre-place. ``job_after_bad_fit``: the same after ft
+published a mode fit that is no panel's (1.97 Hz at 85 % damping, seen in a job).
+
     .venv/bin/python bench/shaping.py
 """
 
@@ -25,6 +31,7 @@ from _motion import grasp, pose, transport_request
 
 import schemas
 from services.common import config
+from services.common.transport import default_transport
 from services.motion.planner import TOOL_SPACING
 from services.motion.service import MotionController
 from services.motion.timing import PathTiming, shaper
@@ -33,9 +40,13 @@ from services.sim_robot.servo import ServoModel
 
 SETTLE_S = 3.0
 GOAL_MM = 0.5
+# what ft published in a two-panel job on the lock-step simulator, while no panel was held (localize, panel 2):
+# motion shaped the next transport for it and the panel kept 9 mm of swing; motion now leaves such a fit out
+BAD_FIT = schemas.VibrationMode(stamp=55.48, frequency_hz=1.966, damping=0.8456, amplitude=1.0, confidence=0.8, cycles=6.0)
 
 
-def run(cfg, timing: PathTiming, q0: np.ndarray) -> dict[str, float]:
+def run(cfg, timing: PathTiming | schemas.PlanRequest, q0: np.ndarray, then: schemas.MoveTool | None = None,
+        identified: schemas.VibrationMode | None = None) -> dict[str, float]:
     cell = cfg.cell()
     kin = cell.kinematics
     dt = cfg.description.robot.egm_cycle_s
@@ -59,19 +70,51 @@ def run(cfg, timing: PathTiming, q0: np.ndarray) -> dict[str, float]:
         contact.step(kin.fk(servo.q, "tool"), True, dt)
 
     tick()
+    if isinstance(timing, schemas.PlanRequest):  # planned by motion, as the process does
+        ctl.scene(schemas.SceneUpdate(attach="tip", T_tool_panel=pose(grasp(cell), "panel")))
+        if identified is not None:
+            ctl.on_mode(identified)  # what ft published before the plan
+        reply = ctl.plan(timing)
+        assert reply.feasible, reply.reason
+        timing, _ = ctl.paths[reply.path_id]
     ctl.paths["bench"] = (timing, frozenset())
     assert ctl.accept(schemas.FollowPath(path_id="bench")).accepted
     during = []
+    alpha = 1.0
     while ctl.goal_active and seq < 200_000:
         tick()
         during.append(abs(panel.u))
+        alpha = min(alpha, ctl.status.speed_scale)
+    if then is not None:
+        assert ctl.accept(then).accepted
+        while ctl.goal_active and seq < 200_000:
+            tick()
+            during.append(abs(panel.u))
+            alpha = min(alpha, ctl.status.speed_scale)
     t_motion = seq * dt
     after = []
     for _ in range(int(SETTLE_S / dt)):
         tick()
         after.append(abs(panel.u))
     return {"residual_mm": round(max(after) * 1e3, 3), "peak_during_mm": round(max(during) * 1e3, 2),
-            "duration_s": round(t_motion, 2), "goal": ctl.status.state.value}
+            "duration_s": round(t_motion, 2), "goal": ctl.status.state.value, "min_alpha": round(alpha, 4)}
+
+
+def job_transport(cfg, ctl: MotionController) -> tuple[schemas.PlanRequest, np.ndarray, schemas.MoveTool]:
+    """The process's transport of the tip panel to assembly_a: plan request, start, and the pre-place after it."""
+    cell = cfg.cell()
+    T_grasp = cell.nest("pickup").T_world_nest.matrix() @ cell.panel("tip").T_panel_grasp.matrix()
+    T_up = T_grasp.copy()
+    T_up[2, 3] += cfg.process.lift_height_m
+    q_above = cell.joint_pose("above_pickup")
+    q0 = ctl.planner.line(q_above, T_up, frozenset(["pickup"]), 1e-4)[-1]  # where the lift leaves the robot
+    waypoints = default_transport(cell, T_grasp, "assembly_a", "tip")  # all within reach for assembly_a
+    T_place = cell.nest("assembly_a").T_world_nest.matrix() @ cell.panel("tip").T_panel_grasp.matrix()
+    T_pre = T_place.copy()
+    T_pre[2, 3] += cfg.process.pre_place_height_m
+    then = schemas.MoveTool(target=pose(T_pre), speed_scale=cfg.process.held_speed_scale,
+                            ignore_obstacles=["assembly_a", "assembly_b"])
+    return schemas.PlanRequest(waypoints=[pose(T) for T in waypoints], start=list(q0)), q0, then
 
 
 def main() -> None:
@@ -94,6 +137,8 @@ def main() -> None:
         "slow": PathTiming(path, v, a, a * spec.mode_hz, None, stops, **arc),
     }
     results = {name: run(cfg, timing, q0) for name, timing in variants.items()}
+    results["job"] = run(cfg, *job_transport(cfg, ctl))
+    results["job_after_bad_fit"] = run(cfg, *job_transport(cfg, ctl), identified=BAD_FIT)
     print(json.dumps({
         "bench": "shaping", "mode_hz": spec.mode_hz, "damping": spec.mode_damping, "goal_residual_mm": GOAL_MM,
         "met_with_zvd": results["zvd"]["residual_mm"] <= GOAL_MM, "variants": results,
