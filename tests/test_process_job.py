@@ -369,3 +369,18 @@ def test_sigkill_loses_nothing(env, step, tmp_path) -> None:
     trail = [t["target"] for t in proc.store.transitions(st.job)]
     i = m.CYCLE.index(step)
     assert trail == list(m.CYCLE[: i + 1]) + [m.HELD]
+
+
+def test_home_between_panels_is_skipped_when_out_of_the_overhead_view(env) -> None:
+    """The second panel's home step moves nowhere when the robot is already out of the overhead camera's footprint
+    (retreated over an assembly nest), and it goes home when it is over it (the first panel's home always does)."""
+    proc, fake = make(env)
+    cell = proc.cell
+    over_a = np.radians([122.2, 34.7, -13.0, 0.0, 68.2, -57.8])  # retreated over assembly nest A
+    fake.q = over_a.tolist()
+    fake._joints()
+    ctx = steps.Context(proc, proc.generation, steps.PlanStep("home", panel=1), 11)
+    assert steps.out_of_overhead_view(ctx)
+    fake.q = cell.joint_pose("above_pickup").tolist()
+    fake._joints()
+    assert not steps.out_of_overhead_view(ctx)

@@ -31,6 +31,7 @@ CAMERA_PBVS = "gripper"  # the camera that sees the held panel's board and the r
 CAMERA_LOCALISE = "overhead"
 REACH_M = 2.3  # a transport waypoint farther than this from the base axis is out of the IRB 6640's reach (2.55 m at the flange)
 PLAN_TIMEOUT_S = 60.0  # planning runs the controller along the whole path
+OVERHEAD_VIEW_MARGIN_M = 0.3  # home: the robot counts as out of the overhead camera's view this far outside it
 RELEASE_BACK_OFF_S = 3.0  # release: longest wait for the cups to back off the seated panel [s]
 
 
@@ -278,7 +279,29 @@ def _overlap_in_plan(a: Any, b: Any) -> bool:
 
 
 def home(ctx: Context) -> None:
+    """Home, out of the overhead camera's view. Between panels the robot is out of it already (retreated over an
+    assembly nest): the next panel's localisation then goes first, and approach swings straight over."""
+    if ctx.step.panel > 0 and out_of_overhead_view(ctx):
+        ctx.note("out of the overhead camera's view already: not going home first")
+        return
     ctx.move_joints("home")
+
+
+def out_of_overhead_view(ctx: Context, margin: float = OVERHEAD_VIEW_MARGIN_M) -> bool:
+    """True when no joint origin, the tool nor a corner of the gripper's box is over the overhead camera's
+    footprint at the pick-up nest's height, grown by ``margin`` [m]."""
+    cam = ctx.cell.camera(CAMERA_LOCALISE)
+    T_cam = cam.T_mount_camera.matrix()
+    depth = T_cam[2, 3] - ctx.cell.nest("pickup").T_world_nest.matrix()[2, 3]
+    half = np.array([cam.width / cam.fx, cam.height / cam.fy]) * depth / 2 + margin
+    q = ctx.q()
+    kin = ctx.cell.kinematics
+    points = [kin.fk(q, f)[:3, 3] for f in ("link_2", "link_3", "link_4", "link_5", "link_6", "tool")]
+    T_tool = kin.fk(q, "tool")
+    bx, by = np.asarray(ctx.cell.description.tool.box_size[:2]) / 2
+    points += [(T_tool @ [x, y, 0.0, 1.0])[:3] for x in (-bx, bx) for y in (-by, by)]
+    off = np.abs(np.asarray(points)[:, :2] - T_cam[:2, 3])
+    return bool(np.all(np.any(off > half, axis=1)))
 
 
 def localize(ctx: Context) -> None:
