@@ -83,7 +83,7 @@ def counts(rounds: list[dict[str, Any]]) -> dict[str, Any]:
                                           "problems": 0, "recovery_s": [], "reasons": {}} for k in kinds}
     for rnd in rounds:
         for job in rnd["jobs"]:
-            lost = len(job.get("record_problems", [])) if job["completed"] else 1
+            lost = len(job.get("record_problems", []))  # a job that did not complete is counted there, not here
             for o in job["outcomes"]:
                 k = per[o["kind"]]
                 if o["ended"] == "not injected":
@@ -131,6 +131,8 @@ def main() -> None:
         "by_fault": counts(rounds),
         "errors": [j["error"] for j in jobs if not j["completed"]],
         "problems": [f"{o['kind']} in {o['step']}: {p}" for j in jobs for o in j["outcomes"] for p in o["problems"]],
+        "violations": [v for j in jobs for v in j["violations"]],
+        "runs": rounds,
     }
     text = json.dumps(result, indent=2)
     print(text)

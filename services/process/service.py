@@ -46,6 +46,7 @@ MAX_STATUSES = 64
 AT_POSE_RAD = 0.01  # rewind: the robot is at a recorded pose when every joint is this close [rad]
 VACUUM_STEPS = ("grip", "release")  # rewinding back across these would change what the gripper holds
 HOLDING = ("transport", "pre_place", "place", "release")  # steps that begin with the panel held (and attached)
+GUARD_INHERITED = ("grip", "release")  # steps that run under the guard an earlier step armed (contact, place)
 
 
 class Interrupted(Exception):
@@ -424,9 +425,16 @@ class Process:
         as a push (the guard trips, compliance regulates the wrong force). The held payload is selected and tared
         again as lift does, which needs the panel in the air and still: in transport and pre_place, or at place's
         start pose (5 cm above the nest, where rewind takes it); seated (place, release) it cannot be, and the step
-        fails saying how to go on. In release the panel rests on the nest and the guard is off: it goes on. A step
-        without the panel held (re)sets ft itself (approach and retreat tare)."""
+        fails saying how to go on. In release the panel rests on the nest: it goes on. A step without the panel held
+        (re)sets ft itself (approach and retreat tare). grip and release run under the guard contact or place armed:
+        it is armed again first."""
         job = self.job
+        if job is not None and step.name in GUARD_INHERITED:  # the guard lived in the ft that died: armed again
+            req = schemas.GuardSet(armed=True, force_limit=list(self.pc.guard_force_n),
+                                   torque_limit=list(self.pc.guard_torque_nm), stale_s=self.pc.guard_stale_s, step=step.name)
+            guard = self.bus.query(keys.ft_guard(self.config.cell_id), req, schemas.GuardReply, self.pc.service_timeout_s)
+            if not guard.accepted:
+                raise StepFailed(f"ft restarted and refused the guard again: {guard.reason}")
         if job is None or step.panel < 0 or step.name not in HOLDING or step.name == "release":
             self.ft_restarted = False
             return

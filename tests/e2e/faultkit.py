@@ -181,12 +181,12 @@ class Extremes:
 class TruthMonitor:
     """Ground truth per process phase: true contact force in the tool frame and true clearance."""
 
-    def __init__(self, bus: Bus, injected: Callable[[], set[str]] = set) -> None:
+    def __init__(self, bus: Bus, fixed: set[str]) -> None:
         self.lock = threading.Lock()
         self.phase = "idle"
         self.tag = ""  # the fault injected last ('' before any): extremes are kept per fault and phase
         self.by_phase: dict[str, Extremes] = {}
-        self.injected = injected  # names of obstacles put in the simulator's world by the test
+        self.fixed = fixed  # the cell description's obstacles (walls, floor, post); any other was injected
         self.truth: schemas.SimTruth | None = None
         self.recent: deque[tuple[float, np.ndarray]] = deque(maxlen=200)  # (robot time [s], q [rad])
         bus.subscribe(keys.sim_truth(bus.cell_id), schemas.SimTruth, self.on_truth)
@@ -207,7 +207,7 @@ class TruthMonitor:
             e.force_tool_n = [max(a, float(b)) for a, b in zip(e.force_tool_n, f_tool, strict=True)]
             if not t.clearance_pair:
                 return  # no clearance query yet
-            if obstacle in self.injected():
+            if obstacle not in self.fixed:
                 if t.clearance < e.obstacle_clearance_m:
                     e.obstacle_clearance_m, e.obstacle_pair = t.clearance, t.clearance_pair
             elif t.clearance < e.clearance_m:
@@ -294,6 +294,13 @@ class Cell:
     # ---- up and down ----
 
     def __enter__(self) -> Cell:
+        try:
+            return self._up()
+        except BaseException:
+            self.__exit__()
+            raise
+
+    def _up(self) -> Cell:
         full = dict(os.environ, PYTHONPATH=str(ROOT), **self.env)
         self.proc = subprocess.Popen([sys.executable, "-m", "services.launcher", "up"], cwd=ROOT, env=full,
                                      stdout=open(self.log_path, "wb"), stderr=subprocess.STDOUT,  # noqa: SIM115
@@ -301,7 +308,7 @@ class Cell:
         # the launcher's router must be up before this session connects to it
         self.wait(lambda: "router on" in self.log(), 60, "the launcher's router")
         bus = self.bus = Bus(self.cfg, "faults")
-        self.monitor = TruthMonitor(bus, lambda: self.obstacles)
+        self.monitor = TruthMonitor(bus, {o.name for o in self.cfg.description.obstacles})
         bus.subscribe(keys.process_state(self.cid), schemas.ProcessState, self._on_state)
         bus.subscribe(keys.process_events(self.cid), schemas.ProcessEvent, self.events.append)
         bus.subscribe(keys.process_panels(self.cid), schemas.PanelRecord,
@@ -311,8 +318,16 @@ class Cell:
         # one frame of each camera before any job, as bench/job.py does: the simulator's renderer sets up its frame
         # buffers on the first (seconds of wall on a loaded machine), which localize's 10 s must not pay for
         for cam in self.cfg.description.cameras:
-            bus.query(keys.camera_trigger(self.cid, cam.name), schemas.CameraTrigger(publish=False), schemas.CameraFrame,
-                      UP_TIMEOUT_S)
+            deadline = time.monotonic() + UP_TIMEOUT_S
+            while True:  # the cameras' own process may not serve its triggers yet
+                try:
+                    bus.query(keys.camera_trigger(self.cid, cam.name), schemas.CameraTrigger(publish=False),
+                              schemas.CameraFrame, max(1.0, deadline - time.monotonic()))
+                    break
+                except BusError:
+                    if time.monotonic() > deadline:
+                        raise
+                    time.sleep(0.2)
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -456,7 +471,7 @@ def cell(work: Path, seed: int = 0, **extra: str) -> Iterator[Cell]:
 
 ONE_PANEL = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")]
 MOVING = ("home", "approach", "lift", "transport", "pre_place", "retreat")  # steps the robot moves through freely
-GUARDED = ("contact", "place")  # steps ft's guard watches
+GUARDED = ("contact", "grip", "place")  # steps ft's guard watches
 STILL_RAD_S = 0.005  # the robot is still when no joint moves faster than this [rad/s, robot time]
 OBSTACLE = "fault_box"
 OBSTACLE_AHEAD_RAD = np.radians(75.0)  # the box goes this far round the arc ahead of the tool (2.2 m at 1.7 m)
@@ -523,7 +538,7 @@ def _egm_cut() -> Fault:
 
 def _ft_lost() -> Fault:
     return Fault("ft_lost", GUARDED, lambda c, _rng: c.rdt.cut(), lambda c: c.rdt.restore(), ("ft",),
-                 delay_s=(0.5, 2.0))
+                 delay_s=(0.0, 0.5))
 
 
 def _camera_lost(camera: str, step: str) -> Fault:
@@ -569,7 +584,7 @@ def _obstacle() -> Fault:
         c.scene(schemas.SceneUpdate(remove=[OBSTACLE]))
         c.sim_fault(schemas.SimFault(remove=[OBSTACLE]))
 
-    return Fault("obstacle_in_path", ("transport",), inject, undo, ("blocked", OBSTACLE, "feasible"), delay_s=(0.5, 2.0))
+    return Fault("obstacle_in_path", ("transport",), inject, undo, ("blocked", OBSTACLE, "feasible"), delay_s=(0.0, 0.3))
 
 
 BIG = 2 * 1024 * 1024  # an oversize body [bytes]
@@ -658,16 +673,21 @@ def all_faults() -> dict[str, Fault]:
 
 
 def schedule(faults: list[Fault], rng: random.Random, plan: list[str]) -> list[tuple[int, Fault]]:
-    """Each fault at a seeded step of ``plan`` it may go in, one fault per step, in the plan's order."""
-    taken: set[int] = set()
-    out: list[tuple[int, Fault]] = []
-    for f in sorted(faults, key=lambda f: len([s for s in plan if s in f.steps])):  # the choosiest first
-        free = [i for i, s in enumerate(plan) if s in f.steps and i not in taken and i > 0]  # the first home: no move
-        assert free, f"no step left for {f.kind} in {plan}"
-        i = rng.choice(free)
-        taken.add(i)
-        out.append((i, f))
-    return sorted(out, key=lambda x: x[0])
+    """Each fault at a seeded step of ``plan`` it may go in, one fault per step (never the first, no-move home),
+    in the plan's order: the choosiest first, each at a random free step, tried again (seeded) until all fit."""
+    for _ in range(1000):
+        taken: set[int] = set()
+        out: list[tuple[int, Fault]] = []
+        for f in sorted(faults, key=lambda f: len([s for s in plan if s in f.steps])):
+            free = [i for i, s in enumerate(plan) if s in f.steps and i not in taken and i > 0]
+            if not free:
+                break
+            i = rng.choice(free)
+            taken.add(i)
+            out.append((i, f))
+        else:
+            return sorted(out, key=lambda x: x[0])
+    raise AssertionError(f"no schedule puts {[f.kind for f in faults]} one per step of {plan}")
 
 
 def robot_still(c: Cell) -> bool:
@@ -717,8 +737,8 @@ def unprompted(st: schemas.ProcessState) -> None:
 
 def arm(c: Cell, job: str, plan: list[str], fault: Fault, index: int, limit: int, rng: random.Random) -> bool:
     """Wait for step ``index`` and the fault's seeded delay; when the job has moved past the steps the fault may go
-    in by then (steps take what they take), for the next such step before ``limit`` (the next fault's). False when
-    there is none left."""
+    in by then (steps take what they take), for the next such step before ``limit`` (the next fault's), else after
+    it. False when there is none left."""
     i = index
     while True:
 
@@ -735,6 +755,7 @@ def arm(c: Cell, job: str, plan: list[str], fault: Fault, index: int, limit: int
         if st.state in STEPS and st.step in fault.steps:
             return True
         later = [j for j in range(st.step_index + 1, limit) if plan[j] in fault.steps]
+        later = later or [j for j in range(st.step_index + 1, len(plan)) if plan[j] in fault.steps]  # shared, then
         if not later:
             return False
         i = later[0]

@@ -79,7 +79,7 @@ def test_schedule_puts_each_fault_in_one_of_its_steps() -> None:
     """For any seed: every step-bound fault of the campaign gets a step it may go in, no step gets two, the first
     (no-move) home none, no kill a step it avoids, and they come in the plan's order."""
     plan = [*faultkit.STEPS, "home"]
-    for avoid in ((), ("release",)):
+    for avoid in ((), ("release",), ("grip", "release")):
         faults = [f for f in faultkit.campaign(avoid) if not f.at_start]
         for seed in range(50):
             planned = faultkit.schedule(faults, random.Random(seed), plan)
