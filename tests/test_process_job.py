@@ -371,7 +371,7 @@ def test_sigkill_loses_nothing(env, step, tmp_path) -> None:
     assert trail == list(m.CYCLE[: i + 1]) + [m.HELD]
 
 
-def test_home_between_panels_is_skipped_when_out_of_the_overhead_view(env) -> None:
+def test_home_between_panels_is_skipped_when_out_of_the_overhead_view(env, monkeypatch) -> None:
     """The second panel's home step moves nowhere when the robot is already out of the overhead camera's footprint
     (retreated over an assembly nest), and it goes home when it is over it (the first panel's home always does)."""
     proc, fake = make(env)
@@ -384,3 +384,10 @@ def test_home_between_panels_is_skipped_when_out_of_the_overhead_view(env) -> No
     fake.q = cell.joint_pose("above_pickup").tolist()
     fake._joints()
     assert not steps.out_of_overhead_view(ctx)
+    # a two-panel job out of view throughout: the second panel's home moves nowhere, the job's last home goes home
+    monkeypatch.setattr(steps, "out_of_overhead_view", lambda ctx: True)
+    assert cmd(proc, Cmd.START, job="assembly").accepted
+    until(proc, m.COMPLETE)
+    homes = [r for _, r in fake.requests if isinstance(r, schemas.MoveJoints)
+             and np.allclose(r.target, cell.joint_pose("home"))]
+    assert len(homes) == 2  # the first panel's (panel 0 always goes home) and the job's last

@@ -281,7 +281,8 @@ def _overlap_in_plan(a: Any, b: Any) -> bool:
 def home(ctx: Context) -> None:
     """Home, out of the overhead camera's view. Between panels the robot is out of it already (retreated over an
     assembly nest): the next panel's localisation then goes first, and approach swings straight over."""
-    if ctx.step.panel > 0 and out_of_overhead_view(ctx):
+    last = ctx.index >= len(ctx.proc.plan) - 1  # the job's last step: the robot ends at home
+    if ctx.step.panel > 0 and not last and out_of_overhead_view(ctx):
         ctx.note("out of the overhead camera's view already: not going home first")
         return
     ctx.move_joints("home")
