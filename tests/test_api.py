@@ -376,7 +376,7 @@ def test_events_keep_the_last_200(client: TestClient, process: FakeProcess) -> N
     """GET /process/events returns the last 200 events oldest first; ``limit`` keeps the newest."""
     for i in range(250):
         process.publish_event(f"e{i}")
-    wait_until(lambda: client.get("/api/v1/process/events?limit=1").json()["data"][0]["text"] == "e249", "e249")
+    wait_until(lambda: [e["text"] for e in client.get("/api/v1/process/events?limit=1").json()["data"]] == ["e249"], "e249")
     body = client.get("/api/v1/process/events").json()
     assert body["count"] == 200
     assert [e["text"] for e in body["data"]] == [f"e{i}" for i in range(50, 250)]

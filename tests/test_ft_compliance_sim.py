@@ -10,6 +10,7 @@ import pytest
 
 import schemas
 from schemas import keys
+from services.common.localcell import LOCKSTEP
 from tests import cellkit
 from tests.test_ft_service import SERVICES
 
@@ -31,8 +32,7 @@ def test_compliance_settles_at_200_n_and_never_exceeds_250(tmp_path) -> None:
     (data / "gripper.json").write_text(json.dumps({f: getattr(nominal, f) for f in nominal.__struct_fields__}))
     # lock-step: the robot's clock stops while the loaded machine stalls, so motion's wall-clock
     # state timeout is widened here (it guards real-time cells)
-    env = cellkit.cell_env(CELL__SIM__MODE="lockstep", CELL__SIM__CAMERAS="false", CELL__EGM__ANSWER_DEADLINE_S="0.1",
-                           CELL__FT__DATA_DIR=str(data), CELL__MOTION__STATE_TIMEOUT_S="2.0")
+    env = cellkit.cell_env(**LOCKSTEP, CELL__SIM__CAMERAS="false", CELL__FT__DATA_DIR=str(data))
     env["CELL__FT__RDT_ADDRESS"] = env["CELL__SIM__RDT_BIND"]
     cfg = cellkit.load(env)
     cid = cfg.cell_id

@@ -9,6 +9,7 @@ import pytest
 
 import schemas
 from schemas import keys
+from services.common.localcell import LOCKSTEP
 from tests import cellkit
 
 pytestmark = pytest.mark.slow
@@ -20,8 +21,7 @@ class FtCell:
     """Simulator, gateway, motion and ft in lock-step, and a test bus recording ft's output."""
 
     def __init__(self, tmp_path) -> None:
-        env = cellkit.cell_env(CELL__SIM__MODE="lockstep", CELL__SIM__CAMERAS="false", CELL__EGM__ANSWER_DEADLINE_S="0.1",
-                               CELL__FT__DATA_DIR=str(tmp_path / "ft"))
+        env = cellkit.cell_env(**LOCKSTEP, CELL__SIM__CAMERAS="false", CELL__FT__DATA_DIR=str(tmp_path / "ft"))
         self.env = env | {"CELL__FT__RDT_ADDRESS": env["CELL__SIM__RDT_BIND"]}
         self.cfg = cellkit.load(self.env)
         self.tmp_path = tmp_path

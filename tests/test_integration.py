@@ -12,6 +12,7 @@ import pytest
 
 import schemas
 from schemas import keys
+from services.common.localcell import LOCKSTEP
 from tests import cellkit
 
 pytestmark = pytest.mark.slow
@@ -71,7 +72,7 @@ def test_move_to_reaches_target(tmp_path, mode: str) -> None:
     """A move-to goal ends SUCCEEDED, and the simulator's true joints are within 1e-3 rad of the target."""
     env = {"CELL__SIM__MODE": mode, "CELL__SIM__CAMERAS": "false"}
     if mode == "lockstep":
-        env["CELL__EGM__ANSWER_DEADLINE_S"] = "0.1"
+        env |= LOCKSTEP
     else:
         env["CELL__EGM__WATCHDOG_CYCLES"] = "25"  # a loaded test machine's stall is not what this test is about
     with Cell(tmp_path, **env) as cell:
@@ -87,7 +88,7 @@ def test_move_to_reaches_target(tmp_path, mode: str) -> None:
 
 def test_goal_outside_limits_is_refused(tmp_path) -> None:
     """A target beyond a joint limit is refused with the joint named, and the robot does not move."""
-    with Cell(tmp_path, CELL__SIM__MODE="lockstep", CELL__EGM__ANSWER_DEADLINE_S="0.1") as cell:
+    with Cell(tmp_path, **LOCKSTEP) as cell:
         q_before = np.asarray(cell.truth[-1].q)
         goal = schemas.MoveJoints(target=np.radians([0, 100, 0, 0, 90, 0]).tolist())
         reply = cell.bus.query(keys.motion_goal(cell.cfg.cell_id), goal, schemas.GoalReply, 5.0)

@@ -46,6 +46,7 @@ log = logging.getLogger("ft")
 
 POLL_S = 0.005  # longest wait for a sample when no guard is armed [s]
 STILL_RAD_S = 0.01  # joint speed below which the robot counts as still (tare) [rad/s]
+TARE_STILL_WAIT_S = 2.0  # a tare waits this long for the robot to be still [s]
 
 
 def wrench_transform(T_a_b: np.ndarray) -> np.ndarray:
@@ -365,11 +366,17 @@ def select_payload(core: FtCore, req: schemas.PayloadSelect) -> schemas.Identify
     except FtError as exc:
         return schemas.IdentifyReply(ok=False, reason=str(exc))
     if req.tare:
-        with core.lock:
-            moving = core.q is None or float(np.max(np.abs(core.dq))) > STILL_RAD_S
-            t0 = core.stamp
+        until = time.monotonic() + TARE_STILL_WAIT_S  # a move that just ended may still be settling in the servo
+        while True:
+            with core.lock:
+                moving = core.q is None or float(np.max(np.abs(core.dq))) > STILL_RAD_S
+                t0 = core.stamp
+            if not moving or time.monotonic() > until:
+                break
+            time.sleep(0.01)
         if moving:
-            return schemas.IdentifyReply(ok=False, reason="tare needs a still robot (and robot state)")
+            return schemas.IdentifyReply(ok=False, reason=f"tare needs a still robot (and robot state): not still within "
+                                                          f"{TARE_STILL_WAIT_S:.0f} s")
         tare_s = core.config.ft.tare_s
         try:
             w, g, _ = core.collect(t0, tare_s, time.monotonic() + 5.0 + 10 * tare_s)
