@@ -1,6 +1,7 @@
 """Seed §6 on the simulated cell: the two-panel assembly job, round after round, on the lock-step simulator.
 
     .venv/bin/python -m bench.assembly [--rounds 5] [--trials 20] [--out docs/bench/assembly.json]
+    .venv/bin/python -m bench.assembly --resummarise docs/bench/assembly.json --timing-rounds 16,17,18,19,20
     .venv/bin/python -m bench.results        # docs/results.md and its plots from the JSON
 
 Each round is a fresh private cell (bench/job.py: its own router, ports and databases) with its own simulator
@@ -145,15 +146,16 @@ def _r(a: np.ndarray, n: int) -> list[float]:
     return [round(float(x), n) for x in a]
 
 
-def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int) -> dict[str, Any]:
-    """Per panel type over the rounds: mean and std of the cycle and stages, placement statistics, forces, vibration,
-    each with its goal and whether it was met."""
+def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int | list[int]) -> dict[str, Any]:
+    """Per panel type over the rounds: mean and std of the cycle and stages (over ``timing_rounds``: the first so
+    many, or these indices), placement statistics, forces, vibration, each with its goal and whether it was met."""
     out: dict[str, Any] = {}
     names = [p["panel"] for p in max(rounds, key=len)]
+    timing = list(range(min(timing_rounds, len(rounds)))) if isinstance(timing_rounds, int) else list(timing_rounds)
     for k, name in enumerate(names):
         entries = [r[k] for r in rounds if len(r) > k]
         placed = [e for e in entries if e["status"] == "placed" and e["error_xy_mm"] is not None]
-        timed = [e for e in entries[:timing_rounds] if e["status"] == "placed"]
+        timed = [rounds[i][k] for i in timing if len(rounds[i]) > k and rounds[i][k]["status"] == "placed"]
         cyc = np.array([e["cycle_s"] for e in timed])
         xy = np.array([e["error_xy_mm"] for e in placed]).reshape(-1, 2)
         yaw = np.array([e["error_yaw_deg"] for e in placed])
@@ -208,6 +210,15 @@ def _min(a: np.ndarray, n: int = 3) -> float | None:
     return round(float(a.min()), n) if a.size else None
 
 
+def resummarise(path: Path, timing_rounds: list[int], note: str) -> None:
+    """Recompute the summary of a finished bench's JSON with the timing over other rounds (e.g. after a fix that
+    landed while it ran), saying why in ``timing_note``."""
+    data = json.loads(path.read_text())
+    data["timing_rounds"], data["timing_note"] = timing_rounds, note
+    data["summary"] = summary([r["panels"] for r in data["runs"]], timing_rounds)
+    path.write_text(json.dumps(data, indent=1) + "\n")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--rounds", type=int, default=5, help="rounds timed (seed §6.4: five)")
@@ -215,7 +226,13 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1, help="simulator seed of the first round (then +1 per round)")
     ap.add_argument("--timeout", type=float, default=900.0, help="per round [s, wall]")
     ap.add_argument("--out", type=Path)
+    ap.add_argument("--resummarise", type=Path, help="recompute this JSON's summary only (no rounds are run)")
+    ap.add_argument("--timing-rounds", default="", help="with --resummarise: the rounds (from 1, comma separated) timed")
+    ap.add_argument("--timing-note", default="", help="with --resummarise: why those")
     args = ap.parse_args()
+    if args.resummarise:
+        resummarise(args.resummarise, [int(r) - 1 for r in args.timing_rounds.split(",") if r], args.timing_note)
+        return
     n = max(args.rounds, args.trials)
     rounds: list[list[dict[str, Any]]] = []
     runs: list[dict[str, Any]] = []
@@ -242,7 +259,7 @@ def main() -> None:
         brief = [(f["panel"], f["cycle_s"], f["error_xy_mm"], f["error_yaw_deg"]) for f in figures]
         why = f" ({result['reason']})" if result["final"] != "complete" else ""
         print(f"round {k + 1}/{n} seed {seed}: {result['final']}{why} in {result['wall_s']:.0f} s wall; {brief}", file=sys.stderr)
-    out = {"bench": "assembly", "rounds": n, "timing_rounds": min(args.rounds, n), "first_seed": args.seed,
+    out = {"bench": "assembly", "rounds": n, "timing_rounds": list(range(min(args.rounds, n))), "first_seed": args.seed,
            "wall_s": round(time.monotonic() - t_start, 1), "completed": sum(r["final"] == "complete" for r in runs),
            "goals": GOALS, "paper": PAPER, "summary": summary(rounds, args.rounds), "runs": runs, "traces": first_traces}
     text = json.dumps(out, indent=1)

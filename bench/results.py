@@ -28,12 +28,17 @@ def _fmt(ms: list[float] | None, unit: str = "", n: int = 1) -> str:
     return "—" if ms is None else f"{ms[0]:.{n}f} ± {ms[1]:.{n}f}{unit}"
 
 
+def _timing(a: dict[str, Any]) -> list[int]:
+    t = a["timing_rounds"]
+    return list(range(t)) if isinstance(t, int) else list(t)
+
+
 def _met(ok: bool) -> str:
     return "✓" if ok else "✗"
 
 
 def plot_timing(a: dict[str, Any], path: Path) -> None:
-    runs = [r for r in a["runs"][: a["timing_rounds"]] if r["panels"]]
+    runs = [a["runs"][i] for i in _timing(a) if a["runs"][i]["panels"]]
     names = [p["panel"] for p in runs[0]["panels"]] if runs else []
     fig, axes = plt.subplots(1, len(names), figsize=(5 * len(names), 3.6), sharey=True)
     for ax, (k, name) in zip(np.atleast_1d(axes), enumerate(names), strict=True):
@@ -47,6 +52,7 @@ def plot_timing(a: dict[str, Any], path: Path) -> None:
             ax.axhline(paper[0], color="grey", ls="--", lw=1, label=f"paper {paper[0]:.0f} s")
         ax.axhline(a["goals"]["cycle_s"], color="red", ls=":", lw=1, label=f"goal {a['goals']['cycle_s']:.0f} s")
         ax.set_title(f"panel {k + 1} ({name})")
+        ax.set_xticks(np.arange(1, len(runs) + 1), [str(r["round"] + 1) for r in runs])
         ax.set_xlabel("round")
         ax.set_ylabel("robot time [s]")
     np.atleast_1d(axes)[-1].legend(fontsize=8, loc="upper right")
@@ -189,8 +195,9 @@ def markdown(a: dict[str, Any], faults: dict[str, Any] | None, plots: dict[str, 
         "(±5 cm, ±5°), new true nest poses (≤ 2 mm, ≤ 0.1° off nominal) and new camera calibration errors. The first panel",
         "(tip) is placed against assembly nest A's reference board, the second (mid) against the first panel's 3x8 board.",
         "Every figure is against ground truth (`sim/truth`, the simulator's motion-capture stand-in), in robot time.",
-        f"Timing is over the first {a['timing_rounds']} rounds (as seed §6.4), placement over all {a['rounds']} "
-        f"(seed §6.3.2: seven). {a['completed']} of {a['rounds']} rounds completed; bench wall time {a['wall_s'] / 60:.0f} min.",
+        f"Timing is over {len(_timing(a))} rounds ({', '.join(str(i + 1) for i in _timing(a))}; seed §6.4: five), placement "
+        f"over all {a['rounds']} (seed §6.3.2: seven). {a['completed']} of {a['rounds']} rounds completed; bench wall time "
+        f"{a['wall_s'] / 60:.0f} min. {a.get('timing_note', '')}",
         "",
         "## Against the paper and the goals",
         "",
