@@ -50,6 +50,8 @@ class FakeCell:
         self.pbvs_seq = 0
         self.compliance: schemas.ComplianceState | None = None  # while enabled: what it reports
         self.seal_force = 0.0  # the vacuum rises only while the cups are pressed with at least this [N]
+        self.tracking: Any = None  # while vision tracks: publishes one PBVS error (a frame every 100 ms)
+        self.camera_lost = False  # the gripper camera sends nothing
 
     def attach(self, proc: Any) -> None:
         self.proc = proc
@@ -58,11 +60,15 @@ class FakeCell:
 
     def _tick(self) -> None:
         """The robot's 'state' every 20 ms, and compliance's while it runs (the process waits on both clocks)."""
+        tick = 0
         while True:
             time.sleep(0.02)
+            tick += 1
             if self.hang.is_set():
                 continue
             self._joints()
+            if self.tracking is not None and tick % 5 == 0:
+                self.tracking()
             cs = self.compliance
             if cs is not None:
                 self.proc.on_compliance(cs)
@@ -158,15 +164,19 @@ class FakeCell:
             return schemas.PbvsReply(accepted=True, T_ref_moving=request.desired)
         if key == keys.pbvs_track(c):
             if not request.moving:
+                self.tracking = None
                 return schemas.PbvsReply(accepted=True, reason="tracking stopped")
             if (request.moving, request.reference) not in self.taught:
                 return schemas.PbvsReply(accepted=False, reason=f"no taught pose of {request.moving!r} in {request.reference!r}")
 
             def error() -> None:
+                if self.camera_lost:
+                    return
                 self.pbvs_seq += 1
                 self.proc.on_pbvs(schemas.PbvsError(stamp=0.0, camera=request.camera, moving=request.moving,
                                                     reference=request.reference, valid=True, frame_seq=self.pbvs_seq,
                                                     translation_error=list(self.pbvs_error), rotation_error=[0.0, 0.0, 1e-4]))
+            self.tracking = error
             self._later(error, 0.03)
             return schemas.PbvsReply(accepted=True, T_ref_moving=self.taught[(request.moving, request.reference)])
         raise QueryTimeout(f"fake cell does not serve {key}")

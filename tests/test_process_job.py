@@ -118,6 +118,19 @@ def test_place_waits_until_pbvs_aligns(env) -> None:
     assert len(proc.panel_updates) > 0 and all(isinstance(p, schemas.PanelRecord) for p in proc.panel_updates)
 
 
+def test_place_fails_when_the_gripper_camera_is_lost(env) -> None:
+    """No new PBVS frame for PBVS_STALE_S while placing: the step fails saying so (not at its deadline), the panel is
+    not placed."""
+    proc, fake = make(env)
+    fake.pbvs_error = [0.004, 0.0, 0.0]  # not aligned yet when the camera goes
+    assert cmd(proc, Cmd.START, job="assembly").accepted
+    cellkit.wait_until(lambda: proc.state_name == "place", 20, what="place")
+    fake.camera_lost = True
+    until(proc, m.FAULT)
+    assert proc.state().step == "place" and "no new valid frame" in proc.reason and "not aligned" in proc.reason
+    assert proc.store.panel(proc.state().job, 0)["status"] != "placed"
+
+
 def test_step_mode_holds_after_each_step(env) -> None:
     """step runs one step and holds at the next; step again runs that one."""
     proc, fake = make(env)

@@ -43,6 +43,7 @@ def _errors():  # the service's exceptions, imported late (service imports this 
 
 PBVS_AXES = [True, True, False, False, False, True]  # x, y, rz of the reference board: compliance owns the push axis
 PBVS_SERVO_TIMEOUT_S = 0.3  # vision publishes at the camera's rate (10 Hz): a twist stays good for three frames
+PBVS_STALE_S = 2.0  # place: no valid PBVS frame for this long (robot time) fails the step [s]
 PBVS_ROTATION_TOLERANCE_RAD = np.radians(0.02)  # place: aligned about the board normal within this (the goal: 0.05°)
 
 
@@ -495,11 +496,20 @@ def place(ctx: Context) -> None:
             return None
         return err
 
+    seen = {"at": ctx.proc.robot_time(), "seq": seq0}  # robot time when the last new valid frame came (or the start)
+
     def aligned() -> bool:
         if "pbvs" not in sources:
             return True
         err = fresh()
-        if err is None:
+        if err is not None and err.frame_seq != seen["seq"]:
+            seen["at"], seen["seq"] = ctx.proc.robot_time(), err.frame_seq
+        if err is None or ctx.proc.robot_time() - seen["at"] > PBVS_STALE_S:
+            if ctx.proc.robot_time() - seen["at"] > PBVS_STALE_S:  # a lost camera or board: fail, do not wait it out
+                last = ctx.proc.pbvs
+                why = last.reason if last is not None and not last.valid and last.reason else "no frame"
+                raise ctx.StepFailed(f"PBVS: no new valid frame of {moving} in {reference} from the {CAMERA_PBVS} camera "
+                                     f"for {PBVS_STALE_S:.0f} s ({why}); not aligned")
             return False
         e_p, e_r = np.asarray(err.translation_error), np.asarray(err.rotation_error)
         return bool(np.linalg.norm(e_p[:2]) <= ctx.pc.pbvs_tolerance_m and abs(e_r[2]) <= PBVS_ROTATION_TOLERANCE_RAD)
