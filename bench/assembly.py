@@ -77,7 +77,7 @@ def round_figures(result: dict[str, Any]) -> list[dict[str, Any]]:
         }
         if "relative_error_xy_mm" in p:
             entry["error_xy_mm"], entry["error_yaw_deg"] = p["relative_error_xy_mm"], p["relative_error_yaw_deg"]
-            entry["error_against"] = f"panel {p['relative_to_panel']} as placed"
+            entry["error_against"] = f"panel {p['relative_to_panel'] + 1} as placed"
         else:
             entry["error_xy_mm"], entry["error_yaw_deg"] = p["placement_error_xy_mm"], p["placement_error_yaw_deg"]
             entry["error_against"] = f"nest {p['nest']} (true)"
@@ -161,7 +161,9 @@ def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int | list[int]) 
         yaw = np.array([e["error_yaw_deg"] for e in placed])
         radial = np.hypot(xy[:, 0], xy[:, 1]) if len(xy) else np.zeros(0)
         settled = np.array([e.get("place_settled_force_n", np.nan) for e in placed])
-        peak = np.array([e.get("place_peak_force_n", np.nan) for e in placed])
+        # the placement's peak: seating (place) and letting go (release, where the cups spring back onto the panel)
+        peak = np.array([max(e.get("peak_force_by_step_n", {}).get(st, np.nan) for st in ("place", "release"))
+                         for e in placed])
         residual = np.array([e.get("residual_vibration_mm") or np.nan for e in placed])
         band = GOALS["force_band"] * GOALS["force_n"]
         out[name] = {
@@ -182,6 +184,8 @@ def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int | list[int]) 
             "nest_error_max_radial_mm": _max(np.array([np.hypot(*e["nest_error_xy_mm"]) for e in placed])),
             "place_settled_force_n": _stats(settled), "place_settled_range_n": [_min(settled), _max(settled)],
             "place_peak_force_max_n": _max(peak),
+            "placement_peaks_over_limit": int(np.sum(peak > GOALS["peak_force_n"])),
+            "release_peak_force_n": _stats(np.array([e.get("peak_force_by_step_n", {}).get("release", np.nan) for e in placed])),
             "force_goal_met": bool(len(settled) and np.nanmax(np.abs(settled - GOALS["force_n"])) <= band
                                    and np.nanmax(peak) <= GOALS["peak_force_n"]),
             "pickup_peak_force_max_n": _max(np.array([e.get("pickup_peak_force_n", np.nan) for e in placed])),

@@ -63,7 +63,7 @@ def test_round_figures_split_the_job_into_panels_and_stages() -> None:
     assert first["after_transport_max_mm"] == pytest.approx(0.2) and first["place_start_vibration_mm"] == pytest.approx(0.2)
     assert first["transport_vibration_mm"] == pytest.approx(4.0)
     assert first["stage_s"] == {"pick-up": 1.0, "transport": 1.0, "placement": 2.0}
-    assert second["error_xy_mm"] == [0.0, 0.1] and second["error_against"] == "panel 0 as placed"
+    assert second["error_xy_mm"] == [0.0, 0.1] and second["error_against"] == "panel 1 as placed"
     assert "place" in second["peak_force_by_step_n"] and "release" not in second["peak_force_by_step_n"]
 
 
