@@ -138,6 +138,29 @@ def test_servo_follows_the_sum_of_fresh_sources_and_stops_when_stale() -> None:
     assert np.max(np.abs(robot.ctl.v_cmd)) < 1e-6
 
 
+def test_servo_twist_starts_and_stops_at_the_slew_limit() -> None:
+    """A source that appears at full speed, then goes stale: the tool's speed changes by at most the servo slew
+    (0.5 m/s²) per cycle, both ways (a step is a jolt the F/T sensor reads as the gripper's inertia)."""
+    from services.motion.modes import SERVO_LINEAR_ACCELERATION
+
+    robot = Robot(CELL.joint_pose("above_pickup"))
+    robot.goal(schemas.Servo(sources=["pbvs"], timeout_s=0.1, ignore_obstacles=["pickup"], max_linear_speed=0.02))
+    speeds = []
+    for k in range(120):
+        if k < 60:
+            robot.ctl.inputs.put_twist(schemas.ServoTwist(stamp=0, source="pbvs", linear=[0.02, 0, 0],
+                                                          angular=[0, 0, 0], frame="world"))
+        else:
+            robot.ctl.inputs.put_twist(schemas.ServoTwist(stamp=0, source="pbvs", linear=[0, 0, 0],
+                                                          angular=[0, 0, 0], frame="world"))
+        p_before = robot.tool()[:3, 3]
+        robot.tick()
+        speeds.append(np.linalg.norm(robot.tool()[:3, 3] - p_before) / DT)
+    dv = np.abs(np.diff(speeds))
+    assert max(speeds) == pytest.approx(0.02, rel=0.05) and speeds[-1] < 1e-4
+    assert np.max(dv) <= SERVO_LINEAR_ACCELERATION * DT * 1.05 + 1e-6
+
+
 def test_through_the_wrist_singularity_without_a_velocity_spike() -> None:
     """Jogging the wrist towards q5 = 0 in the tool frame, the joint speeds stay within their limits and change
     by at most a_max·dt per cycle; the manipulability barrier keeps w above its floor."""

@@ -293,8 +293,16 @@ def spherical(p: np.ndarray, pivot: np.ndarray, axes: np.ndarray) -> tuple[np.nd
     return axes[0] * e_r + v_tan, np.cross(e_r, v_tan) / r
 
 
+SERVO_LINEAR_ACCELERATION = 0.5  # the servo twist changes at most this fast [m/s²] ...
+SERVO_ANGULAR_ACCELERATION = 0.5  # ... and [rad/s²]
+
+
 class Servo(Mode):
-    """External spatial-velocity set points (PBVS + compliance), summed and saturated."""
+    """External spatial-velocity set points (PBVS + compliance), summed, saturated and slewed.
+
+    The sum is slewed at SERVO_*_ACCELERATION: a source that starts, stops or goes stale steps the twist, and a step
+    is a jolt the F/T sensor feels as the gripper's and panel's inertia (95 kg at the QP's joint limits, ~4 m/s² at
+    the tool: 380 N, which tripped the guard when PBVS started on a resumed place)."""
 
     name = "servo"
 
@@ -302,6 +310,7 @@ class Servo(Mode):
                  ignore: frozenset[str]) -> None:
         self.goal, self.inputs, self.speed_scale, self.eps, self.ignore = goal, inputs, speed_scale, eps, ignore
         self.sources_used: list[str] = []
+        self.v, self.w = np.zeros(3), np.zeros(3)  # the twist commanded last cycle, world frame
 
     def want(self, ctx: Context, stamp: float) -> Want:
         world, tool, self.sources_used = self.inputs.twist_sum(self.goal.sources, self.goal.timeout_s)
@@ -310,6 +319,8 @@ class Servo(Mode):
         w = world[3:] + R @ tool[3:]
         v = clamp_norm(v, self.goal.max_linear_speed)
         w = clamp_norm(w, self.goal.max_angular_speed)
-        return Want(TwistTask(v, w, eps_p=self.eps[1], eps_r=self.eps[0]), self.speed_scale)
+        self.v = self.v + clamp_norm(v - self.v, SERVO_LINEAR_ACCELERATION * ctx.dt)
+        self.w = self.w + clamp_norm(w - self.w, SERVO_ANGULAR_ACCELERATION * ctx.dt)
+        return Want(TwistTask(self.v, self.w, eps_p=self.eps[1], eps_r=self.eps[0]), self.speed_scale)
 
 
