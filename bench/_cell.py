@@ -9,12 +9,14 @@ its own, so a bench can run beside a running cell. Process CPU and RSS come from
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import os
 import subprocess
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -117,6 +119,14 @@ class HealthLog:
     def stats_between(self, t0: float, t1: float) -> list[schemas.EgmStats]:
         with self._cond:
             return [s for t, s in self.egm_stats if t0 < t <= t1]
+
+
+def emit(result: object, out: Path | None, indent: int = 2) -> None:
+    """Print a bench's JSON result and, with ``out``, write it there too."""
+    text = json.dumps(result, indent=indent)
+    print(text)
+    if out is not None:
+        out.write_text(text + "\n")
 
 
 def distribution_ms(seconds: list[float]) -> dict[str, float]:

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from bench import job
+from bench._cell import emit
 
 STAGES: dict[str, tuple[str, ...]] = {
     "pick-up": ("home", "localize", "approach", "contact", "grip", "lift"),
@@ -266,10 +267,7 @@ def main() -> None:
     out = {"bench": "assembly", "rounds": n, "timing_rounds": list(range(min(args.rounds, n))), "first_seed": args.seed,
            "wall_s": round(time.monotonic() - t_start, 1), "completed": sum(r["final"] == "complete" for r in runs),
            "goals": GOALS, "paper": PAPER, "summary": summary(rounds, args.rounds), "runs": runs, "traces": first_traces}
-    text = json.dumps(out, indent=1)
-    print(text)
-    if args.out:
-        args.out.write_text(text + "\n")
+    emit(out, args.out, indent=1)
 
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 import schemas  # noqa: E402
+from bench._cell import emit  # noqa: E402
 from tests.e2e import faultkit  # noqa: E402
 
 # a job's reference must be its nest's board or one of its own panels' (services/process/jobs.py): the second
@@ -134,10 +135,7 @@ def main() -> None:
         "violations": [v for j in jobs for v in j["violations"]],
         "runs": rounds,
     }
-    text = json.dumps(result, indent=2)
-    print(text)
-    if args.out:
-        args.out.write_text(text + "\n")
+    emit(result, args.out)
 
 
 if __name__ == "__main__":

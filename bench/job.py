@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 import schemas
+from bench._cell import emit
 from schemas import keys
 from services.common.bus import Bus, BusError
 from services.common.frames import pose_to_matrix
@@ -254,10 +255,7 @@ def main() -> None:
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="job-") as d:
         result = run(Path(d), args.timeout)
-    text = json.dumps(result, indent=2)
-    print(text)
-    if args.out:
-        args.out.write_text(text + "\n")
+    emit(result, args.out)
 
 
 if __name__ == "__main__":

@@ -51,6 +51,7 @@ from schemas import keys
 from services.common.bus import Bus, BusError
 from services.common.frames import pose_to_matrix
 from services.common.localcell import ROOT, load
+from tests import cellkit
 
 SERVICES = ("egm_gateway", "motion", "vision", "ft", "process", "api", "sim_robot")
 CELL_SERVICES = ("egm_gateway", "motion", "vision", "ft", "process", "api")  # the ones the campaign kills
@@ -361,12 +362,7 @@ class Cell:
 
     @staticmethod
     def wait(predicate: Callable[[], object], timeout: float, what: str, period: float = 0.1) -> None:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate():
-                return
-            time.sleep(period)
-        raise AssertionError(f"{what}: not within {timeout:.0f} s")
+        cellkit.wait_until(predicate, timeout, period, what)
 
     def current(self) -> schemas.ProcessState:
         with self.lock:
