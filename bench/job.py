@@ -69,6 +69,7 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
     # true tool position x, y, z [m]
     samples: list[tuple[float, ...]] = []
     pairs: dict[int, tuple[float, str]] = {}  # per step: the smallest true clearance and its pair
+    step_last: dict[int, schemas.SimTruth] = {}  # per step: its last truth sample
 
     def on_truth(t: schemas.SimTruth) -> None:
         with lock:
@@ -77,6 +78,7 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
             truth["last"] = t
             step = where["step"]
             samples.append((t.stamp, step, force, t.clearance, t.panel_vibration, *t.T_world_tool.p))
+            step_last[step] = t
             if t.clearance < pairs.get(step, (np.inf, ""))[0]:
                 pairs[step] = (t.clearance, t.clearance_pair)
             if not trace or t.stamp - trace[-1][0] >= 0.1:
@@ -167,28 +169,17 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
         out["modes"] = modes
     out["steps"] = step_figures(series, closest, plan)
     panels = []
-    placed: dict[int, np.ndarray] = {}  # true T_world_panel of each placed panel, by index
     for i, rec in sorted(records.items()):
-        T_true = _placed_panel(last_truth, rec) if rec.status == "placed" else None
         entry: dict[str, Any] = {
             "panel": rec.panel, "nest": rec.nest, "reference": rec.reference, "status": rec.status,
             "step_times_s": rec.step_times, "total_s": round(sum(rec.step_times.values()), 2), "peak_force_n": rec.peak_force,
             "pbvs_error_m": rec.placement_error, "pbvs_rotation_error_rad": rec.rotation_error, "note": rec.note,
-            "placement_error_xy_mm": None, "placement_error_yaw_deg": None}
-        if T_true is not None:
-            placed[i] = T_true
-            T_np = np.linalg.inv(_true_nest(last_truth, rec.nest)) @ T_true
-            entry["placement_error_xy_mm"] = [round(float(x) * 1000, 2) for x in T_np[:2, 3]]
-            entry["placement_error_yaw_deg"] = round(float(np.degrees(np.arctan2(T_np[1, 0], T_np[0, 0]))), 4)
-            prev = _carrier_of(cfg, records, i)
-            if prev is not None and prev in placed:
-                cell = cfg.cell()
-                T_prev_nest, T_nest = (cell.nest(n).T_world_nest.matrix() for n in (records[prev].nest, rec.nest))
-                nominal = np.linalg.inv(T_prev_nest) @ T_nest
-                E = np.linalg.inv(nominal) @ np.linalg.inv(placed[prev]) @ T_true
-                entry["relative_to_panel"] = prev
-                entry["relative_error_xy_mm"] = [round(float(x) * 1000, 2) for x in E[:2, 3]]
-                entry["relative_error_yaw_deg"] = round(float(np.degrees(np.arctan2(E[1, 0], E[0, 0]))), 4)
+            **placement_errors(cfg, last_truth, records, i)}
+        # the same at the end of each of the panel's last steps (the k-th 'place' of the plan is panel k's): where an
+        # error arose, in the alignment or as the panel was let go
+        entry["errors_after_step"] = {name: placement_errors(cfg, step_last[s], records, i)
+                                      for name in ("place", "release", "retreat")
+                                      if (s := _nth(plan, name, i)) is not None and s in step_last}
         panels.append(entry)
     out["panels"] = panels
     return out
@@ -223,6 +214,36 @@ def modal_amplitude(t: np.ndarray, u: np.ndarray, i: int, mode_hz: float = 2.23)
         return 0.0
     du = np.gradient(u, t)
     return float(np.hypot(u[i], du[i] / (2 * np.pi * mode_hz)))
+
+
+def placement_errors(cfg: Any, truth: schemas.SimTruth | None, records: dict[int, schemas.PanelRecord], i: int) -> dict[str, Any]:
+    """Panel ``i``'s placement error in one truth sample: in its nest's true frame, and, placed against the panel
+    before it, relative to that panel as it lies then, minus the nominal relative pose."""
+    rec = records[i]
+    out: dict[str, Any] = {"placement_error_xy_mm": None, "placement_error_yaw_deg": None}
+    T_true = _placed_panel(truth, rec) if rec.status == "placed" else None
+    if T_true is None:
+        return out
+    T_np = np.linalg.inv(_true_nest(truth, rec.nest)) @ T_true
+    out["placement_error_xy_mm"] = [round(float(x) * 1000, 2) for x in T_np[:2, 3]]
+    out["placement_error_yaw_deg"] = round(float(np.degrees(np.arctan2(T_np[1, 0], T_np[0, 0]))), 4)
+    prev = _carrier_of(cfg, records, i)
+    T_prev = _placed_panel(truth, records[prev]) if prev is not None and records[prev].status == "placed" else None
+    if T_prev is not None:
+        assert prev is not None
+        cell = cfg.cell()
+        T_prev_nest, T_nest = (cell.nest(n).T_world_nest.matrix() for n in (records[prev].nest, rec.nest))
+        E = np.linalg.inv(np.linalg.inv(T_prev_nest) @ T_nest) @ np.linalg.inv(T_prev) @ T_true
+        out["relative_to_panel"] = prev
+        out["relative_error_xy_mm"] = [round(float(x) * 1000, 2) for x in E[:2, 3]]
+        out["relative_error_yaw_deg"] = round(float(np.degrees(np.arctan2(E[1, 0], E[0, 0]))), 4)
+    return out
+
+
+def _nth(plan: list[str], name: str, k: int) -> int | None:
+    """The plan index of the k-th step called ``name``."""
+    hits = [j for j, n in enumerate(plan) if n == name]
+    return hits[k] if k < len(hits) else None
 
 
 def _true_nest(t: schemas.SimTruth | None, nest: str) -> np.ndarray:

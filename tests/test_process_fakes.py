@@ -50,6 +50,8 @@ class FakeCell:
         self.pbvs_seq = 0
         self.compliance: schemas.ComplianceState | None = None  # while enabled: what it reports
         self.seal_force = 0.0  # the vacuum rises only while the cups are pressed with at least this [N]
+        self.partial_kpa: float | None = None  # a partial seal: every pair reads this until the vacuum is switched off
+        self.pressed = 0.0  # what the cups were last pressed with: kept while the robot holds, gone with a move [N]
         self.tracking: Any = None  # while vision tracks: publishes one PBVS error (a frame every 100 ms)
         self.camera_lost = False  # the gripper camera sends nothing
 
@@ -105,6 +107,8 @@ class FakeCell:
             else:
                 target = None
             ends = isinstance(request, (schemas.MoveJoints, schemas.MoveTool, schemas.FollowPath))
+            if ends:
+                self.pressed = 0.0
             if self.goals_finish and not self.hang.is_set() and ends:
                 def done() -> None:
                     if target is not None:
@@ -133,6 +137,7 @@ class FakeCell:
                 def settled() -> None:
                     self.compliance = schemas.ComplianceState(stamp=0.0, force=request.force_after, set_point=request.force_after,
                                                               contact=True, speed=0.0, settled=True)
+                    self.pressed = request.force_after
                     self.proc.on_compliance(self.compliance)
                 self._later(settled, 0.02)
             return schemas.ComplianceReply(accepted=True)
@@ -143,10 +148,13 @@ class FakeCell:
             tool = self.cell.description.tool
             if request.op == "write" and request.signal == tool.vacuum_output:
                 self.vacuum_on = request.value > 0.5
+                if not self.vacuum_on:
+                    self.partial_kpa = None
                 return schemas.IoReply(ok=True, signal=request.signal, value=request.value)
             if request.signal in tool.pressure_inputs:
-                pressed = self.compliance.force if self.compliance is not None else 0.0
-                rises = self.vacuum_rises and pressed >= self.seal_force
+                if self.partial_kpa is not None:
+                    return schemas.IoReply(ok=True, signal=request.signal, value=self.partial_kpa)
+                rises = self.vacuum_rises and self.pressed >= self.seal_force
                 v = 60.0 if (self.vacuum_on and rises) or (not self.vacuum_on and not self.vacuum_falls) else 0.0
                 return schemas.IoReply(ok=True, signal=request.signal, value=v)
             return schemas.IoReply(ok=False, signal=request.signal, reason="unknown signal")

@@ -219,6 +219,59 @@ def test_grip_retries_pressing_harder(env) -> None:
     assert rec["grip_attempts"] == 2 and f"attempt 1 at {proc.pc.contact_force_n:.0f} N" in rec["note"]
 
 
+def test_grip_holds_still_while_the_vacuum_rises(env) -> None:
+    """The law is off before the vacuum goes on: the moment the panel hangs on the cups moves nothing."""
+    proc, fake = make(env)
+    cmd(proc, Cmd.START, job="assembly", panels=[schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")])
+    until(proc, m.COMPLETE)
+    reqs = [r for _, r in fake.requests]
+    on = next(i for i, r in enumerate(reqs) if isinstance(r, schemas.IoRequest) and r.op == "write" and r.value == 1.0)
+    last_set = max(i for i, r in enumerate(reqs[:on]) if isinstance(r, schemas.ComplianceSet))
+    assert not reqs[last_set].enabled  # the grip's press, then off, then the vacuum
+
+
+def test_grip_re_run_with_the_vacuum_holding(env) -> None:
+    """A grip re-run with the vacuum holding the panel already (the cell stopped after the vacuum rose): no press
+    again, no vacuum cycled; the lift takes the panel and the job completes."""
+    proc, fake = make(env)
+    one = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")]
+    assert cmd(proc, Cmd.STEP, job="assembly", panels=one).accepted
+    until(proc, m.HELD)
+    while proc.state().step != "grip":
+        assert cmd(proc, Cmd.STEP).accepted
+        cellkit.wait_until(lambda: proc.state_name == m.HELD and proc.state().reason.startswith("step mode"), 20, what="held")
+    fake.vacuum_on = True  # it went on before the stop
+    n = len(fake.requests)
+    assert cmd(proc, Cmd.RESUME).accepted
+    until(proc, m.COMPLETE)
+    after = [r for _, r in fake.requests[n:]]
+    attach = next(i for i, r in enumerate(after) if isinstance(r, schemas.SceneUpdate) and r.attach == "tip")
+    assert not any(isinstance(r, schemas.ComplianceSet) and r.enabled for r in after[:attach])
+    assert not any(isinstance(r, schemas.IoRequest) and r.op == "write" for r in after[:attach])
+    rec = proc.store.panel(proc.state().job, 0)
+    assert rec["status"] == "placed" and "holds the panel already" in rec["note"]
+
+
+def test_grip_re_run_after_a_partial_seal(env) -> None:
+    """A grip re-run with the vacuum on but short of its seal (the cell stopped while it rose): the vacuum goes off
+    first, then the cups are pressed and the vacuum switched on again."""
+    proc, fake = make(env)
+    one = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")]
+    assert cmd(proc, Cmd.STEP, job="assembly", panels=one).accepted
+    until(proc, m.HELD)
+    while proc.state().step != "grip":
+        assert cmd(proc, Cmd.STEP).accepted
+        cellkit.wait_until(lambda: proc.state_name == m.HELD and proc.state().reason.startswith("step mode"), 20, what="held")
+    fake.vacuum_on, fake.partial_kpa = True, 30.0  # on before the stop, some pairs short of their seal
+    n = len(fake.requests)
+    assert cmd(proc, Cmd.RESUME).accepted
+    until(proc, m.COMPLETE)
+    after = [r for _, r in fake.requests[n:]]
+    writes = [(i, r.value) for i, r in enumerate(after) if isinstance(r, schemas.IoRequest) and r.op == "write"]
+    assert [v for _, v in writes[:2]] == [0.0, 1.0]
+    assert any(isinstance(r, schemas.ComplianceSet) and r.enabled for r in after[writes[0][0]:writes[1][0]])  # pressed between
+
+
 def test_release_re_run_after_the_vacuum_went_off(env) -> None:
     """A release re-run with the vacuum already off (the cell stopped between the vacuum off and the step's end):
     it does not press for the held panel's set point again; the empty gripper's load goes back in, the cups settle

@@ -361,13 +361,30 @@ def contact(ctx: Context) -> None:
 
 
 def grip(ctx: Context) -> None:
-    """Cups pressed (again, after a pause or restart), vacuum on, every cup pair checked; one retry pressing harder
-    (a panel lying tilted leaves the cups at one end short of their seal), else a fault."""
+    """Cups pressed (again, after a pause or restart), held still, vacuum on, every cup pair checked; one retry
+    pressing harder (a panel lying tilted leaves the cups at one end short of their seal), else a fault.
+
+    The law is switched off before the vacuum goes on: the robot holds the cups where they settled, so the moment
+    the panel hangs on them (its weight on the sensor at once) moves nothing, and the cups are sealed with the
+    settled press, which is what springs back onto the seated panel at the release. A re-run with the vacuum
+    holding already (a resume after a fault or restart in this step) does not press again: with the panel on the
+    cups the empty gripper's compensation reads its weight as a pull, and the law would push the panel into the
+    pick-up nest with its weight on top of the set point."""
     out = ctx.cell.description.tool.vacuum_output
-    kpa: list[float] = []
+    kpa = [round(v, 1) for v in ctx.vacuum()]
+    if kpa and min(kpa) >= ctx.pc.grip_kpa:
+        ctx.record["grip_kpa"] = kpa
+        ctx.note(f"the vacuum holds the panel already ({kpa} kPa): not pressed again")
+        return
+    if kpa and max(kpa) >= ctx.pc.release_kpa:  # a partial seal: let the panel go before pressing again
+        ctx.io(out, write=0.0)
+        ok, kpa = ctx.wait_vacuum(lambda v: max(v, default=0.0) < ctx.pc.release_kpa, ctx.pc.vacuum_wait_s)
+        if not ok:
+            raise ctx.StepFailed(f"grip: vacuum {kpa} kPa still above {ctx.pc.release_kpa:.0f} kPa after switching it off")
     for attempt, force in ((1, ctx.pc.contact_force_n), (2, ctx.pc.grip_retry_force_n)):
         ctx.record["grip_attempts"] = attempt
         press(ctx, force, ["compliance"], ["pickup"], level=True)
+        ctx.compliance_off_quietly()  # hold where the cups settled (the servo goal stays, its twist falls to zero)
         ctx.io(out, write=1.0)
         ok, kpa = ctx.wait_vacuum(lambda v: bool(v) and min(v) >= ctx.pc.grip_kpa, ctx.pc.vacuum_wait_s)
         ctx.record["grip_kpa"] = [round(v, 1) for v in kpa]
@@ -376,7 +393,6 @@ def grip(ctx: Context) -> None:
         ctx.note(f"grip attempt {attempt} at {force:.0f} N: vacuum {kpa} kPa below {ctx.pc.grip_kpa:.0f} kPa")
         ctx.io(out, write=0.0)
         ctx.sleep(0.3)
-    ctx.compliance_off_quietly()
     raise ctx.StepFailed(f"grip failed: vacuum {kpa} kPa below {ctx.pc.grip_kpa:.0f} kPa after 2 attempts")
 
 
@@ -384,7 +400,7 @@ def lift(ctx: Context) -> None:
     """Attach the panel in motion's scene, lift it straight off, then compensate its load in ft."""
     assert ctx.jp is not None
     ctx.guard(False)  # the panel's weight is not compensated until the tare below
-    ctx.compliance_off_quietly()  # grip left it pressing; the move below replaces the servo goal
+    ctx.compliance_off_quietly()  # off already after grip's press (a no-op then); the move below replaces the servo goal
     T_panel_grasp = ctx.cell.panel(ctx.jp.panel).T_panel_grasp.matrix()
     ctx.scene(schemas.SceneUpdate(attach=ctx.jp.panel, T_tool_panel=pose_msg(np.linalg.inv(T_panel_grasp), "panel")))
     T_up = raised(ctx.stored_pose("T_world_grasp"), ctx.pc.lift_height_m)
