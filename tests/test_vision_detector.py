@@ -208,3 +208,28 @@ def test_covariance_predicts_the_scatter(gripper: CameraCalibration) -> None:
     scatter = np.std(estimates, axis=0)
     predicted = np.sqrt(np.diag(np.mean(covariances, axis=0)))
     np.testing.assert_allclose(scatter, predicted, rtol=0.2)
+
+
+@pytest.mark.parametrize("refine", [False, True])
+def test_aspect_is_refined_from_the_boards(gripper: CameraCalibration, refine: bool) -> None:
+    """A true camera whose fy is 0.15 % above the calibration's: the PBVS pair's relative position across the
+    image is 0.4 mm off with the calibration as told; refined from the boards over a few frames, within 0.1 mm,
+    and the estimate of fy/fx within 0.03 % of the truth."""
+    true = CameraCalibration.nominal(next(c for c in CELL.cameras if c.name == "gripper"))
+    K = true.K.copy()
+    K[1, 1] *= 1.0015
+    cam = CameraModel(K, true.dist, true.width, true.height)
+    T_move = centred(PANEL_4X4, (0.02, 0.15, 0.5), (0.0, 0.0, 0.0))
+    T_ref = centred(PANEL_3X8, (0.0, -0.17, 0.5), (0.0, 0.0, 90.0))
+    detector = BoardDetector(BOARDS, gripper, VisionConfig(refine_aspect=refine))
+    rng = np.random.default_rng(4)
+    for _ in range(4):
+        found = detector.detect(render(cam, np.eye(4), [(PANEL_4X4, T_move), (PANEL_3X8, T_ref)], [], rng))
+    est = np.linalg.inv(found.poses[PANEL_3X8.name].T_camera_board) @ found.poses[PANEL_4X4.name].T_camera_board
+    true_rel = np.linalg.inv(T_ref) @ T_move
+    off_mm = float(np.linalg.norm(est[:2, 3] - true_rel[:2, 3]) * 1e3)
+    if refine:
+        assert off_mm < 0.1
+        assert abs(detector.aspect - 1.0015) < 3e-4
+    else:
+        assert off_mm > 0.3 and detector.aspect == 1.0

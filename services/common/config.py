@@ -237,6 +237,12 @@ class VisionConfig(_Strict):
     queue_size: int = 1  # frames waiting per camera; older ones are dropped
     idle_rate_hz: float = 1.0  # frames detected per second of a camera PBVS does not track
     robot_state_max_age_s: float = 0.05  # a tool camera's frame needs robot state this close to its stamp [s]
+    # the camera's aspect fy/fx refined from the boards it sees (detector.py): relative board positions across the
+    # image scale with fx and fy separately, a 0.1 % difference is 0.3 mm over the 0.32 m between a PBVS pair
+    refine_aspect: bool = True
+    aspect_memory_frames: float = 50.0  # the running estimate forgets older frames with this time constant [frames]
+    max_aspect_error: float = 0.005  # a frame whose estimate is further than this from nominal is not used (relative)
+    aspect_prior_sigma: float = 0.001  # how well the calibration's own fy/fx is known (1 σ, relative): the prior's weight
 
     def path(self, name: str) -> Path:
         """A directory setting as a path (relative ones are relative to the repository)."""

@@ -9,6 +9,14 @@ better one's or times the corner noise ``ambiguity_floor_px``, whichever is larg
 error is luck, not evidence: a small far board's wrong solution often fits its four corners best). Otherwise,
 if the two differ, the pose is ambiguous and the *prior normal* decides: the solution whose z axis is nearer
 to the expected direction of the board's z in the camera frame (:func:`prior_normal`) wins.
+
+**Aspect refinement** (``vision.refine_aspect``): the relative position of two boards across the image scales
+with fx along the image's u and with fy along its v, while a board's depth follows their mean; an fx and fy
+calibrated 0.1 % apart put a PBVS pair 0.32 m apart 0.3 mm off (their common scale only moves the depth, which
+PBVS leaves to compliance). The boards' known square grids show the ratio: per frame the summed reprojection
+error of every accepted board is probed at fy/fx ± a small step about the running estimate (poses re-refined
+each time), the parabola's vertex is that frame's estimate and its curvature the weight, and the running
+estimate forgets older frames over ``aspect_memory_frames``. The frame's poses are then re-fitted with it.
 """
 
 from __future__ import annotations
@@ -27,6 +35,7 @@ from services.vision.calibration_file import CameraCalibration
 
 FRAME = "frame"  # the rejection key of what concerns the whole frame, not one board
 DISTINCT_DEG = 0.5  # IPPE's two solutions closer than this [deg] (after refinement) are one
+ASPECT_PROBE = 2e-4  # the step of the aspect's parabola (relative fy/fx)
 
 
 @dataclass(frozen=True)
@@ -78,7 +87,11 @@ class BoardDetector:
     ) -> None:
         self.calib = calib
         self.settings = settings
-        self.K, self.dist = calib.K, calib.dist
+        self.K_nominal, self.dist = np.asarray(calib.K, dtype=float), calib.dist
+        self.aspect = 1.0  # fy/fx relative to the calibration's, the running estimate
+        self.aspect_information = settings.aspect_prior_sigma**-2  # its weight, 1/σ² (the prior's, then the frames')
+        self._frames_w = self._frames_wa = 0.0  # the frames' weights, and weights times estimates, forgotten over time
+        self.K = self.K_nominal.copy()
         self.prior = prior_normal(calib) if prior is None else np.asarray(prior, dtype=float)
         self.boards = {spec.name: (spec, board_object(spec)) for spec in boards}
         params = detector_parameters(settings)
@@ -109,11 +122,55 @@ class BoardDetector:
                     rejected[name] = result
                 else:
                     poses[name] = result
+        if self.settings.refine_aspect and poses:
+            poses = self._refine_aspect(poses)
         if total == 0:
             rejected[FRAME] = "no markers in the frame"
         elif not poses and not rejected:
             rejected[FRAME] = f"{total} markers, none of a board of this camera (ids {sorted(foreign)[:8]})"
         return Detections(poses, rejected, total)
+
+    def _K(self, aspect: float) -> np.ndarray:
+        """The calibration's camera matrix with fy/fx scaled by ``aspect``, their product kept (the depth stays)."""
+        K = self.K_nominal.copy()
+        K[0, 0] /= np.sqrt(aspect)
+        K[1, 1] *= np.sqrt(aspect)
+        return K
+
+    def _refined(self, bp: BoardPose, K: np.ndarray) -> tuple[np.ndarray, float]:
+        """The board's pose re-refined (LM) with the camera matrix K, and its summed squared residual [px²]."""
+        rvec, tvec = pose.rvec_tvec(bp.T_camera_board)
+        rvec, tvec = cv2.solvePnPRefineLM(bp.obj, bp.img, K, self.dist, rvec.reshape(3, 1), tvec.reshape(3, 1))
+        T = pose.matrix(rvec, tvec)
+        r = pose.reprojection(bp.obj, bp.img, T, K, self.dist)
+        return T, float(np.sum(r * r))
+
+    def _refine_aspect(self, poses: dict[str, BoardPose]) -> dict[str, BoardPose]:
+        """One frame's estimate of fy/fx into the running one, and the frame's poses re-fitted with it."""
+        a0, h = self.aspect, ASPECT_PROBE
+        costs = [sum(self._refined(bp, self._K(a))[1] for bp in poses.values()) for a in (a0 - h, a0, a0 + h)]
+        curvature = (costs[0] - 2.0 * costs[1] + costs[2]) / (h * h)
+        points = sum(len(bp.obj) for bp in poses.values())
+        dof = 2 * points - 6 * len(poses) - 1
+        if curvature > 0 and dof > 0:
+            a_frame = a0 - (costs[2] - costs[0]) / (2.0 * curvature * h)
+            sigma2 = max(costs[1] / dof, self.settings.sigma_floor_px**2)
+            weight = curvature / (2.0 * sigma2)  # 1/var of the frame's estimate (the cost is Σr², r ~ N(0, σ²))
+            if abs(a_frame - 1.0) <= self.settings.max_aspect_error:
+                forget = 1.0 - 1.0 / max(self.settings.aspect_memory_frames, 1.0)
+                self._frames_w = forget * self._frames_w + weight
+                self._frames_wa = forget * self._frames_wa + weight * a_frame
+                prior = self.settings.aspect_prior_sigma**-2  # the calibration's own ratio, never forgotten
+                self.aspect = (prior + self._frames_wa) / (prior + self._frames_w)
+                self.aspect_information = prior + self._frames_w
+        self.K = self._K(self.aspect)
+        out = {}
+        for name, bp in poses.items():
+            T, sq = self._refined(bp, self.K)
+            error = float(np.sqrt(sq / len(bp.obj)))
+            cov = pose.pose_covariance(bp.obj, bp.img, T, self.K, self.dist, self.settings.sigma_floor_px)
+            out[name] = BoardPose(name, T, bp.markers, error, cov, bp.ambiguous, bp.obj, bp.img)
+        return out
 
     def board_pose(self, name: str, obj: np.ndarray, img: np.ndarray) -> BoardPose | str:
         """The board's pose from its matched corners, or why not."""

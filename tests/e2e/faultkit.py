@@ -803,21 +803,22 @@ def inject_and_recover(c: Cell, fault: Fault, rng: random.Random, then: Callable
     return out
 
 
-HOLDING = ("transport", "pre_place", "place", "release")  # the gripper holds the panel when these begin
+HOLDING = ("transport", "pre_place", "place")  # the gripper holds the panel when these begin
 NOT_HOLDING = ("home", "localize", "approach", "contact", "retreat")
+EITHER = ("release",)  # held, or let go already (stopped after the vacuum fell): the scene must agree with the truth
 
 
 def scene_problem(c: Cell, st: schemas.ProcessState, timeout: float = 10.0) -> str:
     """Motion's collision model holds the panel exactly when the gripper truly does (checked once the resumed
     step has begun; grip and lift change it themselves): '' when it does, else what is wrong."""
-    if st.step not in HOLDING + NOT_HOLDING or c.monitor is None:
+    if st.step not in HOLDING + NOT_HOLDING + EITHER or c.monitor is None:
         return ""
-    want_held = st.step in HOLDING
     last = ""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         truth = c.monitor.truth
         attached = c.scene(schemas.SceneUpdate()).attached
+        want_held = bool(truth.held_panel) if st.step in EITHER and truth is not None else st.step in HOLDING
         if truth is not None and bool(truth.held_panel) == want_held and bool(attached) == want_held:
             return ""
         last = (f"in {st.step} after recovery motion's scene holds {attached!r}, the gripper truly holds "
