@@ -51,6 +51,9 @@ class FakeCell:
         self.compliance: schemas.ComplianceState | None = None  # while enabled: what it reports
         self.seal_force = 0.0  # the vacuum rises only while the cups are pressed with at least this [N]
         self.partial_kpa: float | None = None  # a partial seal: every pair reads this until the vacuum is switched off
+        self.stale_compliance = False  # a new law first sees the old law's last state delivered again
+        self.vacuum_writes: list[tuple[float, float]] = []  # (monotonic time, value) of each vacuum write
+        self.settled_at: list[tuple[float, float]] = []  # (monotonic time, set point) of each law's settled state
         self.pressed = 0.0  # what the cups were last pressed with: kept while the robot holds, gone with a move [N]
         self.tracking: Any = None  # while vision tracks: publishes one PBVS error (a frame every 100 ms)
         self.camera_lost = False  # the gripper camera sends nothing
@@ -132,12 +135,15 @@ class FakeCell:
         if key == keys.ft_guard(c):
             return schemas.GuardReply(accepted=True)
         if key == keys.ft_compliance(c):
-            self.compliance = None
+            last, self.compliance = self.compliance, None
+            if request.enabled and self.stale_compliance and last is not None:
+                self.proc.on_compliance(last)  # the law before's last state, still in flight as the new one starts
             if request.enabled:
                 def settled() -> None:
                     self.compliance = schemas.ComplianceState(stamp=0.0, force=request.force_after, set_point=request.force_after,
                                                               contact=True, speed=0.0, settled=True)
                     self.pressed = request.force_after
+                    self.settled_at.append((time.monotonic(), request.force_after))
                     self.proc.on_compliance(self.compliance)
                 self._later(settled, 0.02)
             return schemas.ComplianceReply(accepted=True)
@@ -148,6 +154,7 @@ class FakeCell:
             tool = self.cell.description.tool
             if request.op == "write" and request.signal == tool.vacuum_output:
                 self.vacuum_on = request.value > 0.5
+                self.vacuum_writes.append((time.monotonic(), request.value))
                 if not self.vacuum_on:
                     self.partial_kpa = None
                 return schemas.IoReply(ok=True, signal=request.signal, value=request.value)

@@ -272,6 +272,18 @@ def test_grip_re_run_after_a_partial_seal(env) -> None:
     assert any(isinstance(r, schemas.ComplianceSet) and r.enabled for r in after[writes[0][0]:writes[1][0]])  # pressed between
 
 
+def test_a_press_waits_for_its_own_law_to_settle(env) -> None:
+    """The law before's settled state still in flight as a press starts does not end it: the release's vacuum goes
+    off only once the ease to its light touch has settled (and the grip's only after its own press)."""
+    proc, fake = make(env)
+    fake.stale_compliance = True
+    cmd(proc, Cmd.START, job="assembly", panels=[schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")])
+    until(proc, m.COMPLETE)
+    off = next(t for t, v in reversed(fake.vacuum_writes) if v == 0.0)
+    eased = next(t for t, f in fake.settled_at if f == proc.pc.release_force_n)
+    assert off >= eased
+
+
 def test_release_re_run_after_the_vacuum_went_off(env) -> None:
     """A release re-run with the vacuum already off (the cell stopped between the vacuum off and the step's end):
     it does not press for the held panel's set point again; the empty gripper's load goes back in, the cups settle

@@ -343,8 +343,12 @@ def press(ctx: Context, force: float, sources: list[str], ignore: list[str], unt
         ctx.send(schemas.Servo(sources=sources, ignore_obstacles=ignore, goal_id=f"process-{ctx.step.name}-{ctx.index}", **kw))
 
         def done() -> bool:
+            # settled at this press's set point: a state of the law before (settled at its own set point, still on
+            # the bus as this one starts) once let a release switch its vacuum off half way down its ease, and the
+            # cups sprang back onto a seated panel still pushed with 57 N: 236 N true
             cs = ctx.proc.compliance
-            return bool(ctx.proc.compliance_seq > seq0 and cs is not None and cs.settled and (until is None or until()))
+            return bool(ctx.proc.compliance_seq > seq0 and cs is not None and cs.settled
+                        and abs(cs.set_point - force) <= 1e-6 and (until is None or until()))
 
         ctx.wait(done, what or f"push settled at {force:.0f} N", ctx.deadline - time.monotonic())
     except BaseException:
