@@ -82,6 +82,12 @@ def round_figures(result: dict[str, Any]) -> list[dict[str, Any]]:
         else:
             entry["error_xy_mm"], entry["error_yaw_deg"] = p["placement_error_xy_mm"], p["placement_error_yaw_deg"]
             entry["error_against"] = f"nest {p['nest']} (true)"
+        # where the error arose: as vision measured it when the place step ended, and the true one after the
+        # place, release and retreat steps (a slip in the release would show between the first two)
+        rel = "relative_error_xy_mm" if "relative_error_xy_mm" in p else "placement_error_xy_mm"
+        entry["error_after_step_xy_mm"] = {k: e.get(rel) for k, e in p.get("errors_after_step", {}).items()}
+        if p.get("pbvs_error_m"):
+            entry["pbvs_measured_xy_mm"] = [round(float(x) * 1000, 3) for x in p["pbvs_error_m"][:2]]
         if "place" in by_name:
             s = by_name["place"]
             entry["place_peak_force_n"], entry["place_settled_force_n"] = s["peak_force_n"], s["settled_force_n"]
