@@ -56,6 +56,8 @@ def test_environment_lists_are_json() -> None:
         ({"CELL__EGM__PORT": "abc"}, "egm.port"),
         ({"CELL__SIM__MODE": "fast"}, "sim.mode"),
         ({"CELL__NOPE": "1"}, "nope"),
+        ({"CELL__PROCESS__GUARD_STALE_S": "2.0"}, "process.guard_stale_s"),  # GuardSet's at most 1 s
+        ({"CELL__PROCESS__GUARD_STALE_S": "0"}, "process.guard_stale_s"),
     ],
 )
 def test_bad_environment_names_the_key(env: dict[str, str], named: str) -> None:

@@ -17,7 +17,7 @@ import os
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import msgspec
 
@@ -199,7 +199,9 @@ class ProcessConfig(_Strict):
     release_force_n: float = 20.0  # release: ease the press to this before the vacuum goes off [N]
     guard_force_n: list[float] = msgspec.field(default_factory=lambda: [300.0, 300.0, 450.0])  # ft guard, tool x y z [N]
     guard_torque_nm: list[float] = msgspec.field(default_factory=lambda: [300.0, 300.0, 300.0])  # [N m]
-    guard_stale_s: float = 0.02  # the guard stops the robot when the sensor is silent this long [s]
+    # the guard stops the robot when the sensor is silent this long [s]; ft's GuardSet takes at most 1 s, so a longer
+    # one is refused here, at load, not at the first guarded step
+    guard_stale_s: Annotated[float, msgspec.Meta(gt=0.0, le=1.0)] = 0.02
     compliance_damping: float = 10000.0  # [N/(m/s)]: 15 mm/s before contact at 150 N, τ = D/k ≈ 0.17 s on the cups
     compliance_max_speed: float = 0.015  # [m/s]
     # pick-up: the law turns the gripper about its x and y at (torque) / this until the cups press alike [N m s/rad]:
