@@ -272,3 +272,15 @@ def test_teach_from_the_cells_geometry(harness: tuple[Harness, Vision]) -> None:
     err = h.wait("pbvs", 1)[-1]
     measured = pose.from_msg(err.T_ref_moving)
     np.testing.assert_allclose(err.translation_error, measured[:3, 3] - T[:3, 3], atol=1e-9)
+
+
+def test_health_names_a_camera_whose_aspect_is_off(harness: tuple[Harness, Vision]) -> None:
+    """The refined fy/fx is in health per camera; one 0.5 % off its calibration is named in the detail."""
+    _h, vision = harness
+    assert vision.probe()["counters"]["gripper_aspect"] == pytest.approx(1.0, abs=0.002)  # type: ignore[index]
+    detector = vision.cameras["gripper"].detector
+    kept, detector.aspect = detector.aspect, 1.005
+    try:
+        assert "gripper: fy/fx seen +0.50 % off its calibration (recalibrate)" in str(vision.probe()["detail"])
+    finally:
+        detector.aspect = kept

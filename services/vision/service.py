@@ -39,6 +39,7 @@ from services.vision.errors import VisionError
 from services.vision.pose import from_msg, mean_pose, pose_msg, spread
 
 log = logging.getLogger("vision")
+ASPECT_NOTE = 0.002  # the health detail names a camera whose refined fy/fx is this far from its calibration's
 
 
 @dataclass
@@ -443,6 +444,10 @@ class Vision:
             counters[f"{name}_fps"] = cam.rate.rate_hz
             counters[f"{name}_calibration_nominal"] = float(cam.nominal)
             counters |= {f"{name}_{k}": v for k, v in cam.counters.items()}
+            aspect = cam.detector.aspect  # fy/fx refined from the boards, relative to the calibration's
+            counters[f"{name}_aspect"] = aspect
+            if abs(aspect - 1.0) > ASPECT_NOTE:
+                notes.append(f"{name}: fy/fx seen {100 * (aspect - 1.0):+.2f} % off its calibration (recalibrate)")
             if cam.nominal:
                 notes.append(f"{name}: nominal camera (no calibration file)")
         return {"detail": "; ".join(notes), "counters": counters}
