@@ -233,3 +233,24 @@ def test_aspect_is_refined_from_the_boards(gripper: CameraCalibration, refine: b
         assert abs(detector.aspect - 1.0015) < 3e-4
     else:
         assert off_mm > 0.3 and detector.aspect == 1.0
+
+
+def test_an_outlying_marker_is_left_out(gripper: CameraCalibration) -> None:
+    """A false decode of one of the board's ids far from the board (as DICT_ARUCO_ORIGINAL gives now and then inside
+    another board): the fit leaves that marker out and the pose is as good as without it; with too few markers left
+    the rejection says what was tried."""
+    T = centred(PANEL_4X4, (0.05, 0.02, 0.5))
+    image = render(model(gripper), np.eye(4), [(PANEL_4X4, T)], [], np.random.default_rng(3))
+    detector = BoardDetector([PANEL_4X4], gripper, VisionConfig(refine_aspect=False))
+    clean = detector.detect(image).poses[PANEL_4X4.name]
+    obj = np.vstack([clean.obj, clean.obj[:4]])  # marker 0 again ...
+    img = np.vstack([clean.img, clean.img[:4] + [600.0, -300.0]])  # ... decoded 600 px away
+    bp = detector.board_pose(PANEL_4X4.name, obj, img)
+    assert not isinstance(bp, str)
+    assert bp.outliers == 1 and bp.markers == 16 and bp.reprojection_error_px < 0.5
+    assert errors(bp.T_camera_board, clean.T_camera_board)[0] < 0.01
+    few = detector.board_pose(PANEL_4X4.name, np.vstack([obj[:8], obj[-4:]]), np.vstack([img[:8], img[-4:]]))
+    assert isinstance(few, str) and "reprojection error" in few
+    strict = BoardDetector([PANEL_4X4], gripper, VisionConfig(refine_aspect=False, min_markers=2))
+    few = strict.board_pose(PANEL_4X4.name, np.vstack([obj[:8], obj[-4:]]), np.vstack([img[:8], img[-4:]]))
+    assert not isinstance(few, str) and few.outliers == 1

@@ -50,6 +50,7 @@ class BoardPose:
     ambiguous: bool = False  # IPPE's solutions were close; the prior normal chose
     obj: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 3)))  # corners used, board frame [m]
     img: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 2)))  # and their pixels
+    outliers: int = 0  # markers left out of the fit as outlying (a false decode of one of the board's ids)
 
 
 @dataclass(frozen=True)
@@ -169,14 +170,40 @@ class BoardDetector:
             T, sq = self._refined(bp, self.K)
             error = float(np.sqrt(sq / len(bp.obj)))
             cov = pose.pose_covariance(bp.obj, bp.img, T, self.K, self.dist, self.settings.sigma_floor_px)
-            out[name] = BoardPose(name, T, bp.markers, error, cov, bp.ambiguous, bp.obj, bp.img)
+            out[name] = BoardPose(name, T, bp.markers, error, cov, bp.ambiguous, bp.obj, bp.img, bp.outliers)
         return out
 
     def board_pose(self, name: str, obj: np.ndarray, img: np.ndarray) -> BoardPose | str:
-        """The board's pose from its matched corners, or why not."""
+        """The board's pose from its matched corners, or why not.
+
+        A fit over the RMS limit drops its worst marker (largest corner residual) and fits again, while at least
+        ``min_markers`` are left: DICT_ARUCO_ORIGINAL's ids are close enough that a sub-pattern of another
+        board's marker now and then decodes as one of ours (a second id 0 inside the nest's board), and that
+        one far-off marker put the held panel's whole board at 325 px RMS, frame after frame, until the place
+        step gave up."""
         markers = len(obj) // 4
         if markers < self.settings.min_markers:
             return f"{markers} markers seen, {self.settings.min_markers} needed"
+        dropped = 0
+        fit = self._fit(obj, img)
+        limit = self.settings.max_reprojection_px
+        while not isinstance(fit, str) and fit[0] > limit and len(obj) // 4 > self.settings.min_markers:
+            worst = int(np.argmax(np.abs(pose.reprojection(obj, img, fit[1], self.K, self.dist)).reshape(-1, 8).max(axis=1)))
+            keep = np.ones(len(obj), dtype=bool)
+            keep[4 * worst:4 * worst + 4] = False
+            obj, img, dropped = obj[keep], img[keep], dropped + 1
+            fit = self._fit(obj, img)
+        if isinstance(fit, str):
+            return fit
+        error, T, ambiguous = fit
+        if error > self.settings.max_reprojection_px:
+            after = f" (with {dropped} outlying marker(s) left out)" if dropped else ""
+            return f"reprojection error {error:.2f} px > {self.settings.max_reprojection_px:.2f} px{after}"
+        cov = pose.pose_covariance(obj, img, T, self.K, self.dist, self.settings.sigma_floor_px)
+        return BoardPose(name, T, len(obj) // 4, error, cov, ambiguous, obj, img, dropped)
+
+    def _fit(self, obj: np.ndarray, img: np.ndarray) -> tuple[float, np.ndarray, bool] | str:
+        """(RMS error [px], T_camera_board, ambiguous) of IPPE's better solution after LM, or why there is none."""
         ok, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj, img, self.K, self.dist, flags=cv2.SOLVEPNP_IPPE)
         if not ok:
             return "solvePnP (IPPE) found no pose"
@@ -197,7 +224,4 @@ class BoardDetector:
             ambiguous = distinct and error2 < self.settings.ambiguity_ratio * max(error, self.settings.ambiguity_floor_px)
             if ambiguous:
                 error, T = max(candidates[:2], key=lambda c: float(c[1][:3, 2] @ self.prior))
-        if error > self.settings.max_reprojection_px:
-            return f"reprojection error {error:.2f} px > {self.settings.max_reprojection_px:.2f} px"
-        cov = pose.pose_covariance(obj, img, T, self.K, self.dist, self.settings.sigma_floor_px)
-        return BoardPose(name, T, markers, error, cov, ambiguous, obj, img)
+        return error, T, ambiguous

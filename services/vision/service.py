@@ -53,7 +53,8 @@ class Camera:
     frames: queue.Queue[RawFrame] = field(default_factory=lambda: queue.Queue(1))
     rate: RateMeter = field(default_factory=RateMeter)
     counters: dict[str, float] = field(
-        default_factory=lambda: dict.fromkeys(["frames", "bad_frames", "no_boards", "dropped", "skipped", "detect_ms"], 0.0)
+        default_factory=lambda: dict.fromkeys(["frames", "bad_frames", "no_boards", "dropped", "skipped", "detect_ms",
+                                               "outlier_markers"], 0.0)
     )
     last_streamed: float = -1e9  # monotonic time the last idle-rate frame was taken [s]
 
@@ -173,6 +174,7 @@ class Vision:
             with cam.lock:
                 detections = cam.detector.detect(image)
             cam.counters["detect_ms"] += 0.2 * ((time.perf_counter() - t0) * 1e3 - cam.counters["detect_ms"])
+            cam.counters["outlier_markers"] += sum(bp.outliers for bp in detections.poses.values())
         if not detections.poses:
             cam.counters["no_boards"] += 1
         self.pub_boards[cam.spec.name].put(self._boards_msg(cam, frame, detections))
