@@ -257,6 +257,24 @@ def test_a_hold_keeps_the_obstacles_its_goal_left_out() -> None:
     assert np.linalg.norm(robot.tool()[:3, 3] - here) < 1e-4
 
 
+def test_a_fresh_motion_inside_a_buffer_stays_put() -> None:
+    """A motion restarted with the robot pressed 1 cm over a nest (inside its 2 cm buffer, nothing left out yet): its
+    first hold stays where the robot is instead of escaping the buffer at the acceleration bound (the jolt tripped
+    ft's guard, 300 N sideways, on a resumed release)."""
+    robot = Robot(CELL.joint_pose("above_pickup"))
+    nest = CELL.nest("pickup").T_world_nest.matrix()
+    T = robot.tool()
+    T[:3, 3] = [nest[0, 3], nest[1, 3], nest[2, 3] + 0.01]
+    p, q = matrix_to_pose(T)
+    robot.goal(schemas.MoveTool(target=schemas.Pose(parent="world", child="tool", p=list(p), q=list(q)), speed_scale=0.3,
+                                ignore_obstacles=["pickup"]))
+    assert robot.run().state == schemas.GoalState.SUCCEEDED, robot.ctl.status.reason
+    restarted = Robot(robot.q.copy())
+    here = restarted.tool()[:3, 3].copy()
+    restarted.tick(200)
+    assert np.linalg.norm(restarted.tool()[:3, 3] - here) < 1e-4
+
+
 RETREAT_A = np.radians([122.2, 34.7, -13.0, 0.0, 68.2, -57.8])  # the retreat pose over assembly nest A
 ABOVE_PICKUP_WIDE = np.radians([-58.0, 20.0, -5.0, 0.0, 75.0, -58.0])
 

@@ -120,11 +120,14 @@ class SafeController:
 
     # ---- one cycle ---------------------------------------------------------------------------
 
-    def problem(self, ctx: Context, task: TwistTask | JointVelocityTask, speed_scale: float = 1.0) -> Problem:
-        """The QP of this cycle (built, not solved: a test can inspect it)."""
+    def problem(self, ctx: Context, task: TwistTask | JointVelocityTask, speed_scale: float = 1.0,
+                escape: bool = True) -> Problem:
+        """The QP of this cycle (built, not solved: a test can inspect it). ``escape``: inside a buffer, ask
+        to move out; else only not to come closer."""
         collision = CollisionBarrier(self.clearances, self.config.approach_speed,
                                      {n: o.kind for n, o in self.collision.obstacles.items()},
-                                     self.config.approach_deceleration, self.config.barrier_reach, a_max=self.a_max)
+                                     self.config.approach_deceleration, self.config.barrier_reach, a_max=self.a_max,
+                                     **({} if escape else {"escape_speed": 0.0}))
         equalities = [JointVelocityTask.equality()] if isinstance(task, JointVelocityTask) else []
         # damping and the singularity barrier are for tool tasks: a joint task passes a singular
         # configuration without any velocity spike
@@ -133,9 +136,10 @@ class SafeController:
                      [self.joint_barrier, VelocityLimit(self.v_max * speed_scale), self.accel],
                      [collision, self.manip] if isinstance(task, TwistTask) else [collision], equalities)
 
-    def solve(self, ctx: Context, task: TwistTask | JointVelocityTask, speed_scale: float = 1.0) -> Step:
+    def solve(self, ctx: Context, task: TwistTask | JointVelocityTask, speed_scale: float = 1.0,
+              escape: bool = True) -> Step:
         """The joint velocity of this cycle. Raises QpError when the QP has no solution."""
-        problem = self.problem(ctx, task, speed_scale)
+        problem = self.problem(ctx, task, speed_scale, escape)
         self.last_problem = problem
         sol: Solution = self.solver.solve(problem)
         dq = sol.dq

@@ -25,6 +25,7 @@ from services.motion.controller import Step
 class Want:
     task: TwistTask | JointVelocityTask
     speed_scale: float = 1.0
+    escape: bool = True  # inside an obstacle's buffer, move out (at the barrier's escape speed); False: only stay
 
 
 @dataclass
@@ -121,7 +122,10 @@ class Hold(Mode):
         self.ignore = ignore
 
     def want(self, ctx: Context, stamp: float) -> Want:
-        return Want(JointVelocityTask(np.zeros(6)))
+        # a hold stays: inside a buffer (a robot pressed on a nest when a restarted motion comes up, or halted
+        # there) its barrier's escape would start the robot at the acceleration bound, and the gripper's and
+        # panel's inertia read 300 N sideways on the sensor: ft's guard tripped a resumed release
+        return Want(JointVelocityTask(np.zeros(6)), escape=False)
 
     def advance(self, step: Step, q_meas: np.ndarray, stamp: float, dt: float) -> Outcome:
         still = float(np.max(np.abs(step.dq))) < self.settle

@@ -290,7 +290,7 @@ class MotionController:
         try:
             ctx = self.safe.context(self.q_cmd, self.v_cmd, self.active.ignore, dt)
             want = self.active.want(ctx, js.stamp)
-            return self.safe.solve(ctx, want.task, want.speed_scale)
+            return self.safe.solve(ctx, want.task, want.speed_scale, want.escape)
         except QpError as exc:
             self.qp_failures += 1
             reason = f"safe controller failed ({exc.status}) in mode {self.active.name}; halting"
