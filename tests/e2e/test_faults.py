@@ -20,11 +20,9 @@ from tests.e2e import faultkit
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1200)]
 SEED = int(os.environ.get("FAULT_SEED", "10"))
-# Findings of the campaign, left out here so that CI is not a lottery (bench/faults.py still counts them; the fixes
-# belong to the steps, services/process/steps.py): a needed service lost during release faults it, and the fault's
-# halt can leave the cups off the seated panel, so the resumed release presses for its 20 N until the step's deadline
-# (180 s); ft killed during grip, the resumed grip's press has been seen to reach 542 N true (the guard's 450 N).
-AVOID = ("grip", "release")
+# Kills in every step, grip and release included: what once failed there is fixed (a resumed grip no longer presses
+# with the vacuum holding, a hold no longer escapes the nest's buffer, a press ends only at its own set point)
+AVOID: tuple[str, ...] = ()
 TWO_PANELS = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref"),
               schemas.JobPanel(panel="mid", nest="assembly_b", reference="tip_3x8")]
 
