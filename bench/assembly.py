@@ -113,13 +113,16 @@ def round_figures(result: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def _panel_of_steps(result: dict[str, Any], steps: list[dict[str, Any]]) -> dict[int, int]:
-    """Plan index -> panel index: each panel's cycle starts at a 'home' step; the job's last 'home' has none."""
+    """Plan index -> panel index: each panel's cycle starts at a 'home' step of the plan; the job's last 'home' has
+    none. Counted over the plan, not over the steps that have truth samples: a home skipped between panels takes
+    no robot time, has none, and counting over those gave the second panel's steps to the first."""
+    plan = result["plan"]
     panel, out = -1, {}
     n = len(result["panels"])
-    for s in steps:
-        if s["step"] == "home":
+    for i, name in enumerate(plan):
+        if name == "home":
             panel += 1
-        out[s["index"]] = panel if panel < n else -1
+        out[i] = panel if panel < n else -1
     return out
 
 

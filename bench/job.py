@@ -167,6 +167,7 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
         out["truth_series"] = series
         out["pbvs_series"] = np.asarray(pbvs, dtype=float).reshape(-1, 5)
         out["modes"] = modes
+    out["plan"] = plan
     out["steps"] = step_figures(series, closest, plan)
     panels = []
     for i, rec in sorted(records.items()):

@@ -51,10 +51,11 @@ def test_round_figures_split_the_job_into_panels_and_stages() -> None:
     vib = (np.where((idx == 3) & (t % 1.0 < 0.8), 0.004, 0.0) + np.where((idx == 3) & (t % 1.0 >= 0.8), 0.0003, 0.0)
            + np.where((idx == 4) & (t % 1.0 < 0.5), 0.0002, 0.0))
     series = np.column_stack([t, idx, force, np.full_like(t, 0.4), vib, np.zeros((t.size, 3))])
+    series = series[idx != 6]  # the home between the panels was skipped: no robot time, no truth samples
     step_rows = job.step_figures(series, {}, steps)
     panel = {"status": "placed", "placement_error_xy_mm": [0.1, 0.2], "placement_error_yaw_deg": 0.01, "nest": "a",
              "reference": "r", "step_times_s": {"home": 1.0, "transport": 1.0, "place": 1.0, "release": 1.0}}
-    result = {"steps": step_rows, "truth_series": series,
+    result = {"steps": step_rows, "truth_series": series, "plan": steps,
               "panels": [dict(panel, panel="tip"), dict(panel, panel="mid", relative_error_xy_mm=[0.0, 0.1],
                                                          relative_error_yaw_deg=0.0, relative_to_panel=0)]}
     first, second = assembly.round_figures(result)
@@ -65,6 +66,7 @@ def test_round_figures_split_the_job_into_panels_and_stages() -> None:
     assert first["stage_s"] == {"pick-up": 1.0, "transport": 1.0, "placement": 2.0}
     assert second["error_xy_mm"] == [0.0, 0.1] and second["error_against"] == "panel 1 as placed"
     assert "place" in second["peak_force_by_step_n"] and "release" not in second["peak_force_by_step_n"]
+    assert second["place_settled_force_n"] == 200.0 and "release" in first["peak_force_by_step_n"]
 
 
 def test_results_page_and_plots_from_the_json(tmp_path) -> None:
