@@ -64,7 +64,7 @@ def round_figures(result: dict[str, Any]) -> list[dict[str, Any]]:
     """Per panel of one job run (bench/job.py ``run(trace_on=True)``): the figures above."""
     series = result.get("truth_series")
     steps = result["steps"]
-    plan_panel = _panel_of_steps(result, steps)
+    plan_panel = _panel_of_steps(result)
     out = []
     for i, p in enumerate(result["panels"]):
         mine = [s for s in steps if plan_panel.get(s["index"]) == i]
@@ -112,7 +112,7 @@ def round_figures(result: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
-def _panel_of_steps(result: dict[str, Any], steps: list[dict[str, Any]]) -> dict[int, int]:
+def _panel_of_steps(result: dict[str, Any]) -> dict[int, int]:
     """Plan index -> panel index: each panel's cycle starts at a 'home' step of the plan; the job's last 'home' has
     none. Counted over the plan, not over the steps that have truth samples: a home skipped between panels takes
     no robot time, has none, and counting over those gave the second panel's steps to the first."""
@@ -130,7 +130,7 @@ def traces(result: dict[str, Any]) -> dict[str, Any]:
     """The first round's traces for the plots, 50 Hz: per panel the place step (true force, PBVS error) and the
     transport with the residual window (the held panel's edge deflection)."""
     series, pbvs = result["truth_series"], result["pbvs_series"]
-    plan_panel = _panel_of_steps(result, result["steps"])
+    plan_panel = _panel_of_steps(result)
     out: dict[str, Any] = {}
     for s in result["steps"]:
         i = plan_panel.get(s["index"], -1)
