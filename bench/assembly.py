@@ -172,8 +172,9 @@ def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int | list[int]) 
         radial = np.hypot(xy[:, 0], xy[:, 1]) if len(xy) else np.zeros(0)
         settled = np.array([e.get("place_settled_force_n", np.nan) for e in placed])
         # the placement's peak: seating (place) and letting go (release, where the cups spring back onto the panel)
-        peak = np.array([max(e.get("peak_force_by_step_n", {}).get(st, np.nan) for st in ("place", "release"))
-                         for e in placed])
+        by_step = [e.get("peak_force_by_step_n", {}) for e in placed]
+        peak = np.array([max((b[st] for st in ("place", "release") if b.get(st) is not None), default=np.nan)
+                         for b in by_step])
         residual = np.array([e.get("residual_vibration_mm") or np.nan for e in placed])
         band = GOALS["force_band"] * GOALS["force_n"]
         out[name] = {
@@ -192,6 +193,7 @@ def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int | list[int]) 
             "placement_over_goal": int(np.sum((radial > GOALS["placement_mm"]) | (np.abs(yaw) > GOALS["placement_deg"]))),
             "placement_over_1mm": int(np.sum(np.abs(xy) > 1.0)) if len(xy) else 0,
             "nest_error_max_radial_mm": _max(np.array([np.hypot(*e["nest_error_xy_mm"]) for e in placed])),
+            "force_trials": int(np.sum(np.isfinite(settled) & np.isfinite(peak))),  # placements with both force figures
             "place_settled_force_n": _stats(settled), "place_settled_range_n": [_min(settled), _max(settled)],
             "place_peak_force_max_n": _max(peak),
             "placement_peaks_over_limit": int(np.sum(peak > GOALS["peak_force_n"])),

@@ -224,7 +224,7 @@ def markdown(a: dict[str, Any], faults: dict[str, Any] | None, plots: dict[str, 
         lo, hi = x["place_settled_range_n"]
         lines.append(f"| placement force [N]: settled | {k + 1} ({n}) | {_fmt(x['place_settled_force_n'])} "
                      f"(range {lo}–{hi}); peak in place and release ≤ {x['place_peak_force_max_n']} "
-                     f"({x.get('placement_peaks_over_limit', 0)} of {x['placed']} over 250) | "
+                     f"({x.get('placement_peaks_over_limit', 0)} of {x.get('force_trials', x['placed'])} over 250) | "
                      f"≈ 200 (fig. 8b) | 200 ± 5 %, peak ≤ {g['peak_force_n']:.0f} | {_met(x['force_goal_met'])} |")
     for k, n in enumerate(names):
         x = s[n]
