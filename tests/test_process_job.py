@@ -219,6 +219,16 @@ def test_grip_retries_pressing_harder(env) -> None:
     assert rec["grip_attempts"] == 2 and f"attempt 1 at {proc.pc.contact_force_n:.0f} N" in rec["note"]
 
 
+def held_before(proc: Process, step: str) -> None:
+    """A one-panel job in step mode, stepped until it is held before ``step``."""
+    one = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")]
+    assert cmd(proc, Cmd.STEP, job="assembly", panels=one).accepted
+    until(proc, m.HELD)
+    while proc.state().step != step:
+        assert cmd(proc, Cmd.STEP).accepted
+        cellkit.wait_until(lambda: proc.state_name == m.HELD and proc.state().reason.startswith("step mode"), 20, what="held")
+
+
 def test_grip_holds_still_while_the_vacuum_rises(env) -> None:
     """The law is off before the vacuum goes on: the moment the panel hangs on the cups moves nothing."""
     proc, fake = make(env)
@@ -234,12 +244,7 @@ def test_grip_re_run_with_the_vacuum_holding(env) -> None:
     """A grip re-run with the vacuum holding the panel already (the cell stopped after the vacuum rose): no press
     again, no vacuum cycled; the lift takes the panel and the job completes."""
     proc, fake = make(env)
-    one = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")]
-    assert cmd(proc, Cmd.STEP, job="assembly", panels=one).accepted
-    until(proc, m.HELD)
-    while proc.state().step != "grip":
-        assert cmd(proc, Cmd.STEP).accepted
-        cellkit.wait_until(lambda: proc.state_name == m.HELD and proc.state().reason.startswith("step mode"), 20, what="held")
+    held_before(proc, "grip")
     fake.vacuum_on = True  # it went on before the stop
     n = len(fake.requests)
     assert cmd(proc, Cmd.RESUME).accepted
@@ -256,12 +261,7 @@ def test_grip_re_run_after_a_partial_seal(env) -> None:
     """A grip re-run with the vacuum on but short of its seal (the cell stopped while it rose): the vacuum goes off
     first, then the cups are pressed and the vacuum switched on again."""
     proc, fake = make(env)
-    one = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")]
-    assert cmd(proc, Cmd.STEP, job="assembly", panels=one).accepted
-    until(proc, m.HELD)
-    while proc.state().step != "grip":
-        assert cmd(proc, Cmd.STEP).accepted
-        cellkit.wait_until(lambda: proc.state_name == m.HELD and proc.state().reason.startswith("step mode"), 20, what="held")
+    held_before(proc, "grip")
     fake.vacuum_on, fake.partial_kpa = True, 30.0  # on before the stop, some pairs short of their seal
     n = len(fake.requests)
     assert cmd(proc, Cmd.RESUME).accepted
@@ -289,12 +289,7 @@ def test_release_re_run_after_the_vacuum_went_off(env) -> None:
     it does not press for the held panel's set point again; the empty gripper's load goes back in, the cups settle
     on the light touch, and the job completes with the panel placed."""
     proc, fake = make(env)
-    one = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")]
-    assert cmd(proc, Cmd.STEP, job="assembly", panels=one).accepted
-    until(proc, m.HELD)
-    while proc.state().step != "release":
-        assert cmd(proc, Cmd.STEP).accepted
-        cellkit.wait_until(lambda: proc.state_name == m.HELD and proc.state().reason.startswith("step mode"), 20, what="held")
+    held_before(proc, "release")
     fake.vacuum_on = False  # it went off before the stop
     n = len(fake.requests)
     assert cmd(proc, Cmd.RESUME).accepted
