@@ -90,7 +90,6 @@ class BoardDetector:
         self.settings = settings
         self.K_nominal, self.dist = np.asarray(calib.K, dtype=float), calib.dist
         self.aspect = 1.0  # fy/fx relative to the calibration's, the running estimate
-        self.aspect_information = settings.aspect_prior_sigma**-2  # its weight, 1/σ² (the prior's, then the frames')
         self._frames_w = self._frames_wa = 0.0  # the frames' weights, and weights times estimates, forgotten over time
         self.K = self.K_nominal.copy()
         self.prior = prior_normal(calib) if prior is None else np.asarray(prior, dtype=float)
@@ -163,7 +162,6 @@ class BoardDetector:
                 self._frames_wa = forget * self._frames_wa + weight * a_frame
                 prior = self.settings.aspect_prior_sigma**-2  # the calibration's own ratio, never forgotten
                 self.aspect = (prior + self._frames_wa) / (prior + self._frames_w)
-                self.aspect_information = prior + self._frames_w
         self.K = self._K(self.aspect)
         out = {}
         for name, bp in poses.items():
