@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import logging
 import threading
 import time
@@ -143,3 +144,55 @@ def test_late_router_is_found_quickly() -> None:
     finally:
         early.close()
     assert found < 1.5  # includes opening the watcher's own session (~0.5 s)
+
+
+def test_a_reply_is_not_held_back_by_the_query_object(cell) -> None:
+    """A handler that leaves its frame in a reference cycle (an exception caught from deep in a device client
+    does) still finalises the query as it answers: the querier's reply stream ends with the reply, not with
+    Zenoh's timeout after the deadline, while the garbage collector has not run."""
+    cfg, a, b = cell
+    key = keys.process_command(cfg.cell_id)
+
+    def handler(c: schemas.ProcessCommand) -> schemas.CommandReply:
+        try:
+            raise TimeoutError("the device did not answer in time")
+        except TimeoutError as exc:
+            kept = exc  # the handler's frame -> kept -> its traceback -> the frame: a cycle, as in requests
+        assert kept.__traceback__ is not None
+        return schemas.CommandReply(accepted=False, state="idle", reason=str(kept))
+
+    a.queryable(key, schemas.ProcessCommand, handler)
+    time.sleep(0.2)
+    request = schemas.encode(schemas.ProcessCommand(command=schemas.ProcessCommandKind.START))
+    gc.disable()
+    try:
+        for _ in range(3):
+            replies = list(b.session.get(key, payload=request, timeout=3.0))
+            assert [r.ok is not None for r in replies] == [True], [r.err.payload.to_string() for r in replies if r.err]
+    finally:
+        gc.enable()
+
+
+def test_a_reply_is_returned_before_its_query_is_finished(cell) -> None:
+    """A queryable that replies but keeps the query open (a query object kept alive, a replica that never says
+    it is done): the caller gets the reply as it is given, not at its deadline (Zenoh's default consolidation
+    holds it until then)."""
+    cfg, a, b = cell
+    key = keys.process_command(cfg.cell_id)
+    kept: list[zenoh.Query] = []
+
+    def on_query(query: zenoh.Query) -> None:
+        query.reply(query.key_expr, schemas.encode(schemas.CommandReply(accepted=True, state="idle")))
+        kept.append(query)
+
+    queryable = a.session.declare_queryable(key, on_query)
+    try:
+        time.sleep(0.2)
+        t0 = time.monotonic()
+        reply = b.query(key, schemas.ProcessCommand(command=schemas.ProcessCommandKind.START), schemas.CommandReply, 6)
+        assert reply.accepted and reply.state == "idle" and len(kept) == 1
+        assert time.monotonic() - t0 < 3, "the reply was held until the deadline"
+    finally:
+        for query in kept:
+            query.drop()
+        queryable.undeclare()

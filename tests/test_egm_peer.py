@@ -14,7 +14,6 @@ from abb_robot_client._egm_protobuf import egm_pb2
 
 import schemas
 from schemas import keys
-from services.common.bus import QueryTimeout
 from tests import cellkit
 
 pytestmark = pytest.mark.slow
@@ -138,7 +137,9 @@ def test_restart_and_garbage_are_reported(cell) -> None:
                        what="restart and malformed counted")
     assert any(e.kind == "restart" for e in events)
     cellkit.wait_until(lambda: stats[-1].armed, 5, what="re-armed after the restart")
-    assert stats[-1].packet_rate_hz > 100 and stats[-1].latency_median_ms > 0
+    packets = stats[-1].packets
+    cellkit.wait_until(lambda: stats[-1].packets > packets, 5, what="packets counted after the restart")
+    assert stats[-1].packet_rate_hz > 0 and stats[-1].latency_median_ms > 0  # rates are load's: bench/, not here
 
 
 def test_io_through_rws(tmp_path) -> None:
@@ -165,15 +166,10 @@ def test_io_through_rws(tmp_path) -> None:
             cellkit.wait_until(lambda: any(c.reachable and c.motors_on for c in controllers), 5, what="controller polled")
             procs["sim_robot"].send_signal(signal.SIGSTOP)  # the controller stops answering
             try:
-                t0 = time.monotonic()
-                try:
+                for _ in range(3):  # each one answered, none left open by the last (its frame in a cycle)
+                    t0 = time.monotonic()
                     late = bus.query(key, schemas.IoRequest(signal="Vacuum_enable"), schemas.IoReply, 5)
-                except QueryTimeout:
-                    # known and open (on the code landed before too, about 2 runs in 5): the gateway's RWS worker
-                    # sometimes never returns from the first request after the controller froze, its 1 s request
-                    # deadline notwithstanding; the caller's own deadline names it. Reported, not hidden: XFAIL
-                    pytest.xfail("known: the gateway's RWS worker hung on a frozen controller")
-                assert not late.ok and "did not answer in time" in late.reason
-                assert time.monotonic() - t0 < cfg.egm.io_timeout_s * 3 + 1
+                    assert not late.ok and "did not answer in time" in late.reason
+                    assert time.monotonic() - t0 < cfg.egm.io_timeout_s * 3 + 1
             finally:
                 procs["sim_robot"].send_signal(signal.SIGCONT)

@@ -190,26 +190,36 @@ class Bus:
                 executor.submit(answer, query)
 
         def answer(query: zenoh.Query) -> None:
-            payload = query.payload.to_bytes() if query.payload is not None else b""
-            try:
-                request = schemas.decode(payload, request_type)
-            except schemas.DecodeError as exc:
-                self.decode_errors += 1
-                query.reply_err(f"bad request: {exc}".encode())
-                return
-            try:
-                reply = handler(request)
-            except Exception as exc:  # noqa: BLE001
-                log.exception("query handler on %s failed", key)
-                query.reply_err(f"{type(exc).__name__}: {exc}".encode())
-                return
-            query.reply(query.key_expr, schemas.encode(reply))
+            # The query is finalised (the querier told there is nothing more) as the block ends, not when the
+            # object is collected: a handler frame caught in a reference cycle (an exception from deep in a
+            # device client) would otherwise keep it, and the querier waiting, until the next GC pass.
+            with query:
+                payload = query.payload.to_bytes() if query.payload is not None else b""
+                try:
+                    request = schemas.decode(payload, request_type)
+                except schemas.DecodeError as exc:
+                    self.decode_errors += 1
+                    query.reply_err(f"bad request: {exc}".encode())
+                    return
+                try:
+                    reply = handler(request)
+                except Exception as exc:  # noqa: BLE001
+                    log.exception("query handler on %s failed", key)
+                    query.reply_err(f"{type(exc).__name__}: {exc}".encode())
+                    return
+                query.reply(query.key_expr, schemas.encode(reply))
 
         self._entities.append(self.session.declare_queryable(key, on_query))
 
     def query(self, key: str, request: Any, reply_type: type[R], timeout: float) -> R:
-        """Send ``request`` and return the first reply; raises :class:`QueryTimeout` or :class:`QueryFailed`."""
-        replies = self.session.get(key, payload=schemas.encode(request), timeout=timeout)
+        """Send ``request`` and return the first reply; raises :class:`QueryTimeout` or :class:`QueryFailed`.
+
+        Replies are not consolidated: under Zenoh's default (latest per key) the first reply is held until
+        every queryable the query reached has said it has nothing more, so one that never finishes (a frozen
+        replica, a query object kept alive) would turn an answered query into a timeout.
+        """
+        replies = self.session.get(key, payload=schemas.encode(request), timeout=timeout,
+                                   consolidation=zenoh.ConsolidationMode.NONE)
         for reply in replies:
             if reply.ok is not None:
                 try:
