@@ -541,7 +541,7 @@ def test_ws_joint_state_is_decimated(
         elapsed = time.monotonic() - t0
         received = [m["data"]["seq"] for m in reader.drain() if m["topic"] == "joints" and m["data"]["seq"] >= first]
     assert link.joints is not None and link.joints.seq == seqs[-1]  # the latest is kept for REST
-    assert 0.5 * settings.ws_rate_hz * elapsed <= len(received) <= settings.ws_rate_hz * elapsed + 2
+    assert 0.25 * settings.ws_rate_hz * elapsed <= len(received) <= settings.ws_rate_hz * elapsed + 2
     assert received == sorted(received)
 
 

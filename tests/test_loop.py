@@ -7,6 +7,7 @@ import time
 
 import pytest
 
+from services.common import loop
 from services.common.loop import Rate, RateMeter
 
 
@@ -39,11 +40,16 @@ def test_rate_refuses_a_bad_period() -> None:
         Rate(0.0)
 
 
-def test_rate_meter() -> None:
-    """The meter reports events per second over its window."""
+def test_rate_meter(monkeypatch) -> None:
+    """The meter reports events per second over its last full window (on a clock of its own: no load in it)."""
+    now = [100.0]
+    monkeypatch.setattr(loop.time, "monotonic", lambda: now[0])
     meter = RateMeter(window=0.2)
-    t_end = time.monotonic() + 0.5
-    while time.monotonic() < t_end:
+    for _ in range(40):  # 0.4 s at 100 Hz
+        now[0] += 0.01
         meter.tick()
-        time.sleep(0.01)
-    assert 50 < meter.rate_hz < 110
+    assert meter.rate_hz == pytest.approx(100.0)
+    for _ in range(20):  # then 0.2 s at 50 Hz
+        now[0] += 0.02
+        meter.tick()
+    assert meter.rate_hz == pytest.approx(50.0)
