@@ -233,8 +233,13 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
 
+    try:
+        router = zenoh.open(zenoh_config(cfg.bus, router=True))
+    except zenoh.ZError as exc:
+        launcher.say("cell", f"cannot open the cell's Zenoh router on {', '.join(cfg.bus.router_listen)} (another cell "
+                             f"running? CELL__BUS__ROUTER_LISTEN and CELL__BUS__CONNECT move it): {exc}")
+        return 1
     launcher.say("cell", f"router on {', '.join(cfg.bus.router_listen)}; starting {', '.join(services)}")
-    router = zenoh.open(zenoh_config(cfg.bus, router=True))
     try:
         with Bus(cfg, "launcher") as bus:
             launcher.start()

@@ -166,3 +166,24 @@ def test_restart_backoff_grows_and_is_bounded() -> None:
     assert delays[0] == launcher.BACKOFF_S
     assert all(b == min(2 * a, launcher.BACKOFF_MAX_S) for a, b in zip(delays, delays[1:], strict=False))
     assert max(delays) == launcher.BACKOFF_MAX_S
+
+
+def test_a_router_port_in_use_is_a_clear_error(tmp_path: Path) -> None:
+    """Another cell (anything) on the router's port: the launcher says so and how to move it, exit 1, no traceback."""
+    import socket
+
+    env = cellkit.cell_env()
+    port = int(env["CELL__BUS__ROUTER_LISTEN"].rsplit(":", 1)[1].rstrip('"]'))
+    with socket.socket() as held:
+        held.bind(("127.0.0.1", port))
+        held.listen()
+        log = tmp_path / "cell.log"
+        proc = _cell_up(env, log=log)
+        try:
+            code = proc.wait(timeout=30)
+        finally:
+            _stop(proc)
+    text = log.read_text()
+    assert code == 1, text
+    assert "cannot open the cell's Zenoh router" in text and "CELL__BUS__ROUTER_LISTEN" in text, text
+    assert "Traceback" not in text, text
