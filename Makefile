@@ -1,4 +1,4 @@
-# The two commands: `make run` (the cell on the simulator, the skeleton job) and `make test`.
+# The two commands: `make run` (the cell on the simulator, the two-panel assembly job) and `make test`.
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
@@ -14,13 +14,14 @@ $(STAMP): pyproject.toml
 
 # The simulated controller in lock-step (it waits for each answer): on a 2-core machine the whole
 # cell in real time still misses the EGM watchdog now and then (docs/design.md, EGM loop), and a
-# first-move fault is not what `make run` is for. `make run-realtime` runs it against the clock.
+# fault mid-job is not what `make run` is for. `make run-realtime` runs it against the clock.
+# The gripper's load is identified first if ft has none saved (the robot visits six poses).
+JOB ?= assembly
 run: $(STAMP)
-	CELL__SIM__MODE=lockstep CELL__EGM__ANSWER_DEADLINE_S=1.0 CELL__SIM__LOCKSTEP_TIMEOUT_S=1.5 CELL__MOTION__STATE_TIMEOUT_S=3.0 \
-		$(BIN)/cell up --run-job
+	$(BIN)/cell up --lockstep --identify --run-job --job $(JOB)
 
 run-realtime: $(STAMP)
-	$(BIN)/cell up --run-job
+	$(BIN)/cell up --identify --run-job --job $(JOB)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -93,6 +93,9 @@ services:
     <<: *service
     command: ["python", "-m", "services.process"]
     volumes: ["process-data:/cell/var/process"]  # the SQLite store: transitions, jobs, step poses, panel records
+    environment:
+      <<: *env
+      CELL__PROCESS__GUARD_STALE_S:  # lock-step on a small host, as `make run` (docs/containers.md); unset: the default
     healthcheck:
       <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "process"]

@@ -41,12 +41,9 @@ def lockstep_env(work: Path, **extra: str) -> dict[str, str]:
     nominal = {"payload": "gripper", "mass": tool.mass, "com": list(tool.com_in_ft), "force_bias": [0.0] * 3,
                "torque_bias": [0.0] * 3, "residual_force_rms": 0.0, "residual_torque_rms": 0.0, "poses": 0, "stamp": 0.0}
     (ft / "gripper.json").write_text(json.dumps(nominal))
-    # the guard's staleness is wall clock while robot time is the simulator's: in lock-step on a loaded machine the
-    # sensor's UDP stream can pause for longer than a real one ever would, so the bench allows 1 s, the most GuardSet
-    # takes (the cell: 20 ms)
+    # lock-step, the F/T guard's staleness included (localcell.LOCKSTEP)
     env = cell_env("job", **LOCKSTEP, CELL__FT__DATA_DIR=str(ft),
-                   CELL__VISION__DATA_DIR=str(work / "vision"), CELL__PROCESS__DB=str(work / "process.db"),
-                   CELL__PROCESS__GUARD_STALE_S="1.0", **extra)
+                   CELL__VISION__DATA_DIR=str(work / "vision"), CELL__PROCESS__DB=str(work / "process.db"), **extra)
     env["CELL__FT__RDT_ADDRESS"] = env["CELL__SIM__RDT_BIND"]
     return env
 

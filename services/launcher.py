@@ -26,6 +26,7 @@ import schemas
 from schemas import keys
 from services.common import config as config_mod
 from services.common.bus import Bus, BusError, zenoh_config
+from services.common.localcell import LOCKSTEP
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -163,6 +164,37 @@ def _wait_ready(bus: Bus, cell_id: str, wanted: set[str], launcher: Launcher, ti
             if n not in latest or not latest[n].ok}
 
 
+IDENTIFY_TIMEOUT_S = 180.0  # the whole identification: the robot visits ft.identify_poses_deg and comes back
+
+
+def _ensure_gripper_load(bus: Bus, cfg: config_mod.CellConfig, launcher: Launcher) -> bool:
+    """The empty gripper's load, which the assembly job compensates at every press, known to ft: selected when it
+    has been identified (a saved one), else identified now, which moves the robot through ft's identification
+    poses. True when ft uses it."""
+    payload, cid = cfg.process.payload_gripper, cfg.cell_id
+    try:
+        known = bus.query(keys.ft_payload(cid), schemas.PayloadSelect(payload=payload), schemas.IdentifyReply, 5.0)
+    except BusError as exc:
+        launcher.say("cell", f"could not ask ft for the {payload!r} load: {exc}")
+        return False
+    if known.ok:
+        launcher.say("cell", f"ft has the {payload!r} load: {known.load.mass if known.load else float('nan'):.2f} kg")
+        return True
+    launcher.say("cell", f"ft cannot compensate the empty gripper: {known.reason}. Identifying {payload!r} now: the "
+                         f"robot visits {len(cfg.ft.identify_poses_deg)} poses and comes back")
+    try:
+        reply = bus.query(keys.ft_identify(cid), schemas.IdentifyRequest(payload=payload, timeout_s=IDENTIFY_TIMEOUT_S),
+                          schemas.IdentifyReply, IDENTIFY_TIMEOUT_S + 10.0)
+    except BusError as exc:
+        launcher.say("cell", f"the identification of {payload!r} did not answer: {exc}")
+        return False
+    if not reply.ok or reply.load is None:
+        launcher.say("cell", f"the identification of {payload!r} failed: {reply.reason}")
+        return False
+    launcher.say("cell", f"{payload!r} identified: {reply.load.mass:.2f} kg, residual {reply.load.residual_force_rms:.2f} N")
+    return True
+
+
 def _run_job(bus: Bus, cell_id: str, job: str, launcher: Launcher, stop: threading.Event) -> bool:
     """Start the job and print its progress; True when it completes."""
     states: list[schemas.ProcessState] = []
@@ -184,6 +216,9 @@ def _run_job(bus: Bus, cell_id: str, job: str, launcher: Launcher, stop: threadi
         return False
     if not reply.accepted:
         launcher.say("cell", f"the job was refused: {reply.reason}")
+        if reply.state not in ("idle", "stopped", "complete"):
+            launcher.say("cell", f"the process carries on from where it was stopped (an earlier job, now '{reply.state}'): "
+                                 "finish, clear or abort it on the operator page first")
         return False
     launcher.say("cell", f"job {job} started")
     last = ""
@@ -210,19 +245,29 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     up = sub.add_parser("up", help="start the cell")
     up.add_argument("--no-sim", action="store_true", help="do not start the simulated cell (real robot)")
+    up.add_argument("--lockstep", action="store_true",
+                    help="the simulated controller waits for each answer, with the deadlines that go with it "
+                         "(services.common.localcell.LOCKSTEP): robot time runs as fast as the slowest service")
     up.add_argument("--run-job", action="store_true", help="start the job once the cell is up and print its progress")
     up.add_argument("--job", default="", help="job to run (default: process.job of the configuration)")
+    up.add_argument("--identify", action="store_true",
+                    help="before the job: identify the empty gripper's load if ft has none saved (moves the robot)")
     up.add_argument("--exit-when-done", action="store_true", help="stop the cell when the job ends (exit 0 if it completed)")
     up.add_argument("--startup-timeout", type=float, default=60.0, help="seconds to wait for every service to be alive")
     args = parser.parse_args(argv)
 
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    if args.lockstep:
+        if args.no_sim:
+            print("cell: --lockstep is the simulated controller's mode: not with --no-sim", file=sys.stderr)
+            return 2
+        env |= LOCKSTEP
     try:
-        cfg = config_mod.load()
+        cfg = config_mod.load(environ=env)
     except config_mod.ConfigError as exc:
         print(f"cell: configuration error: {exc}", file=sys.stderr)
         return 2
     services = [s for s in SERVICES if not (args.no_sim and s in SIM_SERVICES)]
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH", "")]))
     launcher = Launcher(services, env)
     stop = threading.Event()
@@ -256,7 +301,8 @@ def main(argv: list[str] | None = None) -> int:
             api = cfg.api
             launcher.say("cell", f"all {len(services)} services alive and ready; operator page http://{api.host}:{api.port}/")
             if args.run_job:
-                ok = _run_job(bus, cfg.cell_id, args.job or cfg.process.job, launcher, stop)
+                ok = (not args.identify or _ensure_gripper_load(bus, cfg, launcher)) and _run_job(
+                    bus, cfg.cell_id, args.job or cfg.process.job, launcher, stop)
                 launcher.say("cell", "job complete" if ok else "job did not complete")
                 if args.exit_when_done:
                     return 0 if ok else 1

@@ -21,6 +21,7 @@ import yaml
 from services.api.settings import Settings
 from services.common import config as config_mod
 from services.common.config import CellConfig
+from services.common.localcell import LOCKSTEP
 from services.launcher import SERVICES, SIM_SERVICES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -224,15 +225,17 @@ def test_real_robot_addresses_come_from_the_shell() -> None:
 
 
 def test_lockstep_settings_pass_through() -> None:
-    """The lock-step settings `make run` uses reach the services that read them when the shell (or .env) sets them,
-    and leave the configuration's own values when it does not (no second copy of the defaults in compose.yaml)."""
-    makefile = (ROOT / "Makefile").read_text()
-    run = re.search(r"^run:.*?\n((?:\t.*\n)+)", makefile, re.M)
-    assert run
-    shell = dict(re.findall(r"(CELL__[A-Z_]+)=(\S+)", run[1]))
+    """The lock-step settings `make run` uses (`cell up --lockstep`: localcell.LOCKSTEP) reach the services that read
+    them when the shell (or .env) sets them, and leave the configuration's own values when it does not (no second
+    copy of the defaults in compose.yaml); docs/containers.md lists every one of them."""
+    assert "--lockstep" in re.search(r"^run:.*?\n((?:\t.*\n)+)", (ROOT / "Makefile").read_text(), re.M)[1]
+    shell = dict(LOCKSTEP)
     assert "CELL__SIM__MODE" in shell
-    defaults = {name: _config(name) for name in ("egm_gateway", "motion", "sim_robot")}
-    owners = {"CELL__EGM__": "egm_gateway", "CELL__MOTION__": "motion", "CELL__SIM__": "sim_robot"}
+    guide = (ROOT / "docs" / "containers.md").read_text()
+    assert all(f"{var}={value}" in guide for var, value in shell.items()), "docs/containers.md lists another set"
+    defaults = {name: _config(name) for name in ("egm_gateway", "motion", "sim_robot", "process")}
+    owners = {"CELL__EGM__": "egm_gateway", "CELL__MOTION__": "motion", "CELL__SIM__": "sim_robot",
+              "CELL__PROCESS__": "process"}
     for var, value in shell.items():
         owner = next(o for prefix, o in owners.items() if var.startswith(prefix))
         svc = _compose(dict(TOKENS, **shell))["services"][owner]

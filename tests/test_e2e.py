@@ -187,3 +187,46 @@ def test_a_router_port_in_use_is_a_clear_error(tmp_path: Path) -> None:
     assert code == 1, text
     assert "cannot open the cell's Zenoh router" in text and "CELL__BUS__ROUTER_LISTEN" in text, text
     assert "Traceback" not in text, text
+
+
+class _FtBus:
+    """The two ft queries the launcher's ``--identify`` asks, answered from a script."""
+
+    def __init__(self, saved: bool, identify_ok: bool = True) -> None:
+        self.saved, self.identify_ok = saved, identify_ok
+        self.asked: list[object] = []
+
+    def query(self, key: str, request: object, reply_type: type, timeout: float) -> object:
+        import schemas
+
+        self.asked.append(request)
+        load = schemas.LoadEstimate(payload="gripper", mass=60.0, com=[0.0, 0.0, 0.1], force_bias=[0.0] * 3,
+                                    torque_bias=[0.0] * 3, residual_force_rms=0.02, residual_torque_rms=0.001, poses=6,
+                                    stamp=1.0)
+        if isinstance(request, schemas.PayloadSelect):
+            assert request.payload == "gripper" and not request.tare
+            return schemas.IdentifyReply(ok=self.saved, load=load if self.saved else None,
+                                         reason="" if self.saved else "no identified load 'gripper'; saved: none")
+        assert isinstance(request, schemas.IdentifyRequest) and request.payload == "gripper"
+        assert timeout > request.timeout_s  # the caller's deadline outlasts ft's own
+        return schemas.IdentifyReply(ok=self.identify_ok, load=load if self.identify_ok else None,
+                                     reason="" if self.identify_ok else "pose goal g3 aborted: blocked")
+
+
+@pytest.mark.parametrize("saved, identify_ok, ok, asked", [(True, True, True, 1), (False, True, True, 2),
+                                                             (False, False, False, 2)])
+def test_identify_before_the_job(saved: bool, identify_ok: bool, ok: bool, asked: int) -> None:
+    """``--identify``: a saved gripper load is selected and nothing moves; none saved, it is identified; a failed
+    identification stops the launcher before the job, saying why."""
+    import io
+
+    out = io.StringIO()
+    cell = launcher.Launcher(["ft"], {}, stream=out)
+    bus = _FtBus(saved, identify_ok)
+    assert launcher._ensure_gripper_load(bus, cellkit.load({}), cell) is ok  # type: ignore[arg-type]
+    assert len(bus.asked) == asked
+    text = out.getvalue()
+    if not saved:
+        assert "Identifying 'gripper' now" in text
+    if not ok:
+        assert "failed: pose goal g3 aborted: blocked" in text
