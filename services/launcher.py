@@ -165,6 +165,7 @@ def _wait_ready(bus: Bus, cell_id: str, wanted: set[str], launcher: Launcher, ti
 
 
 IDENTIFY_TIMEOUT_S = 180.0  # the whole identification: the robot visits ft.identify_poses_deg and comes back
+PROCESS_STATE_WAIT_S = 5.0  # the process publishes its state at least every 0.5 s
 
 
 def _ensure_gripper_load(bus: Bus, cfg: config_mod.CellConfig, launcher: Launcher) -> bool:
@@ -195,8 +196,20 @@ def _ensure_gripper_load(bus: Bus, cfg: config_mod.CellConfig, launcher: Launche
     return True
 
 
-def _run_job(bus: Bus, cell_id: str, job: str, launcher: Launcher, stop: threading.Event) -> bool:
-    """Start the job and print its progress; True when it completes."""
+NEW_JOB_STATES = ("idle", "stopped", "complete")  # the process states a new job starts from
+
+
+def _restored_job(state: str) -> str:
+    return (f"the process carries on from where it was stopped (an earlier job, now '{state}'): finish, clear or "
+            "abort it on the operator page first")
+
+
+def _run_job(bus: Bus, cfg: config_mod.CellConfig, job: str, launcher: Launcher, stop: threading.Event,
+             identify: bool = False) -> bool:
+    """Start the job (with ``identify``, once the gripper's load is known: :func:`_ensure_gripper_load`) and print
+    its progress; True when it completes. Nothing is asked of ft while the process holds an earlier job: a panel
+    may hang on the gripper, and ft compensates for it."""
+    cell_id = cfg.cell_id
     states: list[schemas.ProcessState] = []
     seen = threading.Event()
 
@@ -207,6 +220,14 @@ def _run_job(bus: Bus, cell_id: str, job: str, launcher: Launcher, stop: threadi
     bus.subscribe(keys.process_state(cell_id), schemas.ProcessState, on_state)
     bus.subscribe(keys.process_events(cell_id), schemas.ProcessEvent,
                   lambda ev: launcher.say("cell", f"process {ev.kind}: {ev.text}"))
+    if not seen.wait(PROCESS_STATE_WAIT_S):
+        launcher.say("cell", f"no process state within {PROCESS_STATE_WAIT_S:.0f} s: the job is not started")
+        return False
+    if states[-1].state not in NEW_JOB_STATES:
+        launcher.say("cell", _restored_job(states[-1].state))
+        return False
+    if identify and not _ensure_gripper_load(bus, cfg, launcher):
+        return False
     try:
         reply = bus.query(keys.process_command(cell_id), schemas.ProcessCommand(command=schemas.ProcessCommandKind.START,
                                                                                  job=job, user="launcher"),
@@ -216,9 +237,8 @@ def _run_job(bus: Bus, cell_id: str, job: str, launcher: Launcher, stop: threadi
         return False
     if not reply.accepted:
         launcher.say("cell", f"the job was refused: {reply.reason}")
-        if reply.state not in ("idle", "stopped", "complete"):
-            launcher.say("cell", f"the process carries on from where it was stopped (an earlier job, now '{reply.state}'): "
-                                 "finish, clear or abort it on the operator page first")
+        if reply.state not in NEW_JOB_STATES:
+            launcher.say("cell", _restored_job(reply.state))
         return False
     launcher.say("cell", f"job {job} started")
     last = ""
@@ -301,8 +321,7 @@ def main(argv: list[str] | None = None) -> int:
             api = cfg.api
             launcher.say("cell", f"all {len(services)} services alive and ready; operator page http://{api.host}:{api.port}/")
             if args.run_job:
-                ok = (not args.identify or _ensure_gripper_load(bus, cfg, launcher)) and _run_job(
-                    bus, cfg.cell_id, args.job or cfg.process.job, launcher, stop)
+                ok = _run_job(bus, cfg, args.job or cfg.process.job, launcher, stop, identify=args.identify)
                 launcher.say("cell", "job complete" if ok else "job did not complete")
                 if args.exit_when_done:
                     return 0 if ok else 1

@@ -25,7 +25,7 @@ from services.api.link import CellLink
 from services.api.settings import Settings
 from services.common.bus import Bus
 from tests.test_api import FakeProcess, cell_config, endpoint, free_port, wait_until  # noqa: F401
-from tests.test_api_routes import FakeMotion
+from tests.test_api_routes import FakeFt, FakeMotion
 
 pytestmark = pytest.mark.slow
 CHROMIUM_NAMES = ("chromium", "chromium-browser")
@@ -84,7 +84,7 @@ def test_operator_page_runs_a_job_and_jogs(endpoint: str, chromium: str) -> None
         settings = dataclasses.replace(Settings.from_config(cfg, environ={}), port=free_port(),
                                        audit_log=Path(tmp) / "audit.jsonl", record=False)  # fmt: skip
         with served(cfg, settings) as (url, link):
-            process, motion = FakeProcess(cfg), FakeMotion(cfg)
+            process, motion, ft = FakeProcess(cfg), FakeMotion(cfg), FakeFt(cfg)
             try:
                 wait_until(lambda: {"process", "motion"} <= link.alive, "the fakes' tokens")
                 wait_until(lambda: process.publish_state() and link.process_state, "a first process state")
@@ -117,9 +117,28 @@ def test_operator_page_runs_a_job_and_jogs(endpoint: str, chromium: str) -> None
                         assert motion.teleop[-1].axes == [0.0] * 6
                         seqs = [s.seq for s in motion.teleop]
                         assert seqs == sorted(seqs)
+
+                        # identification moves the robot: refused while the job runs, asks before it moves
+                        wait_until(lambda: "ft" in link.alive, "the fake ft's token")
+                        page.once("dialog", lambda d: d.accept())
+                        page.click("#identify")
+                        expect(page.locator("#reply")).to_contain_text("the process is running (localize)", timeout=10_000)
+                        assert ft.requests == []
+                        page.click('button[data-command="abort"]')
+                        wait_until(lambda: link.process_state and link.process_state.packml != "Execute", "aborted")
+                        page.once("dialog", lambda d: d.dismiss())  # the operator says the cell is not clear
+                        page.click("#identify")
+                        page.wait_for_timeout(300)
+                        assert ft.requests == []
+                        page.once("dialog", lambda d: d.accept())
+                        page.click("#identify")
+                        expect(page.locator("#reply")).to_have_text("identify: gripper 60.20 kg, residual 0.00 N",
+                                                                    timeout=10_000)
+                        assert [type(r).__name__ for r in ft.requests] == ["IdentifyRequest"]
                         assert errors == []
                     finally:
                         browser.close()
             finally:
                 process.bus.close()
                 motion.bus.close()
+                ft.bus.close()

@@ -336,6 +336,20 @@ def test_wrench_tare_identify(client: TestClient, ft: FakeFt, cell: Api) -> None
     assert_problem(client.post(f"{V1}/ft/identify", json={"poses": [[0, 0, 0]]}), 422)
 
 
+def test_tare_and_identify_while_running_are_409(client: TestClient, ft: FakeFt, process: FakeProcess, cell: Api) -> None:
+    """Identification moves the robot and a tare re-zeroes the force the job presses by: both are refused (409)
+    while the process executes a job, without reaching ft; after an abort they are taken again."""
+    assert client.post(f"{V1}/process/commands", json={"command": "start"}).status_code == 200
+    wait_until(lambda: cell.link.process_state and cell.link.process_state.packml == "Execute", "Execute")
+    before = len(ft.requests)
+    assert assert_problem(client.post(f"{V1}/ft/identify", json={}), 409)["type"] == "urn:cell:problem:process-running"
+    assert assert_problem(client.post(f"{V1}/ft/tare", json={}), 409)["state"] == "localize"
+    assert len(ft.requests) == before
+    client.post(f"{V1}/process/commands", json={"command": "abort"})
+    wait_until(lambda: cell.link.process_state and cell.link.process_state.packml != "Execute", "not executing")
+    assert client.post(f"{V1}/ft/tare", json={}).json()["ok"] is True
+
+
 def test_ft_down_is_503(bare: Api) -> None:
     """Without ft: no wrench yet and tare/identify are 503 problems."""
     assert_problem(bare.client.get(f"{V1}/ft/wrench"), 503)

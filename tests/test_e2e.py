@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -230,3 +231,30 @@ def test_identify_before_the_job(saved: bool, identify_ok: bool, ok: bool, asked
         assert "Identifying 'gripper' now" in text
     if not ok:
         assert "failed: pose goal g3 aborted: blocked" in text
+
+
+class _HeldProcessBus(_FtBus):
+    """A process restored holding an earlier job (a panel may hang on the gripper), and the ft queries."""
+
+    def __init__(self, state: str) -> None:
+        super().__init__(saved=False)
+        self.state = state
+
+    def subscribe(self, key: str, msg_type: type, callback) -> None:  # type: ignore[no-untyped-def]
+        import schemas
+
+        if msg_type is schemas.ProcessState:
+            callback(schemas.ProcessState(stamp=1.0, state=self.state, packml="Held", job="assembly-1", step="place"))
+
+
+def test_identify_never_touches_ft_under_an_earlier_job() -> None:
+    """``--run-job --identify`` with the process holding an earlier job: nothing is asked of ft (selecting the
+    empty gripper's load would make a held panel's weight read as a force) and no job is started, saying why."""
+    import io
+
+    out = io.StringIO()
+    bus = _HeldProcessBus("held")
+    ok = launcher._run_job(bus, cellkit.load({}), "assembly", launcher.Launcher(["ft"], {}, stream=out),  # type: ignore[arg-type]
+                           threading.Event(), identify=True)
+    assert ok is False and bus.asked == []
+    assert "an earlier job, now 'held'" in out.getvalue()

@@ -7,6 +7,7 @@ from typing import Annotated
 from fastapi import Depends
 from starlette.requests import HTTPConnection
 
+from services.api import problems
 from services.api.audit import AuditLog
 from services.api.auth import require
 from services.api.link import CellLink
@@ -55,3 +56,16 @@ RecorderDep = Annotated[Recorder | None, Depends(get_recorder)]
 ViewerDep = Annotated[User, Depends(require("viewer"))]  # any valid token
 OperatorDep = Annotated[User, Depends(require("operator"))]  # commands that move the robot
 AdminDep = Annotated[User, Depends(require("admin"))]
+
+
+def not_while_running(link: CellLink) -> None:
+    """409 while the process runs a job: what moves the robot or changes its force reading waits for a pause."""
+    state = link.process_state
+    if state is not None and state.packml in ("Execute", "Starting", "Completing", "Suspending", "Unholding"):
+        raise problems.Problem(
+            409,
+            f"the process is running ({state.state}): pause it first",
+            type_=problems.problem_type("process-running"),
+            title="Process running",
+            state=state.state,
+        )

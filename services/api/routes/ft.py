@@ -9,7 +9,7 @@ from starlette.concurrency import run_in_threadpool
 import schemas
 from schemas import keys
 from services.api import problems
-from services.api.deps import AuditDep, LinkDep, OperatorDep, SettingsDep, ViewerDep
+from services.api.deps import AuditDep, LinkDep, OperatorDep, SettingsDep, ViewerDep, not_while_running
 from services.api.models import IdentifyReply, IdentifyRequestIn, TareRequest, Wrench, respond
 
 router = APIRouter(prefix="/ft", tags=["ft"])
@@ -39,7 +39,8 @@ async def get_wrench(link: LinkDep, _user: ViewerDep) -> Response:
 @router.post("/tare", response_model=IdentifyReply, responses=problems.responses(401, 403, 409, 422, 502, 503, 504))
 async def post_tare(body: TareRequest, link: LinkDep, settings: SettingsDep, user: OperatorDep, audit: AuditDep) -> Response:
     """Re-zero the force/torque bias at the current pose with ``payload``'s load (PayloadSelect, tare: true).
-    The tool must touch nothing. 409 when ft refuses (unknown payload, no samples)."""
+    The tool must touch nothing. 409 while the process runs a job, or when ft refuses (unknown payload, no samples)."""
+    not_while_running(link)
     request = schemas.PayloadSelect(payload=body.payload, tare=True)
     with audit.entry(user, "ft.tare", body.model_dump()) as entry:
         reply = await run_in_threadpool(
@@ -56,7 +57,8 @@ async def post_identify(
     body: IdentifyRequestIn, link: LinkDep, settings: SettingsDep, user: OperatorDep, audit: AuditDep
 ) -> Response:
     """Identify the load (mass, centre of mass, biases) from static poses: moves the robot (operator);
-    answers when done (up to ``timeout_s``). 409 when ft refuses or the fit fails."""
+    answers when done (up to ``timeout_s``). 409 while the process runs a job, or when ft refuses or the fit fails."""
+    not_while_running(link)
     request = schemas.IdentifyRequest(**body.model_dump())
     with audit.entry(user, "ft.identify", body.model_dump()) as entry:
         reply = await run_in_threadpool(

@@ -21,7 +21,7 @@ from starlette.concurrency import run_in_threadpool
 import schemas
 from schemas import keys
 from services.api import problems
-from services.api.deps import AuditDep, CellDep, ConfigDep, LinkDep, OperatorDep, SettingsDep, ViewerDep
+from services.api.deps import AuditDep, CellDep, ConfigDep, LinkDep, OperatorDep, SettingsDep, ViewerDep, not_while_running
 from services.api.link import CellLink
 from services.api.models import (
     FollowRequest,
@@ -61,25 +61,13 @@ def _goal_id(kind: str) -> str:
     return f"api-{kind}-{uuid.uuid4().hex[:8]}"
 
 
-def _not_while_running(link: CellLink) -> None:
-    state = link.process_state
-    if state is not None and state.packml in ("Execute", "Starting", "Completing", "Suspending", "Unholding"):
-        raise problems.Problem(
-            409,
-            f"the process is running ({state.state}): pause it first",
-            type_=problems.problem_type("process-running"),
-            title="Process running",
-            state=state.state,
-        )
-
-
 # ---- teleop -------------------------------------------------------------------------------
 
 
 @router.post("/teleop", response_model=GoalReply, responses=GOAL_ERRORS)
 async def post_teleop(body: TeleopRequest, link: LinkDep, user: OperatorDep, audit: AuditDep) -> Response:
     """Enter teleoperation in ``frame`` (a Jog goal to motion); 409 while the process runs a job or when motion refuses."""
-    _not_while_running(link)
+    not_while_running(link)
     goal = schemas.Jog(frame=body.frame, pivot=body.pivot, speed_scale=body.speed_scale, goal_id=_goal_id("jog"))
     with audit.entry(user, "motion.teleop", body.model_dump()) as entry:
         reply = await run_in_threadpool(_goal, link, goal)
@@ -127,7 +115,7 @@ async def post_halt(link: LinkDep, user: OperatorDep, audit: AuditDep) -> Respon
 @router.post("/home", response_model=GoalReply, responses=GOAL_ERRORS)
 async def post_home(link: LinkDep, config: ConfigDep, cell: CellDep, user: OperatorDep, audit: AuditDep) -> Response:
     """Move to the cell's ``home`` joint pose; 409 while the process runs a job."""
-    _not_while_running(link)
+    not_while_running(link)
     try:
         target = cell.joint_pose("home").tolist()
     except ValueError as exc:
@@ -271,7 +259,7 @@ async def get_preview(link: LinkDep, _user: ViewerDep) -> Response:
 @router.post("/follow", response_model=GoalReply, responses=GOAL_ERRORS)
 async def post_follow(body: FollowRequest, link: LinkDep, user: OperatorDep, audit: AuditDep) -> Response:
     """Run the previewed path (FollowPath); 409 when there is no feasible preview or the process runs."""
-    _not_while_running(link)
+    not_while_running(link)
     preview = link.preview
     if preview is None or not preview.feasible or not preview.path_id:
         raise problems.Problem(
