@@ -161,6 +161,32 @@ def test_servo_twist_starts_and_stops_at_the_slew_limit() -> None:
     assert np.max(dv) <= SERVO_LINEAR_ACCELERATION * DT * 1.05 + 1e-6
 
 
+def test_a_servo_goal_replacing_a_moving_one_takes_over_its_speed() -> None:
+    """A servo goal that replaces one moving the tool (the release's after the place's) starts its slew from the
+    tool's speed, not from rest: the speed changes by at most the servo slew per cycle across the switch."""
+    from services.motion.modes import SERVO_LINEAR_ACCELERATION
+
+    robot = Robot(CELL.joint_pose("above_pickup"))
+    speeds = []
+
+    def tick(vx: float) -> None:
+        robot.ctl.inputs.put_twist(schemas.ServoTwist(stamp=0, source="compliance", linear=[vx, 0, 0],
+                                                      angular=[0, 0, 0], frame="world"))
+        p_before = robot.tool()[:3, 3]
+        robot.tick()
+        speeds.append(np.linalg.norm(robot.tool()[:3, 3] - p_before) / DT)
+
+    robot.goal(schemas.Servo(sources=["compliance"], timeout_s=0.1, ignore_obstacles=["pickup"], max_linear_speed=0.02))
+    for _ in range(60):
+        tick(0.02)
+    assert speeds[-1] == pytest.approx(0.02, rel=0.05)
+    robot.goal(schemas.Servo(sources=["compliance"], timeout_s=0.1, ignore_obstacles=["pickup"], max_linear_speed=0.02))
+    for _ in range(60):
+        tick(0.0)  # the new law starts from rest
+    assert speeds[-1] < 1e-4
+    assert np.max(np.abs(np.diff(speeds))) <= SERVO_LINEAR_ACCELERATION * DT * 1.05 + 1e-6
+
+
 def test_through_the_wrist_singularity_without_a_velocity_spike() -> None:
     """Jogging the wrist towards q5 = 0 in the tool frame, the joint speeds stay within their limits and change
     by at most a_max·dt per cycle; the manipulability barrier keeps w above its floor."""

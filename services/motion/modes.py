@@ -306,7 +306,10 @@ class Servo(Mode):
 
     The sum is slewed at SERVO_*_ACCELERATION: a source that starts, stops or goes stale steps the twist, and a step
     is a jolt the F/T sensor feels as the gripper's and panel's inertia (95 kg at the QP's joint limits, ~4 m/s² at
-    the tool: 380 N, which tripped the guard when PBVS started on a resumed place)."""
+    the tool: 380 N, which tripped the guard when PBVS started on a resumed place). The slew starts from the tool's
+    twist as the goal takes over (the last cycle's command), not from rest: a servo goal that replaces a moving one
+    (the release's after the place's, its law already easing the press) stopped the tool in one cycle, and the
+    sensor read 459 N."""
 
     name = "servo"
 
@@ -314,9 +317,13 @@ class Servo(Mode):
                  ignore: frozenset[str]) -> None:
         self.goal, self.inputs, self.speed_scale, self.eps, self.ignore = goal, inputs, speed_scale, eps, ignore
         self.sources_used: list[str] = []
-        self.v, self.w = np.zeros(3), np.zeros(3)  # the twist commanded last cycle, world frame
+        self.v: np.ndarray | None = None  # the twist commanded last cycle, world frame (None: not yet taken over)
+        self.w = np.zeros(3)
 
     def want(self, ctx: Context, stamp: float) -> Want:
+        if self.v is None:
+            twist = ctx.J_tool @ ctx.dq_prev
+            self.v, self.w = twist[:3].copy(), twist[3:].copy()
         world, tool, self.sources_used = self.inputs.twist_sum(self.goal.sources, self.goal.timeout_s)
         R = ctx.T_world_tool[:3, :3]
         v = world[:3] + R @ tool[:3]
