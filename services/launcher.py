@@ -226,6 +226,10 @@ def _run_job(bus: Bus, cfg: config_mod.CellConfig, job: str, launcher: Launcher,
     if states[-1].state not in NEW_JOB_STATES:
         launcher.say("cell", _restored_job(states[-1].state))
         return False
+    if identify and states[-1].state == "stopped":
+        launcher.say("cell", "the process is stopped (an aborted job: a panel may still hang on the gripper): the "
+                             "gripper's load is identified from idle or complete only; reset the process first")
+        return False
     if identify and not _ensure_gripper_load(bus, cfg, launcher):
         return False
     try:
