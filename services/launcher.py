@@ -226,6 +226,7 @@ def _run_job(bus: Bus, cfg: config_mod.CellConfig, job: str, launcher: Launcher,
     if states[-1].state not in NEW_JOB_STATES:
         launcher.say("cell", _restored_job(states[-1].state))
         return False
+    earlier_job = states[-1].job  # its last state (complete, say) is not the new job's
     if identify and states[-1].state == "stopped":
         launcher.say("cell", "the process is stopped (an aborted job: a panel may still hang on the gripper): the "
                              "gripper's load is identified from idle or complete only; reset the process first")
@@ -250,7 +251,7 @@ def _run_job(bus: Bus, cfg: config_mod.CellConfig, job: str, launcher: Launcher,
         launcher.supervise()
         seen.wait(0.5)
         seen.clear()
-        if not states:
+        if not states or states[-1].job == earlier_job:
             continue
         st = states[-1]
         text = f"{st.state} [{st.packml}] step {min(st.step_index + 1, st.step_count)}/{st.step_count} {st.step}"

@@ -26,7 +26,13 @@ LOCKSTEP = {"CELL__SIM__MODE": "lockstep", "CELL__EGM__ANSWER_DEADLINE_S": "0.1"
 
 
 def _cell_up(env: dict[str, str], *args: str, log: Path) -> subprocess.Popen[bytes]:
-    full = dict(os.environ, PYTHONPATH=str(ROOT), **env)
+    """``cell up`` with its state (process store, loads, taught poses, recordings, audit) beside ``log``, not in the
+    checkout's ``var/``, where a later ``make run`` would carry on from it."""
+    work = log.parent
+    state = {"CELL__PROCESS__DB": str(work / "process.db"), "CELL__FT__DATA_DIR": str(work / "ft"),
+             "CELL__VISION__DATA_DIR": str(work / "vision"), "CELL__API__RECORDINGS_DIR": str(work / "recordings"),
+             "CELL__API__AUDIT_LOG": str(work / "audit.jsonl")}
+    full = dict(os.environ, PYTHONPATH=str(ROOT), **(state | env))
     return subprocess.Popen([sys.executable, "-m", "services.launcher", "up", *args], cwd=ROOT, env=full,
                             stdout=open(log, "wb"), stderr=subprocess.STDOUT, start_new_session=True)  # noqa: SIM115
 
@@ -260,3 +266,41 @@ def test_identify_never_touches_ft_under_an_earlier_job(state: str, says: str) -
                            threading.Event(), identify=True)
     assert ok is False and bus.asked == []
     assert says in out.getvalue()
+
+
+class _RestoredCompleteBus:
+    """A process restored with an earlier job complete; START is taken, and the new job's states come later."""
+
+    def __init__(self) -> None:
+        self.on_state = None
+
+    def subscribe(self, key: str, msg_type: type, callback) -> None:  # type: ignore[no-untyped-def]
+        import schemas
+
+        if msg_type is schemas.ProcessState:
+            self.on_state = callback
+            callback(schemas.ProcessState(stamp=1.0, state="complete", packml="Complete", job="skeleton-1"))
+
+    def query(self, key: str, request: object, reply_type: type, timeout: float) -> object:
+        import schemas
+
+        def later() -> None:
+            time.sleep(0.3)
+            for state in ("home", "fault"):
+                self.on_state(schemas.ProcessState(stamp=2.0, state=state, packml="Execute", job="assembly-2"))  # type: ignore[misc]
+
+        threading.Thread(target=later, daemon=True).start()
+        return schemas.CommandReply(accepted=True, state="home")
+
+
+def test_the_earlier_jobs_complete_is_not_the_new_jobs() -> None:
+    """The process restored an earlier job, complete; the new job started and then faulted: the launcher reports
+    the new job's end (did not complete), not the earlier job's last state."""
+    import io
+
+    stop = threading.Event()
+    threading.Timer(10.0, stop.set).start()
+    ok = launcher._run_job(_RestoredCompleteBus(), cellkit.load({}), "assembly",  # type: ignore[arg-type]
+                           launcher.Launcher(["process"], {}, stream=io.StringIO()), stop)
+    assert ok is False and not stop.is_set()
+    stop.set()
