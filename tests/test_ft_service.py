@@ -88,6 +88,9 @@ def test_identify_compensate_guard_and_tare(tmp_path) -> None:
         assert np.linalg.norm(np.asarray(load.com) - com_true) <= 0.01 * np.linalg.norm(com_true)
         assert (tmp_path / "ft" / "gripper.json").is_file()
 
+        # the reply can overtake wrenches ft published before it (another queue): from the first compensated one
+        # on, every later one is (one publisher's samples arrive in order)
+        cellkit.wait_until(lambda: bool(cell.tool) and cell.tool[-1].compensated, 5, what="a compensated wrench")
         wrenches = cell.recent_tool(300)
         assert all(w.compensated and w.frame == "tool" for w in wrenches)
         mean_force = np.mean([w.force for w in wrenches], axis=0)
