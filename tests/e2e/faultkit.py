@@ -35,7 +35,6 @@ import subprocess
 import sys
 import threading
 import time
-import typing
 from collections import deque
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -266,9 +265,6 @@ class Cell:
         self.work = work
         env = lockstep_env(work, CELL__API__RECORDINGS_DIR=str(work / "recordings"),
                            CELL__API__AUDIT_LOG=str(work / "audit.jsonl"), **extra)
-        # the guard's staleness as GuardSet allows it (at most 1 s; bench/job.py's lock-step value may be more)
-        stale_max = typing.get_type_hints(schemas.GuardSet, include_extras=True)["stale_s"].__metadata__[0].le
-        env["CELL__PROCESS__GUARD_STALE_S"] = str(min(float(env.get("CELL__PROCESS__GUARD_STALE_S", "0.5")), stale_max))
         self.egm = UdpProxy(("127.0.0.1", int(env["CELL__EGM__PORT"])), seed)
         self.rdt = UdpProxy(host_port(env["CELL__SIM__RDT_BIND"]), seed + 1)
         env["CELL__SIM__EGM_REMOTE"] = self.egm.address
