@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -14,6 +16,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+import schemas
 from services import launcher
 from tests import cellkit
 
@@ -177,8 +180,6 @@ def test_restart_backoff_grows_and_is_bounded() -> None:
 
 def test_a_router_port_in_use_is_a_clear_error(tmp_path: Path) -> None:
     """Another cell (anything) on the router's port: the launcher says so and how to move it, exit 1, no traceback."""
-    import socket
-
     env = cellkit.cell_env()
     port = int(env["CELL__BUS__ROUTER_LISTEN"].rsplit(":", 1)[1].rstrip('"]'))
     with socket.socket() as held:
@@ -204,8 +205,6 @@ class _FtBus:
         self.asked: list[object] = []
 
     def query(self, key: str, request: object, reply_type: type, timeout: float) -> object:
-        import schemas
-
         self.asked.append(request)
         load = schemas.LoadEstimate(payload="gripper", mass=60.0, com=[0.0, 0.0, 0.1], force_bias=[0.0] * 3,
                                     torque_bias=[0.0] * 3, residual_force_rms=0.02, residual_torque_rms=0.001, poses=6,
@@ -225,8 +224,6 @@ class _FtBus:
 def test_identify_before_the_job(saved: bool, identify_ok: bool, ok: bool, asked: int) -> None:
     """``--identify``: a saved gripper load is selected and nothing moves; none saved, it is identified; a failed
     identification stops the launcher before the job, saying why."""
-    import io
-
     out = io.StringIO()
     cell = launcher.Launcher(["ft"], {}, stream=out)
     bus = _FtBus(saved, identify_ok)
@@ -247,8 +244,6 @@ class _HeldProcessBus(_FtBus):
         self.state = state
 
     def subscribe(self, key: str, msg_type: type, callback) -> None:  # type: ignore[no-untyped-def]
-        import schemas
-
         if msg_type is schemas.ProcessState:
             callback(schemas.ProcessState(stamp=1.0, state=self.state, packml="Held", job="assembly-1", step="place"))
 
@@ -258,8 +253,6 @@ def test_identify_never_touches_ft_under_an_earlier_job(state: str, says: str) -
     """``--run-job --identify`` with the process holding an earlier job, or stopped after an abort: nothing is asked
     of ft (selecting the empty gripper's load would make a held panel's weight read as a force) and no job is
     started, saying why."""
-    import io
-
     out = io.StringIO()
     bus = _HeldProcessBus(state)
     ok = launcher._run_job(bus, cellkit.load({}), "assembly", launcher.Launcher(["ft"], {}, stream=out),  # type: ignore[arg-type]
@@ -275,15 +268,11 @@ class _RestoredCompleteBus:
         self.on_state = None
 
     def subscribe(self, key: str, msg_type: type, callback) -> None:  # type: ignore[no-untyped-def]
-        import schemas
-
         if msg_type is schemas.ProcessState:
             self.on_state = callback
             callback(schemas.ProcessState(stamp=1.0, state="complete", packml="Complete", job="skeleton-1"))
 
     def query(self, key: str, request: object, reply_type: type, timeout: float) -> object:
-        import schemas
-
         def later() -> None:
             time.sleep(0.3)
             for state in ("home", "fault"):
@@ -296,8 +285,6 @@ class _RestoredCompleteBus:
 def test_the_earlier_jobs_complete_is_not_the_new_jobs() -> None:
     """The process restored an earlier job, complete; the new job started and then faulted: the launcher reports
     the new job's end (did not complete), not the earlier job's last state."""
-    import io
-
     stop = threading.Event()
     threading.Timer(10.0, stop.set).start()
     ok = launcher._run_job(_RestoredCompleteBus(), cellkit.load({}), "assembly",  # type: ignore[arg-type]
