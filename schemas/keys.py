@@ -52,8 +52,13 @@ def service_of_alive(token_key: str) -> str:
 # ---- the topics and queries of the cell -------------------------------------------------
 
 def robot_state(cell_id: str) -> str:
-    """egm_gateway publishes :class:`schemas.JointState` for every EGM packet."""
+    """egm_gateway publishes :class:`schemas.JointState` for every EGM packet (250 Hz): motion's and ft's stream."""
     return key(cell_id, "egm_gateway", "robot/state")
+
+
+def robot_state_decimated(cell_id: str) -> str:
+    """egm_gateway publishes every ``egm.decimate``-th :class:`schemas.JointState` (50 Hz): for every other reader."""
+    return key(cell_id, "egm_gateway", "robot/state/decimated")
 
 
 def robot_command(cell_id: str) -> str:

@@ -73,6 +73,9 @@ class JointState(Message):
     received_at: Annotated[float, _d("gateway's monotonic clock when the packet arrived [s]")] = 0.0
     armed: Annotated[bool, _d("the gateway forwards motion's commands; False while it holds")] = False
     hold_reason: Annotated[str, _d("why the gateway holds the measured position; empty when armed")] = ""
+    repeated: Annotated[bool, _d("the packet before this one was answered late with the target sent before it again: "
+                                 "the command stream stood still at sent_position (motion restarts from there, at rest)")] = False
+    sent_position: Annotated[list[float], _d("the joint target sent in answer to the packet before, when repeated [rad]")] = []
 
 
 class JointCommand(Message):

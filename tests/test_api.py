@@ -252,7 +252,7 @@ def robot(cell: Api) -> Iterator[Callable[[JointState], None]]:
     """``put(JointState)`` on ``cell``'s robot state key, as egm_gateway does."""
     with Bus(cell.cfg, "egm_gateway") as bus:
         bus.declare_alive()
-        put = bus.publisher(keys.robot_state(cell.cfg.cell_id), express=True, drop=False).put
+        put = bus.publisher(keys.robot_state_decimated(cell.cfg.cell_id), express=True, drop=False).put
         wait_until(lambda: put(joint_state(next(_seqs))) or cell.link.joints, "a first joint state at the link")
         yield put
 

@@ -284,7 +284,7 @@ def test_waypoint_here_is_the_tool_pose(cell: Api, client: TestClient) -> None:
     """{"here": true} adds the tool's pose computed from the latest joint state (409 before any)."""
     client.delete(f"{V1}/motion/waypoints")
     with Bus(cell.cfg, "egm_gateway") as bus:
-        put = bus.publisher(keys.robot_state(cell.cfg.cell_id), drop=False).put
+        put = bus.publisher(keys.robot_state_decimated(cell.cfg.cell_id), drop=False).put
         q = [0.0, 0.0, 0.0, 0.0, np.pi / 2, 0.0]
         wait_until(
             lambda: put(schemas.JointState(stamp=1.0, seq=1, position=q, velocity=[0.0] * 6)) or cell.link.joints, "joints"
@@ -412,7 +412,7 @@ def test_a_job_is_recorded_to_mcap(
     w = schemas.Wrench(stamp=3.0, frame="tool", force=[0.0, 0.0, 10.0], torque=[0.0] * 3)
     wait_until(lambda: ft.wrench.put(w) or cell.link.wrench == w, "a wrench during the job")
     with Bus(cell.cfg, "egm_gateway") as bus:
-        put = bus.publisher(keys.robot_state(cell.cfg.cell_id), drop=False).put
+        put = bus.publisher(keys.robot_state_decimated(cell.cfg.cell_id), drop=False).put
         js = schemas.JointState(stamp=3.0, seq=77, position=[0.1] * 6, velocity=[0.0] * 6)
         wait_until(lambda: put(js) or cell.link.joints == js, "joints during the job")
     peers["camera"].boards.put(peers["camera"].detections(99))

@@ -98,21 +98,21 @@ def test_only_a_plausible_mode_of_the_held_panel_reshapes_the_plans() -> None:
     cfg = config.load(environ={})
     ctl = MotionController(cfg)
     ctl.step(state(1, HOME))
-    configured = (ctl.planner.mode_hz, ctl.planner.mode_damping)
+    configured = ctl.planner.mode
 
     def mode(hz: float, damping: float) -> schemas.VibrationMode:
         return schemas.VibrationMode(stamp=1.0, frequency_hz=hz, damping=damping, amplitude=1.0, confidence=0.9, cycles=6.0)
 
     ctl.on_mode(mode(2.1, 0.03))  # no panel held: not a panel's mode
-    assert (ctl.planner.mode_hz, ctl.planner.mode_damping) == configured
+    assert ctl.planner.mode == configured
     grasp = np.linalg.inv(cfg.cell().panel("tip").T_panel_grasp.matrix())
     p, q = matrix_to_pose(grasp)
     attach = schemas.SceneUpdate(attach="tip", T_tool_panel=schemas.Pose(parent="tool", child="panel", p=list(p), q=list(q)))
     assert ctl.scene(attach).accepted
     ctl.on_mode(mode(1.97, 0.85))  # what a job saw: no lightly damped panel mode
     ctl.on_mode(mode(6.0, 0.02))  # far from the panel's 2.23 Hz
-    assert (ctl.planner.mode_hz, ctl.planner.mode_damping) == configured
+    assert ctl.planner.mode == configured
     ctl.on_mode(mode(2.1, 0.03))
-    assert (ctl.planner.mode_hz, ctl.planner.mode_damping) == (2.1, 0.03)
+    assert ctl.planner.mode == (2.1, 0.03)
     assert ctl.scene(attach).accepted  # the next grasp
-    assert (ctl.planner.mode_hz, ctl.planner.mode_damping) == configured
+    assert ctl.planner.mode == configured

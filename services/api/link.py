@@ -148,7 +148,7 @@ class CellLink:
         cell = settings.cell_id
         bus.subscribe(keys.process_state(cell), ProcessState, self._on_state)
         bus.subscribe(keys.process_events(cell), ProcessEvent, self._on_event)
-        bus.subscribe(keys.robot_state(cell), JointState, self._on_joints)
+        bus.subscribe(keys.robot_state_decimated(cell), JointState, self._on_joints)
         bus.subscribe(keys.health_all(cell), ServiceHealth, self._on_health)
         bus.subscribe(keys.wrench(cell), Wrench, self._on_wrench)
         bus.subscribe(keys.motion_status(cell), MotionStatus, self._on_motion)

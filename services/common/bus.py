@@ -150,8 +150,13 @@ class Bus:
         self._entities.append(pub)
         return Publisher(pub)
 
-    def subscribe(self, key: str, type_: type[T], callback: Callable[[T], None]) -> None:
-        """Call ``callback(msg)`` for every message on ``key`` that decodes as ``type_``."""
+    def subscribe(self, key: str, type_: type[T], callback: Callable[[T], None], *, direct: bool = False) -> None:
+        """Call ``callback(msg)`` for every message on ``key`` that decodes as ``type_``.
+
+        ``direct`` runs the callback on Zenoh's receiving thread instead of handing it to a Python
+        thread of zenoh-python's (one thread switch less on the 4 ms loop): only for callbacks that
+        return quickly, since that thread carries everything else arriving on the link.
+        """
 
         failures = 0
 
@@ -169,7 +174,8 @@ class Bus:
                 if failures == 1 or failures % 1000 == 0:
                     log.exception("subscriber callback on %s failed (%d times so far)", key, failures)
 
-        self._entities.append(self.session.declare_subscriber(key, on_sample))
+        handler = zenoh.handlers.Callback(on_sample, indirect=False) if direct else on_sample
+        self._entities.append(self.session.declare_subscriber(key, handler))
 
     # ---- queries ------------------------------------------------------------------------------
 

@@ -52,6 +52,15 @@ class LogConfig(_Strict):
     json: bool = False
 
 
+class RealtimeConfig(_Strict):
+    """How a service that carries the 4 ms loop schedules its threads (``services/common/realtime.py``)."""
+
+    policy: Literal["fifo", "nice", "off"] = "fifo"  # fifo falls back to nice where the host refuses it
+    fifo_priority: Annotated[int, msgspec.Meta(ge=1, le=98)] = 80
+    nice: Annotated[int, msgspec.Meta(ge=-20, le=19)] = -10
+    cpus: list[int] = []  # pin the process to these CPUs (isolated cores on a real cell); empty: any
+
+
 class EgmConfig(_Strict):
     """The EGM sensor side (egm_gateway) and how it reaches the controller."""
 
@@ -60,7 +69,11 @@ class EgmConfig(_Strict):
     controller_host: str = "127.0.0.1"  # only packets from this address are accepted
     answer_deadline_s: float = 0.002  # wait this long for motion's command to packet k
     watchdog_cycles: int = 8  # a command older than this many cycles (32 ms) is not used
-    lead_cycles: int = 12  # a command may lead the measured position by this many cycles at full speed
+    # a command may lead the measured position by what the servo's lag and four cycles cover at full speed: the
+    # controller's servo follows 10-20 ms behind (ABB), 40 ms on a slow one; a jump is the speed check's to refuse
+    servo_lag_max_s: Annotated[float, msgspec.Meta(gt=0.0, le=0.2)] = 0.04
+    decimate: Annotated[int, msgspec.Meta(ge=1)] = 5  # every 5th state (50 Hz) on robot/state/decimated
+    realtime: RealtimeConfig = msgspec.field(default_factory=lambda: RealtimeConfig(fifo_priority=80))
     velocity_margin: float = 1.05  # commanded joint speed may exceed the speed limit by this factor
     acceleration_margin: float = 2.0  # commanded joint acceleration may exceed its limit by this factor
     io_timeout_s: float = 1.0  # deadline of each RWS request
@@ -143,6 +156,7 @@ class MotionConfig(_Strict):
     plan_rotation_tolerance: float = 0.01  # and this [rad]
     mode_hz: float = 2.23  # panel mode to shape for when none is identified [Hz]; 0: the held panel's
     mode_damping: float = 0.02
+    realtime: RealtimeConfig = msgspec.field(default_factory=lambda: RealtimeConfig(fifo_priority=70))
 
 
 class FtConfig(_Strict):
@@ -154,7 +168,8 @@ class FtConfig(_Strict):
     sample_timeout_s: float = 0.02  # no sample for this long: the sensor is reported stale
     data_dir: str = "var/ft"  # identified loads (one JSON per payload)
     restart_after_s: float = 0.1  # no RDT record for this long: the stream is requested again
-    publish_rate_hz: float = 250.0  # wrenches published at most this often (the guard and compliance see every sample)
+    publish_rate_hz: float = 250.0  # ft/wrench (tool) at most this often, the peak kept (guard, compliance: every sample)
+    diagnostic_rate_hz: float = 25.0  # ft/wrench/raw and ft/wrench/sensor (diagnostics), the latest sample
     payload: str = "gripper"  # load compensated from the start (a saved identification; else the nominal gripper)
     # identification: static joint poses [deg] turning gravity through the sensor frame, and their speed
     identify_poses_deg: list[list[float]] = msgspec.field(default_factory=lambda: [

@@ -51,8 +51,8 @@ def parse_robot(data: bytes, n_joints: int = 6) -> RobotPacket:
     joints = msg.feedBack.joints.joints
     if len(joints) < n_joints:
         raise MalformedPacket(f"feedback has {len(joints)} joints, need {n_joints}")
-    q = np.radians(np.asarray(joints[:n_joints], dtype=float))
-    if not np.all(np.isfinite(q)):
+    q = np.radians(np.array(joints[:n_joints], dtype=float))
+    if not np.isfinite(q).all():
         raise MalformedPacket("feedback joints are not finite")
     if msg.feedBack.HasField("time"):
         robot_time = msg.feedBack.time.sec + msg.feedBack.time.usec * 1e-6

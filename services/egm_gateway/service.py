@@ -10,8 +10,9 @@ The command stream is *armed* or *holding*. It starts holding; motion arms it wi
 first position must be within one cycle's motion of the measured position (no jump), while the
 robot is still. While
 armed, a command is forwarded only if it is fresh (at most ``watchdog_cycles`` packets old),
-finite, inside the joint limits, within reach of the measured position (``lead_cycles``), and
-within the velocity and acceleration limits relative to the command before it. Anything else
+finite, inside the joint limits, within reach of the measured position (the servo's lag, ``servo_lag_max_s``), and
+within the velocity and acceleration limits relative to the command before it (the stream as sent:
+after a late answer, the command sent again, standing still). Anything else
 trips the stream to holding with a fault event saying why; it stays holding until motion re-arms.
 Holding answers the measured position with zero speed (following the robot while it brakes, then
 keeping where it stopped). The gateway never invents motion.
@@ -40,6 +41,7 @@ from schemas import keys
 from services.common.bus import Bus
 from services.common.config import CellConfig
 from services.common.loop import RateMeter
+from services.common.realtime import RealtimeThreads
 from services.common.service import Health
 from services.egm_gateway.egm import MalformedPacket, RobotPacket, build_sensor, parse_robot
 from services.egm_gateway.rws_io import ControllerIo
@@ -87,6 +89,12 @@ class Gateway:
         self.a_max = cell.acceleration_limits
         self.dt = config.description.robot.egm_cycle_s
         self.publish_state, self.publish_event = publish_state, publish_event
+        self.publish_decimated: Callable[[schemas.JointState], None] = lambda _js: None
+        self.lead_s = egm.servo_lag_max_s + 4 * self.dt  # [s] of full speed a command may lead the measured position
+        # the per-packet bounds, computed once (the checks run at 250 Hz)
+        self._lead_max = self.v_max * self.lead_s
+        self._v_bound = self.v_max * egm.velocity_margin
+        self._a_bound = self.a_max * egm.acceleration_margin + ACCEL_TOLERANCE
         self.commands = CommandSlot()
         self.controller_ip = socket.gethostbyname(egm.controller_host)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -100,6 +108,8 @@ class Gateway:
         self.seqno = 0
         self.prev: RobotPacket | None = None
         self.prev_velocity: np.ndarray | None = None  # measured joint velocity at the last packet [rad/s]
+        self.sent: tuple[int, np.ndarray] | None = None  # (state_seq of the command sent last, its target [rad])
+        self.repeated = False  # the last answer sent the target before it again (late, nothing newer)
         self.last_packet_at = -np.inf
         self.rate = RateMeter()
         self.latencies: deque[float] = deque(maxlen=2500)
@@ -140,32 +150,46 @@ class Gateway:
         self.last_packet_at = received_at
         with self.lock:
             armed, reason = self.armed, self.hold_reason
-        self.publish_state(
-            schemas.JointState(
-                stamp=pkt.robot_time, seq=pkt.seqno, position=pkt.q.tolist(), velocity=velocity.tolist(),
-                planned=pkt.planned.tolist(), motors_on=pkt.motors_on, rapid_running=pkt.rapid_running,
-                egm_state=pkt.egm_state, measured_force=pkt.measured_force, received_at=received_at,
-                armed=armed, hold_reason=reason,
-            )
+            repeated, sent = self.repeated, self.sent
+        state = schemas.JointState(
+            stamp=pkt.robot_time, seq=pkt.seqno, position=pkt.q.tolist(), velocity=velocity.tolist(),
+            planned=pkt.planned.tolist(), motors_on=pkt.motors_on, rapid_running=pkt.rapid_running,
+            egm_state=pkt.egm_state, measured_force=pkt.measured_force, received_at=received_at,
+            armed=armed, hold_reason=reason,
+            repeated=repeated, sent_position=sent[1].tolist() if repeated and sent is not None else [],
         )
+        self.publish_state(state)
         cmd, on_time = self.commands.wait_for(pkt.seqno, self.config.egm.answer_deadline_s if armed else 0.0)
         if armed and not on_time:
             self.stats["late"] += 1
         with self.lock:
-            q_out, v_out = self._choose(pkt, velocity, cmd)
+            q_out, v_out = self._choose(pkt, velocity, cmd, on_time)
+        if pkt.seqno % self.config.egm.decimate == 0:
+            self.publish_decimated(state)  # after the answer: the 4 ms loop first
         self.seqno += 1
         self.stats["answers"] += 1
         return build_sensor(self.seqno, int(pkt.robot_time * 1000), q_out, v_out)
 
     def _choose(
-        self, pkt: RobotPacket, velocity: np.ndarray, cmd: schemas.JointCommand | None
+        self, pkt: RobotPacket, velocity: np.ndarray, cmd: schemas.JointCommand | None, on_time: bool = True
     ) -> tuple[np.ndarray, np.ndarray | None]:
         """The joint target to send (lock held): the command if armed and it passes, else the hold."""
+        self.repeated = False
         if self.armed:
             if cmd is None or pkt.seqno - cmd.state_seq > self.config.egm.watchdog_cycles:
                 self.stats["watchdog_trips"] += 1
                 age = "no command" if cmd is None else f"newest command from packet {cmd.state_seq}"
                 self._trip(pkt, f"watchdog: {age}, now packet {pkt.seqno}", "watchdog")
+            elif not on_time and self.sent is not None and self.forwarded is not None and (
+                    cmd.state_seq == self.sent[0] or cmd.stamp <= self.forwarded[0]):
+                # late, and nothing newer than what was sent (or only a command computed before the
+                # stream last stood still, which does not know it did): the same target again, so the
+                # stream stands still there; the next command is checked against that, and motion
+                # restarts from it at rest (JointState.repeated) instead of jumping to where its clock ran on
+                q_last = self.sent[1]
+                self.forwarded = (pkt.robot_time, q_last, np.zeros(6))
+                self.repeated = True
+                return q_last, np.zeros(6)
             else:
                 refusal = self._validate(pkt, cmd)
                 if refusal:
@@ -173,9 +197,10 @@ class Gateway:
                     self._trip(pkt, f"command refused: {refusal}", "refused")
                 else:
                     q_cmd = np.asarray(cmd.position, dtype=float)
+                    self.sent = (cmd.state_seq, q_cmd)
                     speed = np.asarray(cmd.velocity, dtype=float) if len(cmd.velocity) == 6 else None
                     return q_cmd, speed
-        if self.hold_q is None or np.max(np.abs(velocity)) > HOLD_SETTLED_RAD_S:
+        if self.hold_q is None or np.abs(velocity).max() > HOLD_SETTLED_RAD_S:
             # While the robot still brakes, follow it (target = where it is, zero speed) so it
             # stops without being pulled back; once still, keep that position.
             self.hold_q = pkt.q.copy()
@@ -190,15 +215,14 @@ class Gateway:
 
     def _validate(self, pkt: RobotPacket, cmd: schemas.JointCommand) -> str:
         """Why a command must not be forwarded, or ''."""
-        egm = self.config.egm
         q = np.asarray(cmd.position, dtype=float)
-        if not np.all(np.isfinite(q)) or (cmd.velocity and not np.all(np.isfinite(cmd.velocity))):
+        if not np.isfinite(q).all() or (cmd.velocity and not np.isfinite(cmd.velocity).all()):
             return "not finite"
         outside = np.flatnonzero((q < self.q_lower) | (q > self.q_upper))
         if outside.size:
             return f"joint {outside[0] + 1} at {np.degrees(q[outside[0]]):.2f} deg is outside its limits"
-        lead = np.abs(q - pkt.q) - self.v_max * egm.lead_cycles * self.dt
-        if np.any(lead > 0):
+        lead = np.abs(q - pkt.q) - self._lead_max
+        if (lead > 0).any():
             j = int(np.argmax(lead))
             return f"joint {j + 1} jumps {np.degrees(abs(q[j] - pkt.q[j])):.2f} deg from the measured position"
         assert self.forwarded is not None
@@ -207,13 +231,13 @@ class Gateway:
         if elapsed <= 0:
             return ""  # the same command again
         v = (q - q0) / elapsed
-        over_v = np.abs(v) - self.v_max * egm.velocity_margin
-        if np.any(over_v > 0):
+        over_v = np.abs(v) - self._v_bound
+        if (over_v > 0).any():
             j = int(np.argmax(over_v))
             return f"joint {j + 1} speed {np.degrees(abs(v[j])):.1f} deg/s is over its limit"
         a = (v - v0) / elapsed
-        over_a = np.abs(a) - (self.a_max * egm.acceleration_margin + ACCEL_TOLERANCE)
-        if np.any(over_a > 0):
+        over_a = np.abs(a) - self._a_bound
+        if (over_a > 0).any():
             j = int(np.argmax(over_a))
             return f"joint {j + 1} acceleration {abs(a[j]):.1f} rad/s^2 is over its limit"
         self.forwarded = (cmd.stamp, q, v)
@@ -244,6 +268,7 @@ class Gateway:
                 return schemas.ArmReply(armed=False, reason=f"arm request from packet {req.state_seq} is stale (now {pkt.seqno})")
             self.armed, self.hold_reason, self.hold_q = True, "", None
             self.forwarded = (req.stamp, q, np.zeros(6))
+            self.sent, self.repeated = (req.state_seq, q), False
             self.stats["arms"] += 1
         self.commands.put(schemas.JointCommand(stamp=req.stamp, state_seq=req.state_seq, position=q.tolist(),
                                                source="arm"))
@@ -299,14 +324,17 @@ def controller_io(config: CellConfig) -> ControllerIo:
 def main(config: CellConfig, stop: threading.Event) -> None:
     sys.setswitchinterval(5e-4)  # the EGM thread must not wait out a 5 ms GIL slice behind the RWS or bus threads
     cid = config.cell_id
+    realtime = RealtimeThreads(config.egm.realtime, "egm_gateway")
     io = controller_io(config)
     with Bus(config, "egm_gateway") as bus, ThreadPoolExecutor(1, thread_name_prefix="rws") as rws_worker:
         state_pub = bus.publisher(keys.robot_state(cid), express=True)
         event_pub = bus.publisher(keys.device_events(cid, "egm_gateway"))
         stats_pub = bus.publisher(keys.egm_stats(cid))
         controller_pub = bus.publisher(keys.controller_state(cid))
+        decimated_pub = bus.publisher(keys.robot_state_decimated(cid))
         gw = Gateway(config, state_pub.put, event_pub.put)
-        bus.subscribe(keys.robot_command(cid), schemas.JointCommand, gw.commands.put)
+        gw.publish_decimated = decimated_pub.put
+        bus.subscribe(keys.robot_command(cid), schemas.JointCommand, gw.commands.put, direct=True)
         bus.queryable(keys.egm_arm(cid), schemas.ArmRequest, gw.arm)
         bus.queryable(keys.io_query(cid), schemas.IoRequest, io.handle, executor=rws_worker)
         controller = {"state": schemas.ControllerState(stamp=0.0, reachable=False, error="not polled yet")}
@@ -329,13 +357,15 @@ def main(config: CellConfig, stop: threading.Event) -> None:
             detail = "" if alive else "no EGM packets from the controller"
             if not controller["state"].reachable:
                 detail = "; ".join(filter(None, [detail, f"RWS: {controller['state'].error}"]))
+            policy = realtime.apply()  # Zenoh starts threads as links come up
             return {"ok": alive, "detail": detail, "loop_hz": gw.rate.rate_hz,
-                    "counters": {k: float(v) for k, v in gw.stats.items()} | {
+                    "counters": {k: float(v) for k, v in gw.stats.items()} | {"realtime_fifo": float(policy == "fifo"),
                         "latency_median_ms": figures.latency_median_ms, "latency_p99_ms": figures.latency_p99_ms,
                         "latency_max_ms": figures.latency_max_ms, "armed": float(figures.armed)}}
 
         try:
             poller.start()
+            realtime.apply()
             with Health(bus, probe):
                 log.info("EGM sensor listening on %s:%d for controller %s; RWS at %s", config.egm.bind_host, gw.port,
                          gw.controller_ip, config.egm.rws_url)

@@ -9,18 +9,19 @@ is published at once on ``robot/command`` tagged with the state it answers.
 Goals are queries on ``motion/goal``; progress is published on ``motion/status``. Operator and
 servo inputs arrive on ``motion/teleop``, ``motion/speed`` and ``motion/servo/<source>``. A
 protective stop from any service halts within the cycle; a QP that fails halts with its reason.
-Paths are planned on ``motion/plan`` (faster than real time, by the same controller) and the
-collision scene changed on ``motion/scene``.
+Paths are planned on ``motion/plan`` (faster than real time, by the same controller, in a process
+of its own: :mod:`services.motion.planning`) and the collision scene changed on ``motion/scene``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import sys
 import threading
 import time
 import uuid
-from collections import OrderedDict
+from collections import OrderedDict, deque
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -31,12 +32,14 @@ from services.common.bus import Bus, BusError
 from services.common.config import CellConfig
 from services.common.frames import pose_to_matrix
 from services.common.loop import RateMeter
+from services.common.realtime import RealtimeThreads
 from services.common.service import Health
 from services.motion import modes
 from services.motion.collision import CollisionError
 from services.motion.control import QpError
 from services.motion.controller import SafeController, Step
-from services.motion.planner import TOOL_SPACING, Planner, PlanningError
+from services.motion.planner import PlanningError
+from services.motion.planning import Planning, PlanningProcess, apply_scene
 from services.motion.timing import PathTiming, TimingError, joint_move
 
 log = logging.getLogger("motion")
@@ -47,13 +50,16 @@ PATHS_KEPT = 16  # planned paths remembered for FollowPath
 TIMING_MARGIN = 0.95  # trajectories are timed within this fraction of the limits the QP enforces
 MODE_DAMPING_MAX = 0.2  # an identified mode more damped than this is not a panel's (a few %)
 MODE_BAND = (0.67, 1.5)  # an identified mode this far from the held panel's configured one at most (ratio)
+STILL_RAD_S = 1e-6  # a hold commanding less than this is at rest: its QP's answer is zero, not solved [rad/s]
+CYCLES_KEPT = 2500  # control-step compute times kept for the health figures (10 s)
 
 
 class MotionController:
     """The per-state control step and the goal book-keeping (no I/O: the bus is wired in main)."""
 
-    def __init__(self, config: CellConfig) -> None:
+    def __init__(self, config: CellConfig, planner: Planning | PlanningProcess | None = None) -> None:
         cell = config.cell()
+        self.cell = cell
         kin = cell.kinematics
         mc = config.motion
         self.config = config
@@ -62,7 +68,7 @@ class MotionController:
         self.safe = SafeController(cell, mc, self.dt, distance_full_every=mc.distance_full_every)
         self.v_max, self.a_max = kin.v_max, self.safe.a_max  # the QP's bounds (the drives keep a margin)
         self.j_max = cell.jerk_limits
-        self.planner = Planner(cell, mc, self.dt)
+        self.planner = planner if planner is not None else Planning(config)
         self.plan_lock = threading.Lock()  # the planner (its own collision model) plans one request at a time
         self.inputs = modes.Inputs()
         self.eps = (mc.eps_r, mc.eps_p)
@@ -87,6 +93,8 @@ class MotionController:
         self.qp_failures = 0
         self.paths: OrderedDict[str, tuple[PathTiming, frozenset[str]]] = OrderedDict()
         self.cycle_s = 0.0  # compute time of the last cycle [s]
+        self.cycles: deque[float] = deque(maxlen=CYCLES_KEPT)
+        self.restarts_at_rest = 0  # commands restarted from a target the gateway sent again (JointState.repeated)
 
     @property
     def mode(self) -> str:
@@ -141,12 +149,10 @@ class MotionController:
             return modes.Servo(goal, self.inputs, mc.servo_speed_scale, self.eps, frozenset(goal.ignore_obstacles))
         if isinstance(goal, schemas.MoveTool):
             T_target = pose_to_matrix(_finite(goal.target.p, "target position"), _finite(goal.target.q, "target quaternion"))
-            with self.plan_lock:
-                path = self.planner.line(q0, T_target, frozenset(goal.ignore_obstacles), goal.tolerance)
-                shaping = self.planner.held_shaper()  # holding a panel: ZVD at its mode, as planned paths are
             s = goal.speed_scale * TIMING_MARGIN
-            line = PathTiming(path, self.v_max * s, self.a_max * s, self.j_max * s, shaping,
-                              s_path=self.planner.tool_arc_length(path), spacing=TOOL_SPACING)
+            with self.plan_lock:  # holding a panel, the line is ZVD-shaped at its mode, as planned paths are
+                line = self.planner.line(q0, T_target, frozenset(goal.ignore_obstacles), goal.tolerance,
+                                         (self.v_max * s, self.a_max * s, self.j_max * s))
             tol = goal.tolerance * 2.0  # [m] → joint tolerance ~ tool error / 0.5 m lever
             return modes.FollowJoints(line, tol, mc.settle_timeout_s, self.a_max,
                                       ignore=frozenset(goal.ignore_obstacles), name="move_tool")
@@ -200,15 +206,15 @@ class MotionController:
         A fit of something else shapes for nothing: in a job ft published 1.97 Hz at damping 0.85 while no panel
         was held, and the next panel's transport, ZVD-shaped for that, left 9 mm of swing instead of 0.05 mm.
         """
-        panel = self.planner.collision.attached_panel
+        panel = self.safe.collision.attached_panel
         if not panel or mode.confidence < 0.5 or not 0.0 <= mode.damping <= MODE_DAMPING_MAX:
             log.debug("vibration mode %.3f Hz, damping %.3f not taken (panel %r)", mode.frequency_hz, mode.damping, panel)
             return
-        nominal = self.planner.cell.panel(panel).mode_hz or self.config.motion.mode_hz
+        nominal = self.cell.panel(panel).mode_hz or self.config.motion.mode_hz
         if nominal and not MODE_BAND[0] <= mode.frequency_hz / nominal <= MODE_BAND[1]:
             log.debug("vibration mode %.3f Hz not taken: %s's is %.2f Hz", mode.frequency_hz, panel, nominal)
             return
-        self.planner.set_mode(mode.frequency_hz, mode.damping)
+        self.planner.set_mode(mode.frequency_hz, mode.damping)  # never waits behind a plan
 
     def plan(self, request: schemas.PlanRequest) -> schemas.PlanReply:
         with self.lock:
@@ -226,13 +232,12 @@ class MotionController:
         return reply
 
     def scene(self, update: schemas.SceneUpdate) -> schemas.SceneReply:
-        with self.plan_lock, self.lock:
+        with self.plan_lock:
             try:
-                for model in (self.safe.collision, self.planner.collision):
-                    _apply_scene(model, update)
-                if update.attach:
-                    self.planner.reset_mode()  # a new grasp: its panel's own mode until ft identifies it
-            except (CollisionError, ValueError) as exc:
+                self.planner.scene(update)  # checked and applied there first: a refusal changes nothing here
+                with self.lock:
+                    apply_scene(self.safe.collision, update)
+            except (CollisionError, ValueError, PlanningError) as exc:
                 return schemas.SceneReply(accepted=False, reason=str(exc), obstacles=sorted(self.safe.collision.obstacles),
                                           attached=self.safe.collision.attached_panel)
             return schemas.SceneReply(accepted=True, obstacles=sorted(self.safe.collision.obstacles),
@@ -273,6 +278,11 @@ class MotionController:
             prev = self.last_stamp
             self.last_stamp = js.stamp
             dt = self.dt if prev is None else js.stamp - prev
+            if js.repeated and len(js.sent_position) == 6 and prev is not None:
+                # the gateway answered the packet before late, with the target before it again: the robot was
+                # told to stand there, so go on from there at rest, one cycle on (never jump to where our clock ran)
+                self.q_cmd, self.v_cmd, dt = np.asarray(js.sent_position, dtype=float), np.zeros(6), self.dt
+                self.restarts_at_rest += 1
             if dt <= 0:
                 return self._command(js)  # the same (or an older) state again: the same command
             # no cap on dt: the gateway divides by the same robot time, and a gap longer than
@@ -283,10 +293,14 @@ class MotionController:
             self.v_cmd = step.dq
             self._report(step, q_meas, js.stamp, dt)
             self.cycle_s = time.perf_counter() - t_start
+            self.cycles.append(self.cycle_s)
             return self._command(js)
 
     def _solve(self, js: schemas.JointState, dt: float) -> Step:
         assert self.q_cmd is not None
+        if isinstance(self.active, modes.Hold) and float(np.max(np.abs(self.v_cmd))) < STILL_RAD_S:
+            # a hold at rest stays at rest: zero is feasible for every row (a hold asks no escape) and optimal
+            return Step(np.zeros(6), 1.0, "", float("nan"), "")
         try:
             ctx = self.safe.context(self.q_cmd, self.v_cmd, self.active.ignore, dt)
             want = self.active.want(ctx, js.stamp)
@@ -347,34 +361,20 @@ def _finite(values, name: str) -> np.ndarray:
     return a
 
 
-def _apply_scene(model, update: schemas.SceneUpdate) -> None:
-    for name in update.remove:
-        if name not in model.obstacles:
-            raise CollisionError(f"no obstacle {name!r} to remove")
-    for obj in update.add:
-        _finite(obj.size, f"size of {obj.name}")
-    for name in update.remove:
-        model.remove(name)
-    for obj in update.add:
-        model.add_box(obj.name, obj.size, pose_to_matrix(obj.pose.p, obj.pose.q))
-    if update.attach == "-":
-        model.detach()
-    elif update.attach:
-        if update.T_tool_panel is None:
-            raise ValueError("attach needs T_tool_panel (the grasp)")
-        model.attach(update.attach, pose_to_matrix(update.T_tool_panel.p, update.T_tool_panel.q))
-
-
 def main(config: CellConfig, stop: threading.Event) -> None:
     # the robot-state callback must not wait out the default 5 ms GIL switch interval behind a
     # status, health or planning thread: hand the GIL over every 0.5 ms
     sys.setswitchinterval(5e-4)
-    ctl = MotionController(config)
+    planner = PlanningProcess(config)  # before any real-time thread: the child starts as an ordinary process
+    ctl = MotionController(config, planner)
     cid = config.cell_id
-    with Bus(config, "motion") as bus, ThreadPoolExecutor(2, "goal") as goals, ThreadPoolExecutor(1, "plan") as plans:
+    realtime = RealtimeThreads(config.motion.realtime, "motion")
+    with (Bus(config, "motion") as bus, ThreadPoolExecutor(2, "goal") as goals, ThreadPoolExecutor(1, "plan") as plans,
+          contextlib.closing(planner)):
         cmd_pub = bus.publisher(keys.robot_command(cid), express=True)
         status_pub = bus.publisher(keys.motion_status(cid))
-        bus.subscribe(keys.robot_state(cid), schemas.JointState, lambda js: cmd_pub.put(ctl.step(js)))
+        # the control step runs on Zenoh's receiving thread: no hand-over to another thread on the 4 ms loop
+        bus.subscribe(keys.robot_state(cid), schemas.JointState, lambda js: cmd_pub.put(ctl.step(js)), direct=True)
         bus.subscribe(keys.protective_stop_all(cid), schemas.ProtectiveStop, ctl.protective_stop)
         bus.subscribe(keys.motion_teleop(cid), schemas.TeleopInput, ctl.inputs.put_teleop)
         bus.subscribe(keys.motion_speed(cid), schemas.SpeedOverride, ctl.inputs.put_speed)
@@ -387,6 +387,9 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         bus.queryable(keys.motion_scene(cid), schemas.SceneUpdate, ctl.scene, executor=plans)
 
         def probe() -> dict[str, object]:
+            policy = realtime.apply()  # Zenoh starts threads as links come up
+            cycles = np.asarray(ctl.cycles) * 1e3
+            p50, p99, worst = (np.percentile(cycles, 50), np.percentile(cycles, 99), cycles.max()) if cycles.size else (0.0,) * 3
             state = ctl.last_state
             fresh = time.monotonic() - ctl.last_state_at < ctl.state_timeout
             ok = fresh and state is not None and state.armed
@@ -394,8 +397,11 @@ def main(config: CellConfig, stop: threading.Event) -> None:
             return {"ok": ok, "detail": detail, "loop_hz": ctl.rate.rate_hz,
                     "counters": {"goal_active": float(ctl.goal_active), "arms": float(ctl.arms),
                                  "protective_stops": float(ctl.stops), "qp_failures": float(ctl.qp_failures),
-                                 "cycle_ms": ctl.cycle_s * 1e3}}
+                                 "cycle_ms": ctl.cycle_s * 1e3, "cycle_p50_ms": float(p50), "cycle_p99_ms": float(p99),
+                                 "cycle_max_ms": float(worst), "restarts_at_rest": float(ctl.restarts_at_rest),
+                                 "planner_restarts": float(planner.restarts), "realtime_fifo": float(policy == "fifo")}}
 
+        realtime.apply()
         with Health(bus, probe):
             period = 1.0 / config.motion.status_rate_hz
             last_arm = 0.0

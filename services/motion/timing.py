@@ -124,6 +124,15 @@ class _Piece:
         self.profile = _ruckig([0.0], [0.0], [0.0], [self.length], [self.s_v], [self.s_a], [self.s_j])
         self.duration = float(self.profile.duration)
 
+    def __getstate__(self) -> dict[str, object]:
+        # ruckig's trajectory does not pickle: a piece crosses from the planning process without it and is
+        # re-timed on arrival (one 1-DOF ruckig profile, microseconds)
+        return {k: v for k, v in self.__dict__.items() if k != "profile"}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self.profile = _ruckig([0.0], [0.0], [0.0], [self.length], [self.s_v], [self.s_a], [self.s_j])
+
     def s_at(self, t: float) -> tuple[float, float, float]:
         p, v, a = self.profile.at_time(min(max(t, 0.0), self.duration))
         inside = 0.0 <= t <= self.duration

@@ -608,7 +608,7 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         event_pub = bus.publisher(keys.process_events(cid))
         panel_pub = bus.publisher(keys.process_panels(cid))
         bus.subscribe(keys.motion_status(cid), schemas.MotionStatus, proc.on_status)
-        bus.subscribe(keys.robot_state(cid), schemas.JointState, proc.on_joints)
+        bus.subscribe(keys.robot_state_decimated(cid), schemas.JointState, proc.on_joints)
         bus.subscribe(keys.wrench(cid), schemas.Wrench, proc.on_wrench)
         bus.subscribe(keys.ft_compliance_state(cid), schemas.ComplianceState, proc.on_compliance)
         bus.subscribe(keys.pbvs_error(cid), schemas.PbvsError, proc.on_pbvs)

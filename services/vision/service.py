@@ -460,7 +460,7 @@ def main(config: CellConfig, stop: threading.Event) -> None:
     cid = config.cell_id
     with Bus(config, "vision") as bus, ThreadPoolExecutor(2, thread_name_prefix="vision-query") as pool:
         vision = Vision(config, settings, bus)
-        bus.subscribe(keys.robot_state(cid), schemas.JointState, vision.on_robot_state)
+        bus.subscribe(keys.robot_state_decimated(cid), schemas.JointState, vision.on_robot_state)
         bus.queryable(keys.vision_localise(cid), schemas.LocaliseRequest, vision.localise, executor=pool)
         bus.queryable(keys.pbvs_teach(cid), schemas.PbvsTeach, vision.teach, executor=pool)
         bus.queryable(keys.pbvs_track(cid), schemas.PbvsTrack, vision.track, executor=pool)

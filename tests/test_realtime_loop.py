@@ -1,0 +1,202 @@
+"""The 4 ms loop as a controller that never waits sees it: the gateway and motion in one loop, packet by packet,
+with a servo that lags, answers that come late and a motion that misses states; nothing is refused that a healthy
+robot does, and a real jump still is."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import msgspec
+import numpy as np
+import pytest
+
+import schemas
+from services.common import config
+from services.egm_gateway.service import Gateway
+from services.motion.service import MotionController
+from services.sim_robot.egm_controller import build_robot_message
+
+DT = 0.004
+CONTROLLER = ("127.0.0.1", 40000)
+HOME = np.radians([0.0, 0.0, 0.0, 0.0, 90.0, 0.0])
+FAR = HOME + np.radians([40.0, 0.0, 0.0, 200.0, 0.0, 300.0])
+# from one end of joint 6's range to the other: long enough for it to reach its full speed under the jerk limit
+WRIST_A, WRIST_B = HOME + np.radians([0, 0, 0, -250, 0, -330]), HOME + np.radians([30, 0, 0, 250, 0, 330])
+
+
+class Loop:
+    """A controller that never waits, the gateway and motion: one EGM packet per call of :meth:`tick`.
+
+    The robot follows the targets it was sent ``lag_s`` ago (a pure delay of the IRC5's servo: the measured
+    position is the target of lag/4 ms packets before). ``miss`` states are not seen by motion (its process
+    stalled): the gateway answers those packets late, with what it sent before.
+    """
+
+    def __init__(self, lag_s: float, env: dict[str, str] | None = None, honour_repeats: bool = True) -> None:
+        cfg = config.load(environ={"CELL__EGM__PORT": "0", "CELL__EGM__ANSWER_DEADLINE_S": "0.0", **(env or {})})
+        self.ctl = MotionController(cfg)
+        self.miss: set[int] = set()
+        self.honour_repeats = honour_repeats
+        self.gw = Gateway(cfg, self._on_state, self.events.append if hasattr(self, "events") else lambda _e: None)
+        self.events: list[schemas.DeviceEvent] = []
+        self.gw.publish_event = self.events.append
+        self.delay = deque([HOME.copy()] * (round(lag_s / DT) + 1), maxlen=round(lag_s / DT) + 1)
+        self.seq = 0
+        self.sent: list[np.ndarray] = []
+
+    def _on_state(self, js: schemas.JointState) -> None:
+        if js.seq in self.miss:
+            return
+        if not self.honour_repeats:
+            js = msgspec.structs.replace(js, repeated=False, sent_position=[])
+        cmd = self.ctl.step(js)
+        self.gw.commands.put(cmd)
+        if not js.armed:
+            self.gw.arm(schemas.ArmRequest(stamp=js.stamp, state_seq=js.seq, position=js.position))
+
+    def tick(self) -> None:
+        self.seq += 1
+        q = self.delay[0]
+        out = self.gw.handle(build_robot_message(self.seq, self.seq * DT, q, q, True, True, True, True), CONTROLLER, 0.0)
+        assert out is not None
+        self.sent.append(np.asarray(self.gw.sent[1] if self.gw.sent else q))
+        self.delay.append(self.sent[-1].copy())
+
+    def run_goal(self, goal: schemas.MotionGoal, limit_s: float = 20.0) -> schemas.GoalState:
+        for _ in range(5):
+            self.tick()
+        reply = self.ctl.accept(goal)
+        assert reply.accepted, reply.reason
+        start = self.seq
+        while self.ctl.status.state == schemas.GoalState.ACTIVE and self.seq - start < limit_s / DT:
+            self.tick()
+        return self.ctl.status.state
+
+    def close(self) -> None:
+        self.gw.close()
+        self.ctl.planner.close()
+
+
+@pytest.mark.parametrize("lag_ms", [10, 20, 40])
+def test_a_lagging_robot_at_full_speed_is_not_refused(lag_ms: int) -> None:
+    """A move at the axes' full speed, the robot 10, 20 or 40 ms behind its targets: no command is refused, the
+    watchdog never trips and the goal succeeds."""
+    loop = Loop(lag_ms / 1e3)
+    try:
+        assert loop.run_goal(schemas.MoveJoints(target=WRIST_A.tolist(), speed_scale=1.0)) == schemas.GoalState.SUCCEEDED
+        start = len(loop.sent)
+        state = loop.run_goal(schemas.MoveJoints(target=WRIST_B.tolist(), speed_scale=1.0))
+        assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
+        assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
+        speeds = np.abs(np.diff(np.asarray(loop.sent[start:]), axis=0)) / DT
+        assert speeds[:, 5].max() > 0.9 * loop.gw.v_max[5]  # joint 6 did run at (the timing's 95 % of) full speed
+    finally:
+        loop.close()
+
+
+def test_a_robot_lagging_more_than_configured_is_refused() -> None:
+    """The lead check is live: the same move with a servo 40 ms behind and a bound set for 5 ms of lag trips."""
+    loop = Loop(0.04, env={"CELL__EGM__SERVO_LAG_MAX_S": "0.005"})
+    try:
+        loop.run_goal(schemas.MoveJoints(target=WRIST_A.tolist(), speed_scale=1.0))
+        assert loop.gw.stats["refused"] >= 1
+        assert any("from the measured position" in e.text for e in loop.events)
+    finally:
+        loop.close()
+
+
+@pytest.mark.parametrize("missed", [1, 3, 6])
+def test_motion_restarts_at_rest_after_a_stall_and_is_never_refused(missed: int) -> None:
+    """motion misses ``missed`` states in the middle of a full-speed move (fewer than the watchdog's cycles): the
+    gateway answers them with the target it sent before (the stream stands still there) and says so in the
+    next state; motion goes on from that target at rest instead of jumping to where its clock ran on. Nothing is
+    refused, the watchdog does not trip, the goal succeeds, and no target sent moves faster than the axes can."""
+    loop = Loop(0.02)
+    loop.miss = set(range(300, 300 + missed))
+    try:
+        state = loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
+        assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
+        assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
+        assert loop.gw.stats["late"] == missed and loop.ctl.restarts_at_rest >= 1
+        speeds = np.abs(np.diff(np.asarray(loop.sent), axis=0)) / DT
+        assert np.all(speeds <= loop.gw.v_max * loop.gw.config.egm.velocity_margin + 1e-9)
+    finally:
+        loop.close()
+
+
+def test_a_motion_that_ignored_the_repeat_would_be_refused() -> None:
+    """The control case of the test above: the same stall, motion integrating over the whole gap as if the robot
+    had gone on (what it did before the gateway said the stream stood still), is refused by the gateway."""
+    loop = Loop(0.02, honour_repeats=False)
+    loop.miss = set(range(300, 306))
+    try:
+        loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
+        assert loop.gw.stats["refused"] >= 1
+    finally:
+        loop.close()
+
+
+def test_a_real_jump_is_still_refused() -> None:
+    """A command 9 deg from the last one, one cycle later (a healthy robot lagging 40 ms at full speed leads by
+    less than that at joint 6), is refused and the gateway holds."""
+    loop = Loop(0.04)
+    try:
+        for _ in range(5):
+            loop.tick()
+        assert loop.gw.armed
+        q = np.asarray(loop.gw.sent[1]) + np.radians([0, 0, 0, 0, 0, 9.0])
+        seq = loop.seq + 1
+        loop.miss.add(seq)
+        loop.gw.commands.put(schemas.JointCommand(stamp=seq * DT, state_seq=seq, position=q.tolist()))
+        loop.tick()
+        assert loop.gw.stats["refused"] == 1 and not loop.gw.armed
+        assert "joint 6" in loop.events[-1].text
+    finally:
+        loop.close()
+
+
+def test_the_decimated_stream_carries_every_fifth_state() -> None:
+    """Readers other than motion and ft get every ``egm.decimate``-th state, after the packet is answered."""
+    loop = Loop(0.01)
+    seen: list[int] = []
+    loop.gw.publish_decimated = lambda js: seen.append(js.seq)
+    try:
+        for _ in range(23):
+            loop.tick()
+        assert seen == [5, 10, 15, 20]
+    finally:
+        loop.close()
+
+
+def test_a_late_command_from_before_a_repeat_is_not_sent() -> None:
+    """Two late answers in a row at full speed: the command motion computed for the first late packet (from the
+    stream before it stood still) arrives after that packet was answered with a repeat; the gateway does not send
+    it at the next late packet (it would restart the stream at full speed from rest) but repeats again."""
+    loop = Loop(0.02)
+    try:
+        for _ in range(5):
+            loop.tick()
+        assert loop.ctl.accept(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0)).accepted
+        for _ in range(300):
+            loop.tick()
+        late: list[schemas.JointCommand] = []
+        original = loop._on_state
+
+        def slow(js: schemas.JointState) -> None:  # motion answers each of two states after its packet's deadline
+            if js.seq == loop.seq and not late:
+                late.append(loop.ctl.step(js))
+                return
+            original(js)
+
+        loop.gw.publish_state = slow
+        loop.tick()  # answered with a repeat; motion's command for it is late
+        loop.gw.commands.put(late.pop())
+        loop.miss.add(loop.seq + 1)
+        loop.tick()  # late again: the freshest command predates the repeat
+        loop.gw.publish_state = original
+        assert loop.gw.stats["late"] == 2 and loop.gw.stats["refused"] == 0, [e.text for e in loop.events]
+        assert np.allclose(loop.sent[-1], loop.sent[-2]) and np.allclose(loop.sent[-2], loop.sent[-3])
+        assert loop.run_goal(schemas.Halt()) == schemas.GoalState.SUCCEEDED
+        assert loop.gw.stats["refused"] == 0
+    finally:
+        loop.close()
