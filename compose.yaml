@@ -53,6 +53,9 @@ services:
       CELL_RWS_USER:
       CELL_RWS_PASSWORD:
     ports: ["6510:6510/udp"]  # EGM from the IRC5 (its UCdevice: this host's address, port 6510)
+    # the 4 ms loop's threads under SCHED_FIFO (egm.realtime; docs/realtime.md); without these, the highest nice
+    cap_add: [SYS_NICE]
+    ulimits: {rtprio: 99}
     networks:
       cell:
         ipv4_address: 172.30.66.10  # the simulated controller sends EGM here
@@ -63,6 +66,8 @@ services:
   motion:
     <<: *service
     command: ["python", "-m", "services.motion"]
+    cap_add: [SYS_NICE]  # the 4 ms loop's threads under SCHED_FIFO (motion.realtime)
+    ulimits: {rtprio: 99}
     environment:
       <<: *env
       CELL__MOTION__STATE_TIMEOUT_S:  # lock-step on a small host; unset: the default

@@ -60,13 +60,13 @@ def _job(c: faultkit.Cell, faults: list[faultkit.Fault], rng: random.Random, pan
     return out
 
 
-def run_round(r: int, seed: int) -> dict[str, Any]:
+def run_round(r: int, seed: int, realtime: bool = False) -> dict[str, Any]:
     rng = random.Random(seed * 1000 + r)
     t0 = time.monotonic()
     jobs = []
     with tempfile.TemporaryDirectory(prefix="faults-") as d:
         try:
-            with faultkit.Cell(Path(d), seed=seed * 1000 + r) as c:
+            with faultkit.Cell(Path(d), seed=seed * 1000 + r, realtime=realtime) as c:
                 for panel in PANELS:
                     jobs.append(_job(c, faultkit.campaign(), rng, panel))
                     if not jobs[-1]["completed"]:
@@ -114,17 +114,19 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=2, help="fresh cells, each running two jobs, each job every fault")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", type=Path)
+    ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
+                    help="the simulated controller waits for each answer, or never waits (a real controller's 4 ms)")
     args = ap.parse_args()
     t0 = time.monotonic()
     rounds = []
     for r in range(args.rounds):
-        rounds.append(run_round(r, args.seed))
+        rounds.append(run_round(r, args.seed, args.mode == "realtime"))
         print(json.dumps({"round": r, "wall_s": rounds[-1]["wall_s"], "completed": [j["completed"] for j in rounds[-1]["jobs"]],
                           "errors": [j.get("error", "") for j in rounds[-1]["jobs"] if not j["completed"]]}),
               file=sys.stderr, flush=True)
     jobs = [j for rnd in rounds for j in rnd["jobs"]]
     result = {
-        "rounds": args.rounds, "seed": args.seed, "wall_s": round(time.monotonic() - t0, 1),
+        "mode": args.mode, "rounds": args.rounds, "seed": args.seed, "wall_s": round(time.monotonic() - t0, 1),
         "jobs": len(jobs), "jobs_completed": sum(j["completed"] for j in jobs),
         "obstacle_clearance_min_m": min((j["obstacle_clearance_m"] for j in jobs if j.get("obstacle_clearance_m") is not None),
                                         default=None),

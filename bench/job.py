@@ -33,7 +33,9 @@ SERVICES = ["egm_gateway", "motion", "sim_robot", "ft", "vision", "process"]
 SETTLED_TAIL_S = 0.2  # a step's settled force: the mean over its last this long [s]
 
 
-def lockstep_env(work: Path, **extra: str) -> dict[str, str]:
+def lockstep_env(work: Path, realtime: bool = False, **extra: str) -> dict[str, str]:
+    """A private cell's environment, its ft load and data in ``work``: lock-step, or with ``realtime`` the
+    simulated controller against the wall clock, never waiting (the cell's own deadlines)."""
     ft = work / "ft"
     ft.mkdir(parents=True, exist_ok=True)
     cfg0 = load({})
@@ -42,7 +44,7 @@ def lockstep_env(work: Path, **extra: str) -> dict[str, str]:
                "torque_bias": [0.0] * 3, "residual_force_rms": 0.0, "residual_torque_rms": 0.0, "poses": 0, "stamp": 0.0}
     (ft / "gripper.json").write_text(json.dumps(nominal))
     # lock-step, the F/T guard's staleness included (localcell.LOCKSTEP)
-    env = cell_env("job", **LOCKSTEP, CELL__FT__DATA_DIR=str(ft),
+    env = cell_env("job", **({} if realtime else LOCKSTEP), CELL__FT__DATA_DIR=str(ft),
                    CELL__VISION__DATA_DIR=str(work / "vision"), CELL__PROCESS__DB=str(work / "process.db"), **extra)
     env["CELL__FT__RDT_ADDRESS"] = env["CELL__SIM__RDT_BIND"]
     return env

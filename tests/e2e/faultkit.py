@@ -259,11 +259,13 @@ def _children(pid: int) -> list[int]:
 
 
 class Cell:
-    """``cell up`` on the lock-step simulator with proxies in the EGM and RDT links; see the module docstring."""
+    """``cell up`` on the lock-step simulator (or, ``realtime``, against the wall clock) with proxies in the EGM and RDT
+    links; see the module docstring."""
 
-    def __init__(self, work: Path, seed: int = 0, **extra: str) -> None:
+    def __init__(self, work: Path, seed: int = 0, realtime: bool = False, **extra: str) -> None:
         self.work = work
-        env = lockstep_env(work, CELL__API__RECORDINGS_DIR=str(work / "recordings"),
+        self.realtime = realtime
+        env = lockstep_env(work, realtime, CELL__API__RECORDINGS_DIR=str(work / "recordings"),
                            CELL__API__AUDIT_LOG=str(work / "audit.jsonl"), **extra)
         self.egm = UdpProxy(("127.0.0.1", int(env["CELL__EGM__PORT"])), seed)
         self.rdt = UdpProxy(host_port(env["CELL__SIM__RDT_BIND"]), seed + 1)
