@@ -59,6 +59,7 @@ class Loop:
         q = self.delay[0]
         out = self.gw.handle(build_robot_message(self.seq, self.seq * DT, q, q, True, True, True, True), CONTROLLER, 0.0)
         assert out is not None
+        self.gw.flush_decimated()
         self.sent.append(np.asarray(self.gw.sent[1] if self.gw.sent else q))
         self.delay.append(self.sent[-1].copy())
 

@@ -27,6 +27,7 @@ import logging
 import os
 import select
 import socket
+import struct
 import sys
 import threading
 import time
@@ -50,6 +51,19 @@ log = logging.getLogger("egm_gateway")
 
 HOLD_SETTLED_RAD_S = 0.005  # below this joint speed a held robot counts as still [rad/s]
 ACCEL_TOLERANCE = 0.5  # [rad/s^2] added to the acceleration bound (rounding of degrees on the wire)
+
+
+SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)  # Linux's value; Python's socket module does not name it
+_TIMESTAMP_SPACE = socket.CMSG_SPACE(16)  # one struct timespec
+
+
+def _kernel_stamp_ns(ancdata: list[tuple[int, int, bytes]]) -> int | None:
+    """The kernel's receive time of a datagram (SO_TIMESTAMPNS, CLOCK_REALTIME) [ns], if it gave one."""
+    for level, kind, payload in ancdata:
+        if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(payload) >= 16:
+            sec, nsec = struct.unpack("qq", payload[:16])
+            return sec * 1_000_000_000 + nsec
+    return None
 
 
 class CommandSlot:
@@ -99,6 +113,7 @@ class Gateway:
         self.controller_ip = socket.gethostbyname(egm.controller_host)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind((egm.bind_host, egm.port))
+        self.sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)  # the kernel stamps each arrival
         self.port = self.sock.getsockname()[1]
         self.lock = threading.Lock()  # the arming state, between the EGM thread and arm queries
         self.armed = False
@@ -109,6 +124,7 @@ class Gateway:
         self.prev: RobotPacket | None = None
         self.prev_velocity: np.ndarray | None = None  # measured joint velocity at the last packet [rad/s]
         self.sent: tuple[int, np.ndarray] | None = None  # (state_seq of the command sent last, its target [rad])
+        self.decimated: schemas.JointState | None = None  # this packet's state, for robot/state/decimated
         self.repeated = False  # the last answer sent the target before it again (late, nothing newer)
         self.last_packet_at = -np.inf
         self.rate = RateMeter()
@@ -165,7 +181,7 @@ class Gateway:
         with self.lock:
             q_out, v_out = self._choose(pkt, velocity, cmd, on_time)
         if pkt.seqno % self.config.egm.decimate == 0:
-            self.publish_decimated(state)  # after the answer: the 4 ms loop first
+            self.decimated = state  # published once the answer is sent: the 4 ms loop first
         self.seqno += 1
         self.stats["answers"] += 1
         return build_sensor(self.seqno, int(pkt.robot_time * 1000), q_out, v_out)
@@ -296,17 +312,28 @@ class Gateway:
             if not readable:
                 continue
             try:
-                data, addr = self.sock.recvfrom(65536)
+                data, ancdata, _flags, addr = self.sock.recvmsg(65536, _TIMESTAMP_SPACE)
             except OSError:
                 continue
             t_recv = time.perf_counter()
+            arrived_ns = _kernel_stamp_ns(ancdata)  # when the datagram reached the socket, not when we woke
             answer = self.handle(data, addr, t_recv)
             if answer is not None:
                 try:
                     self.sock.sendto(answer, addr)
                 except OSError as exc:
                     log.warning("could not answer the controller: %s", exc)
-                self.latencies.append(time.perf_counter() - t_recv)
+                done = time.perf_counter() - t_recv
+                if arrived_ns is not None:
+                    done = max(done, (time.time_ns() - arrived_ns) * 1e-9)
+                self.latencies.append(done)
+            self.flush_decimated()
+
+    def flush_decimated(self) -> None:
+        """Publish the state kept for the decimated stream, if the last packet kept one."""
+        if self.decimated is not None:
+            state, self.decimated = self.decimated, None
+            self.publish_decimated(state)
 
     def close(self) -> None:
         self.sock.close()
