@@ -43,6 +43,8 @@ class Loop:
         self.delay = deque([HOME.copy()] * (round(lag_s / DT) + 1), maxlen=round(lag_s / DT) + 1)
         self.seq = 0
         self.sent: list[np.ndarray] = []
+        self.late_all = False  # every command arrives after its packet was answered (before the next one)
+        self.stash: list[schemas.JointCommand] = []
 
     def _on_state(self, js: schemas.JointState) -> None:
         if js.seq in self.miss:
@@ -50,7 +52,10 @@ class Loop:
         if not self.honour_repeats:
             js = msgspec.structs.replace(js, repeated=False, sent_position=[])
         cmd = self.ctl.step(js)
-        self.gw.commands.put(cmd)
+        if self.late_all and js.armed:
+            self.stash.append(cmd)
+        else:
+            self.gw.commands.put(cmd)
         if not js.armed:
             self.gw.arm(schemas.ArmRequest(stamp=js.stamp, state_seq=js.seq, position=js.position))
 
@@ -60,6 +65,8 @@ class Loop:
         out = self.gw.handle(build_robot_message(self.seq, self.seq * DT, q, q, True, True, True, True), CONTROLLER, 0.0)
         assert out is not None
         self.gw.flush_decimated()
+        while self.stash:
+            self.gw.commands.put(self.stash.pop(0))
         self.sent.append(np.asarray(self.gw.sent[1] if self.gw.sent else q))
         self.delay.append(self.sent[-1].copy())
 
@@ -199,5 +206,35 @@ def test_a_late_command_from_before_a_repeat_is_not_sent() -> None:
         assert np.allclose(loop.sent[-1], loop.sent[-2]) and np.allclose(loop.sent[-2], loop.sent[-3])
         assert loop.run_goal(schemas.Halt()) == schemas.GoalState.SUCCEEDED
         assert loop.gw.stats["refused"] == 0
+    finally:
+        loop.close()
+
+
+def test_every_answer_late_still_moves_the_robot_one_cycle_behind() -> None:
+    """motion answers every state after its packet's deadline (a slow machine): each packet is answered with the
+    command of the state before, so the robot follows motion's own stream one cycle late; it is never left
+    standing, nothing is refused and the goal succeeds."""
+    loop = Loop(0.02)
+    loop.late_all = True
+    try:
+        state = loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
+        assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
+        assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
+        assert loop.gw.stats["late"] > 100 and loop.ctl.restarts_at_rest <= 2
+    finally:
+        loop.close()
+
+
+def test_a_stall_while_every_answer_is_late_resumes() -> None:
+    """A stall (motion misses three states) while every answer is late: the stream stands still, then resumes from
+    the first command that knows it stood still, one cycle late, instead of standing for good."""
+    loop = Loop(0.02)
+    loop.late_all = True
+    loop.miss = set(range(300, 303))
+    try:
+        state = loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
+        assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
+        assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
+        assert loop.ctl.restarts_at_rest >= 1
     finally:
         loop.close()

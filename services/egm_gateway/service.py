@@ -126,6 +126,7 @@ class Gateway:
         self.sent: tuple[int, np.ndarray] | None = None  # (state_seq of the command sent last, its target [rad])
         self.decimated: schemas.JointState | None = None  # this packet's state, for robot/state/decimated
         self.repeated = False  # the last answer sent the target before it again (late, nothing newer)
+        self.standing = False  # the stream stands still since a repeat (``forwarded`` says from when)
         self.last_packet_at = -np.inf
         self.rate = RateMeter()
         self.latencies: deque[float] = deque(maxlen=2500)
@@ -199,11 +200,13 @@ class Gateway:
             elif not on_time and self.sent is not None and self.forwarded is not None and (
                     cmd.state_seq == self.sent[0] or cmd.stamp <= self.forwarded[0]):
                 # late, and nothing newer than what was sent (or only a command computed before the
-                # stream last stood still, which does not know it did): the same target again, so the
-                # stream stands still there; the next command is checked against that, and motion
-                # restarts from it at rest (JointState.repeated) instead of jumping to where its clock ran on
+                # stream stood still, which does not know it did): the same target again, so the
+                # stream stands still there from this packet on; the next command is checked against
+                # that, and motion restarts from it at rest (JointState.repeated) instead of jumping to
+                # where its clock ran on
                 q_last = self.sent[1]
-                self.forwarded = (pkt.robot_time, q_last, np.zeros(6))
+                if not self.standing:
+                    self.forwarded, self.standing = (pkt.robot_time, q_last, np.zeros(6)), True
                 self.repeated = True
                 return q_last, np.zeros(6)
             else:
@@ -213,7 +216,7 @@ class Gateway:
                     self._trip(pkt, f"command refused: {refusal}", "refused")
                 else:
                     q_cmd = np.asarray(cmd.position, dtype=float)
-                    self.sent = (cmd.state_seq, q_cmd)
+                    self.sent, self.standing = (cmd.state_seq, q_cmd), False
                     speed = np.asarray(cmd.velocity, dtype=float) if len(cmd.velocity) == 6 else None
                     return q_cmd, speed
         if self.hold_q is None or np.abs(velocity).max() > HOLD_SETTLED_RAD_S:
@@ -284,7 +287,7 @@ class Gateway:
                 return schemas.ArmReply(armed=False, reason=f"arm request from packet {req.state_seq} is stale (now {pkt.seqno})")
             self.armed, self.hold_reason, self.hold_q = True, "", None
             self.forwarded = (req.stamp, q, np.zeros(6))
-            self.sent, self.repeated = (req.state_seq, q), False
+            self.sent, self.repeated, self.standing = (req.state_seq, q), False, False
             self.stats["arms"] += 1
         self.commands.put(schemas.JointCommand(stamp=req.stamp, state_seq=req.state_seq, position=q.tolist(),
                                                source="arm"))
