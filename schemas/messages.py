@@ -76,6 +76,8 @@ class JointState(Message):
     repeated: Annotated[bool, _d("the packet before this one was answered late with the target sent before it again: "
                                  "the command stream stood still at sent_position (motion restarts from there, at rest)")] = False
     sent_position: Annotated[list[float], _d("the joint target sent in answer to the packet before, when repeated [rad]")] = []
+    still_since: Annotated[float, _d("robot time of the packet from which the stream stood still at sent_position, "
+                                     "when repeated [s]")] = 0.0
 
 
 class JointCommand(Message):

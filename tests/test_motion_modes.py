@@ -362,9 +362,9 @@ class ServoRobot(Robot):
         kin = CELL.kinematics
         self.servo = ServoModel(q, kin.q_lower, kin.q_upper, kin.v_max, CELL.acceleration_limits,
                                 CFG.sim.servo_bandwidth_hz)
-        self.gateway = SimpleNamespace(config=CFG, q_lower=kin.q_lower, q_upper=kin.q_upper, v_max=kin.v_max,
-                                       a_max=CELL.acceleration_limits, dt=DT, forwarded=(0.0, np.asarray(q, float), np.zeros(6)),
-                                       lead_s=CFG.egm.servo_lag_max_s + 4 * DT, sent=None)
+        self.gateway = Gateway(config.load(environ={"CELL__EGM__PORT": "0"}), lambda _js: None)
+        self.gateway.close()  # only its checks are used, not its socket
+        self.gateway.forwarded = (0.0, np.asarray(q, float), np.zeros(6))
         self.refusals: list[str] = []
         super().__init__(q)
 

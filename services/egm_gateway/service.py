@@ -174,6 +174,7 @@ class Gateway:
             egm_state=pkt.egm_state, measured_force=pkt.measured_force, received_at=received_at,
             armed=armed, hold_reason=reason,
             repeated=repeated, sent_position=sent[1].tolist() if repeated and sent is not None else [],
+            still_since=self.forwarded[0] if repeated and self.forwarded is not None else 0.0,
         )
         self.publish_state(state)
         cmd, on_time = self.commands.wait_for(pkt.seqno, self.config.egm.answer_deadline_s if armed else 0.0)

@@ -95,6 +95,7 @@ class MotionController:
         self.cycle_s = 0.0  # compute time of the last cycle [s]
         self.cycles: deque[float] = deque(maxlen=CYCLES_KEPT)
         self.restarts_at_rest = 0  # commands restarted from a target the gateway sent again (JointState.repeated)
+        self.still_from: float | None = None  # the stand-still (JointState.still_since) restarted from last
 
     @property
     def mode(self) -> str:
@@ -278,10 +279,15 @@ class MotionController:
             prev = self.last_stamp
             self.last_stamp = js.stamp
             dt = self.dt if prev is None else js.stamp - prev
-            if js.repeated and len(js.sent_position) == 6 and prev is not None:
+            if js.repeated and len(js.sent_position) == 6 and prev is not None and js.still_since != self.still_from:
                 # the gateway answered the packet before late, with the target before it again: the robot was
-                # told to stand there, so go on from there at rest, one cycle on (never jump to where our clock ran)
-                self.q_cmd, self.v_cmd, dt = np.asarray(js.sent_position, dtype=float), np.zeros(6), self.dt
+                # told to stand there, so go on from there at rest over the time it stood (never jump to where
+                # our clock ran on); the gateway checks this command against that stand-still. Once per
+                # stand-still: the states after it that still say so were answered before it learnt of this one
+                self.still_from = js.still_since
+                still = js.stamp - js.still_since
+                self.q_cmd, self.v_cmd = np.asarray(js.sent_position, dtype=float), np.zeros(6)
+                dt = still if 0.0 < still <= self.state_timeout else self.dt
                 self.restarts_at_rest += 1
             if dt <= 0:
                 return self._command(js)  # the same (or an older) state again: the same command
