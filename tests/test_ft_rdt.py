@@ -213,3 +213,63 @@ def test_bad_configuration_is_refused() -> None:
         NetFtBackend("192.168.1.1", 1e6, 1e6)
     with pytest.raises(SensorError, match="counts per unit"):
         NetFtBackend("127.0.0.1:49152", 0, 1e6)
+
+
+def test_a_burst_of_queued_records_is_one_batch(box: FakeBox) -> None:
+    """Records already queued in the socket when the client reads are taken in one read, in order, scaled."""
+    client = NetFtBackend(f"127.0.0.1:{box.port}", 1e6, 1e3)
+    client.start()
+    try:
+        box.expect_request()
+        for k in range(1, 41):
+            box.record(k, 100 + k, counts=(k * 1_000_000, 0, 0, 0, 0, k * 1000))
+        batch = client.read_batch(READ_S)
+        assert batch is not None and len(batch) == 40
+        assert batch.rdt_sequence == list(range(1, 41)) and batch.ft_sequence == list(range(101, 141))
+        assert batch.wrench.shape == (40, 6)
+        assert np.allclose(batch.wrench[:, 0], np.arange(1, 41)) and np.allclose(batch.wrench[:, 5], np.arange(1, 41))
+        assert client.stats["records"] == 40 and client.read_batch(0.05) is None
+    finally:
+        client.close()
+
+
+def test_malformed_and_reordered_records_inside_a_batch_are_counted_and_dropped(box: FakeBox) -> None:
+    """In one batch, datagrams that are not records and a record older than the one before it are dropped and
+    counted, and the gaps are counted as if the records had come one at a time."""
+    client = NetFtBackend(f"127.0.0.1:{box.port}", 1e6, 1e6)
+    client.start()
+    try:
+        box.expect_request()
+        box.record(1, 10, counts=(1_000_000, 0, 0, 0, 0, 0))
+        box.send(b"\x00" * 35)
+        box.record(3, 12, counts=(3_000_000, 0, 0, 0, 0, 0))  # record 2 overtaken
+        box.record(2, 11, counts=(2_000_000, 0, 0, 0, 0, 0))  # ... arrives late: out of order
+        box.send(b"\x00" * 37)
+        box.record(3, 12)  # a duplicate
+        box.record(4, 20, status=0x8000_0000, counts=(4_000_000, 0, 0, 0, 0, 0))  # the box skipped 7 samples
+        batch = client.read_batch(READ_S)
+        assert batch is not None
+        assert batch.rdt_sequence == [1, 3, 4] and batch.ft_sequence == [10, 12, 20] and batch.status[-1] == 0x8000_0000
+        assert batch.wrench[:, 0].tolist() == pytest.approx([1.0, 3.0, 4.0])
+        assert client.stats["malformed"] == 2 and client.stats["out_of_order"] == 2
+        assert client.stats["lost"] == 1 and client.stats["ft_gaps"] == 1 + 7
+        assert client.stats["records"] == 3 and client.stats["status_errors"] == 1
+        assert client.counters()["rdt_status"] == float(0x8000_0000)
+    finally:
+        client.close()
+
+
+def test_a_batch_of_only_dropped_datagrams_is_no_batch(box: FakeBox) -> None:
+    """When everything queued is dropped, the read goes on waiting until its deadline and returns None."""
+    client = NetFtBackend(f"127.0.0.1:{box.port}", 1e6, 1e6)
+    client.start()
+    try:
+        box.expect_request()
+        box.record(5, 5)
+        assert client.read_batch(READ_S) is not None
+        box.send(b"short")
+        box.record(5, 5)
+        assert client.read_batch(0.05) is None
+        assert client.stats["malformed"] == 1 and client.stats["out_of_order"] == 1
+    finally:
+        client.close()

@@ -28,6 +28,7 @@ class FtCell:
         self.lock = threading.Lock()
         self.tool: list[schemas.Wrench] = []
         self.tool_count = 0
+        self.diagnostics = {"raw": 0, "sensor": 0}  # ft/wrench/raw and ft/wrench/sensor messages
         self.stops: list[schemas.ProtectiveStop] = []
         self.health: dict[str, schemas.ServiceHealth] = {}
 
@@ -45,6 +46,8 @@ class FtCell:
         self.bus = self._bus_cm.__enter__()
         cid = self.cfg.cell_id
         self.bus.subscribe(keys.wrench(cid), schemas.Wrench, self._on_tool)
+        for name, key in (("raw", keys.wrench_raw(cid)), ("sensor", keys.wrench_sensor(cid))):
+            self.bus.subscribe(key, schemas.Wrench, lambda w, n=name: self.diagnostics.__setitem__(n, self.diagnostics[n] + 1))
         self.bus.subscribe(keys.protective_stop(cid, "ft"), schemas.ProtectiveStop, self.stops.append)
         self.bus.subscribe(keys.health_all(cid), schemas.ServiceHealth, lambda h: self.health.__setitem__(h.service, h))
         self._svc_cm = cellkit.services(SERVICES, self.env, self.tmp_path)
@@ -114,3 +117,6 @@ def test_identify_compensate_guard_and_tare(tmp_path) -> None:
         cellkit.wait_until(lambda: cell.health["ft"].counters.get("identified") == 1.0, 5, 0.1, "health: identified")
         health = cell.health["ft"]
         assert health.ok and health.counters["rdt_malformed"] == 0 and "payload gripper" in health.detail
+        assert 0 < health.counters["batches"] <= health.counters["samples"]
+        # the diagnostics go out too, at their lower rate (ft.diagnostic_rate_hz)
+        assert all(0 < n < cell.tool_count for n in cell.diagnostics.values()), (cell.diagnostics, cell.tool_count)

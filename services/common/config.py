@@ -170,6 +170,7 @@ class FtConfig(_Strict):
     restart_after_s: float = 0.1  # no RDT record for this long: the stream is requested again
     publish_rate_hz: float = 250.0  # ft/wrench (tool) at most this often, the peak kept (guard, compliance: every sample)
     diagnostic_rate_hz: float = 25.0  # ft/wrench/raw and ft/wrench/sensor (diagnostics), the latest sample
+    batch_period_s: float = 0.004  # samples taken in as one batch at most this often (0: each as it comes) [s]
     payload: str = "gripper"  # load compensated from the start (a saved identification; else the nominal gripper)
     # identification: static joint poses [deg] turning gravity through the sensor frame, and their speed
     identify_poses_deg: list[list[float]] = msgspec.field(default_factory=lambda: [

@@ -1,14 +1,16 @@
 """The wrench guard: per-axis limits on the compensated tool-frame wrench, and a staleness watchdog.
 
 A guard is armed by the process for a step (:class:`schemas.GuardSet`). Each sample is checked
-as it is processed, so a crossing raises its :class:`schemas.ProtectiveStop` on the very sample
-that crossed (the 'within one sample' of the issue). No sample for ``stale_s`` while armed, or a
-sample whose status word says the sensor is in error, is a stop too. A guard that tripped stays
-latched (one stop, not one per sample) until it is set again.
+as it is processed (a batch at once, :meth:`Guard.check_batch`), so a crossing raises its
+:class:`schemas.ProtectiveStop` on the very sample that crossed (the 'within one sample' of the
+issue). No sample for ``stale_s`` while armed, or a sample whose status word says the sensor is
+in error, is a stop too. A guard that tripped stays latched (one stop, not one per sample) until
+it is set again.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
@@ -70,6 +72,22 @@ class Guard:
         return self._trip(schemas.ProtectiveStop(
             stamp=stamp, source="ft", kind=kind, axis=AXES[i], value=value, limit=float(self.limits[i]), seq=seq,
             reason=f"{AXES[i]} {value:.1f} {unit} beyond ±{self.limits[i]:.1f} {unit}{self._where()}"))
+
+    def check_batch(self, wrenches_tool: np.ndarray, stamp: float, seqs: Sequence[int],
+                    status_error: np.ndarray) -> tuple[schemas.ProtectiveStop | None, int]:
+        """The stop a batch raises (n × 6 compensated tool-frame wrenches, their sequence numbers and untrusted
+        flags) and the index of the sample that raised it, or (None, -1): the first sample that is untrusted, not
+        finite or beyond a limit, as :meth:`check` on each sample in turn would find it."""
+        if not self.armed or self.tripped is not None:
+            return None, -1
+        w = np.asarray(wrenches_tool, dtype=float)
+        with np.errstate(invalid="ignore"):
+            offending = status_error | ~np.isfinite(w).all(axis=1) | (np.abs(w) > self.limits).any(axis=1)
+        hits = np.flatnonzero(offending)
+        if hits.size == 0:
+            return None, -1
+        i = int(hits[0])
+        return self.check(w[i], stamp, int(seqs[i]), status_error=bool(status_error[i])), i
 
     def check_stale(self, age_s: float, stamp: float) -> schemas.ProtectiveStop | None:
         """The stop for ``age_s`` [s] without a sample, or None."""

@@ -109,8 +109,8 @@ class ModeTracker:
         self.window_s, self.period_s = window_s, period_s
         self.min_amplitude, self.min_confidence = min_amplitude, min_confidence
         self.band_hz = band_hz
-        self._t: collections.deque[float] = collections.deque()
-        self._y: collections.deque[np.ndarray] = collections.deque()
+        self._t: collections.deque[float] = collections.deque()  # robot time of each chunk of samples
+        self._y: collections.deque[np.ndarray | list[list[float]]] = collections.deque()  # the chunks (n × k)
         self._next_at: float | None = None
         self.last: ModeFit | None = None
         self.fits = 0
@@ -123,10 +123,15 @@ class ModeTracker:
 
     def add(self, stamp: float, torque: np.ndarray) -> ModeFit | None:
         """Add one sample at robot time ``stamp`` [s]; a fit worth publishing when one is due, else None."""
+        return self.add_batch(stamp, np.asarray(torque, dtype=float).reshape(1, -1))
+
+    def add_batch(self, stamp: float, torques: np.ndarray | list[list[float]]) -> ModeFit | None:
+        """Add samples (n × k, an array or rows of floats) all at robot time ``stamp`` [s] (one batch: they came
+        after the same robot state); a fit worth publishing when one is due, else None."""
         if self._t and stamp < self._t[-1]:  # the robot's clock went back (simulator restarted): start over
             self.restart()
         self._t.append(stamp)
-        self._y.append(np.asarray(torque, dtype=float))
+        self._y.append(torques)  # as given: made one array when a fit is due
         while self._t and self._t[0] < stamp - self.window_s:
             self._t.popleft()
             self._y.popleft()
@@ -135,9 +140,9 @@ class ModeTracker:
         if stamp < self._next_at:
             return None
         self._next_at = stamp + self.period_s
-        t = np.fromiter(self._t, float, len(self._t))
+        y = np.vstack([np.asarray(c, dtype=float) for c in self._y])
+        t = np.repeat(np.fromiter(self._t, float, len(self._t)), [len(c) for c in self._y])
         _, first = np.unique(t, return_index=True)  # several samples per robot tick: keep their mean
-        y = np.vstack(self._y)
         counts = np.diff(np.append(first, t.size))
         means = np.add.reduceat(y, first, axis=0) / counts[:, None]
         fit = estimate_mode(t[first], means, band_hz=self.band_hz)

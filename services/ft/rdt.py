@@ -7,9 +7,11 @@ calibration, read from its web page or netftapi2.xml; configured in ``[ft]``).
 
 :class:`NetFtBackend` is the one backend for a real box and for the simulator (same protocol):
 
-- every read has a deadline (``select``); a datagram that is not a 36-byte record is counted
-  (``malformed``) and dropped; a record older than the last one (UDP reordering) is counted
-  (``out_of_order``) and dropped;
+- every read has a deadline (``select``) for the first datagram; then every datagram already
+  queued is taken without waiting, straight into one buffer, and decoded at once
+  (``struct.iter_unpack``, the counts scaled by one numpy product): one batch per read. A datagram
+  that is not a 36-byte record is counted (``malformed``) and dropped; a record older than the last
+  one (UDP reordering) is counted (``out_of_order``) and dropped, as if the records came one at a time;
 - gaps in ``rdt_sequence`` are records lost on the network (``lost``), gaps in ``ft_sequence``
   are sensor samples the box did not send (``ft_gaps``); a new stream (after a re-request) starts
   its ``rdt_sequence`` again and is not a gap;
@@ -33,13 +35,14 @@ from enum import IntEnum
 
 import numpy as np
 
-from services.ft.backend import FtBackend, FtSample, SensorError
+from services.ft.backend import FtBackend, FtBatch, SensorError
 
 HEADER = 0x1234
 REQUEST = struct.Struct(">HHI")  # header, command, sample_count
 RECORD = struct.Struct(">III6i")  # rdt_sequence, ft_sequence, status, Fx Fy Fz Tx Ty Tz [counts]
 RECORD_SIZE = RECORD.size  # 36
-_RECV_BUFFER = 2048
+MAX_BATCH = 512  # records taken in one read at most (a backlog is taken over several)
+_RECV_BUFFER = 2048  # room for one datagram: a longer one is not a record either
 
 
 class Command(IntEnum):
@@ -138,6 +141,7 @@ class NetFtBackend(FtBackend):
             raise SensorError(f"counts per unit must be > 0, got {counts_per_force}, {counts_per_torque}")
         self.address = parse_address(address)
         self.scale = np.array([1.0 / counts_per_force] * 3 + [1.0 / counts_per_torque] * 3)
+        self._counts_to_wrench = np.vstack([np.zeros((3, 6)), np.diag(self.scale)])  # a record's 9 fields @ this: N, N m
         self.restart_after_s = restart_after_s
         self._sock: socket.socket | None = None
         self._last_rdt: int | None = None
@@ -147,6 +151,8 @@ class NetFtBackend(FtBackend):
         self.stats: dict[str, int] = {"records": 0, "malformed": 0, "out_of_order": 0, "lost": 0, "ft_gaps": 0,
                                       "restarts": 0, "status_errors": 0, "socket_errors": 0}
         self.last_status = 0
+        self._buffer = bytearray(MAX_BATCH * RECORD_SIZE + _RECV_BUFFER)  # the records of one read, back to back
+        self._view = memoryview(self._buffer)
 
     # ---- lifecycle --------------------------------------------------------------------------
 
@@ -180,10 +186,15 @@ class NetFtBackend(FtBackend):
 
     # ---- reading ------------------------------------------------------------------------------
 
-    def read(self, timeout: float) -> FtSample | None:
+    def read_batch(self, timeout: float) -> FtBatch | None:
         if self._sock is None:
-            raise SensorError("read() before start()")
-        deadline = time.monotonic() + max(0.0, timeout)
+            raise SensorError("read_batch() before start()")
+        now = time.monotonic()
+        deadline = now + max(0.0, timeout)
+        if now - max(self._last_record_at, self._requested_at) <= self.restart_after_s:
+            batch = self._drain()  # what is in already needs no wait (the loop paced itself: the cycle's samples)
+            if batch is not None:
+                return batch
         while True:
             now = time.monotonic()
             if now - max(self._last_record_at, self._requested_at) > self.restart_after_s:
@@ -196,47 +207,70 @@ class NetFtBackend(FtBackend):
                     if time.monotonic() >= deadline:
                         return None
                     continue
-            sample = self._receive_one()
-            if sample is not None:
-                return sample
+            batch = self._drain()
+            if batch is not None:
+                return batch
             if time.monotonic() >= deadline:
                 return None
 
-    def _receive_one(self) -> FtSample | None:
-        """Read one datagram if there is one; the sample it carries, or None (nothing, or dropped)."""
+    def _drain(self) -> FtBatch | None:
+        """Every datagram queued in the socket (without waiting), as one batch of the records kept; None if none."""
         assert self._sock is not None
-        try:
-            data = self._sock.recv(_RECV_BUFFER)
-        except (BlockingIOError, InterruptedError):
+        recv_into, view = self._sock.recv_into, self._view
+        n = malformed = 0
+        while n < MAX_BATCH:
+            offset = n * RECORD_SIZE
+            try:
+                size = recv_into(view[offset:offset + _RECV_BUFFER], _RECV_BUFFER)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError as exc:
+                if exc.errno != errno.ECONNREFUSED:  # refused: nobody listens yet (an ICMP from the start request)
+                    self.stats["socket_errors"] += 1
+                break
+            if size == RECORD_SIZE:
+                n += 1  # kept where it landed; anything else is overwritten by the next datagram
+            else:
+                malformed += 1
+        self.stats["malformed"] += malformed
+        if n == 0:
             return None
-        except OSError as exc:
-            if exc.errno != errno.ECONNREFUSED:  # refused: nobody listens yet (an ICMP from the start request)
-                self.stats["socket_errors"] += 1
+        # the header checks record by record on plain ints, exactly as if the records came one at a time (a batch
+        # is one to three records: cheaper than numpy); the counts, numpy over the records kept
+        last_rdt, last_ft = self._last_rdt, self._last_ft
+        kept: list[tuple[int, ...]] = []
+        out_of_order = lost = ft_gaps = status_errors = 0
+        for rec in RECORD.iter_unpack(view[:n * RECORD_SIZE]):
+            rdt_seq, ft_seq = rec[0], rec[1]
+            if last_rdt is not None:
+                d = _seq_diff(rdt_seq, last_rdt)
+                if d <= 0:
+                    out_of_order += 1
+                    continue
+                lost += d - 1
+            if last_ft is not None:
+                d_ft = _seq_diff(ft_seq, last_ft)
+                if d_ft > 1:
+                    ft_gaps += d_ft - 1
+            last_rdt, last_ft = rdt_seq, ft_seq
+            if rec[2] & ERROR_MASK:
+                status_errors += 1
+            kept.append(rec)
+        stats = self.stats
+        stats["out_of_order"] += out_of_order
+        if not kept:
             return None
-        try:
-            rec = parse_record(data)
-        except MalformedRecord:
-            self.stats["malformed"] += 1
-            return None
-        if self._last_rdt is not None:
-            d = _seq_diff(rec.rdt_sequence, self._last_rdt)
-            if d <= 0:
-                self.stats["out_of_order"] += 1
-                return None
-            self.stats["lost"] += d - 1
-        if self._last_ft is not None:
-            d_ft = _seq_diff(rec.ft_sequence, self._last_ft)
-            if d_ft > 1:
-                self.stats["ft_gaps"] += d_ft - 1
-        self._last_rdt, self._last_ft = rec.rdt_sequence, rec.ft_sequence
+        stats["lost"] += lost
+        stats["ft_gaps"] += ft_gaps
+        stats["status_errors"] += status_errors
+        stats["records"] += len(kept)
+        self._last_rdt, self._last_ft = last_rdt, last_ft
         now = time.monotonic()
         self._last_record_at = now
-        self.stats["records"] += 1
-        self.last_status = rec.status
-        if status_is_error(rec.status):
-            self.stats["status_errors"] += 1
-        wrench = np.asarray(rec.counts, dtype=float) * self.scale
-        return FtSample(wrench, rec.ft_sequence, rec.status, now, rec.rdt_sequence)
+        status = [rec[2] for rec in kept]
+        self.last_status = status[-1]
+        wrench = np.array(kept, dtype=float) @ self._counts_to_wrench
+        return FtBatch(wrench, [rec[1] for rec in kept], status, now, [rec[0] for rec in kept])
 
     def counters(self) -> dict[str, float]:
         return {f"rdt_{k}": float(v) for k, v in self.stats.items()} | {"rdt_status": float(self.last_status)}
