@@ -29,11 +29,16 @@ class Loop:
 
     The robot follows the targets it was sent ``lag_s`` ago (a pure delay of the IRC5's servo: the measured
     position is the target of lag/4 ms packets before). ``miss`` states are not seen by motion (its process
-    stalled): the gateway answers those packets late, with what it sent before.
+    stalled): the gateway answers those packets late, with what it sent before. With ``pipeline`` 0 packet k is
+    answered with the command of state k (here computed at once, unless ``late_all``); with 1 (the cell's default)
+    with the command of state k - 1, and ``late_all`` is then how the loop runs: each command arrives within the
+    cycle after its packet.
     """
 
-    def __init__(self, lag_s: float, env: dict[str, str] | None = None, honour_repeats: bool = True) -> None:
-        cfg = config.load(environ={"CELL__EGM__PORT": "0", "CELL__EGM__ANSWER_DEADLINE_S": "0.0", **(env or {})})
+    def __init__(self, lag_s: float, env: dict[str, str] | None = None, honour_repeats: bool = True,
+                 pipeline: int = 0, late_all: bool = False) -> None:
+        cfg = config.load(environ={"CELL__EGM__PORT": "0", "CELL__EGM__ANSWER_DEADLINE_S": "0.0",
+                                   "CELL__EGM__PIPELINE": str(pipeline), **(env or {})})
         self.ctl = MotionController(cfg)
         self.miss: set[int] = set()
         self.honour_repeats = honour_repeats
@@ -43,7 +48,7 @@ class Loop:
         self.delay = deque([HOME.copy()] * (round(lag_s / DT) + 1), maxlen=round(lag_s / DT) + 1)
         self.seq = 0
         self.sent: list[np.ndarray] = []
-        self.late_all = False  # every command arrives after its packet was answered (before the next one)
+        self.late_all = late_all  # every command arrives after its packet was answered (before the next one)
         self.stash: list[schemas.JointCommand] = []
 
     def _on_state(self, js: schemas.JointState) -> None:
@@ -87,9 +92,10 @@ class Loop:
 
 @pytest.mark.parametrize("lag_ms", [10, 20, 40])
 def test_a_lagging_robot_at_full_speed_is_not_refused(lag_ms: int) -> None:
-    """A move at the axes' full speed, the robot 10, 20 or 40 ms behind its targets: no command is refused, the
-    watchdog never trips and the goal succeeds."""
-    loop = Loop(lag_ms / 1e3)
+    """A move at the axes' full speed, the robot 10, 20 or 40 ms behind its targets (the cell's pipelined loop:
+    a command answers the packet after its state's): no command is refused, the watchdog never trips, no answer
+    is late and the goal succeeds."""
+    loop = Loop(lag_ms / 1e3, pipeline=1, late_all=True)
     try:
         assert loop.run_goal(schemas.MoveJoints(target=WRIST_A.tolist(), speed_scale=1.0)) == schemas.GoalState.SUCCEEDED
         start = len(loop.sent)
@@ -98,13 +104,14 @@ def test_a_lagging_robot_at_full_speed_is_not_refused(lag_ms: int) -> None:
         assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
         speeds = np.abs(np.diff(np.asarray(loop.sent[start:]), axis=0)) / DT
         assert speeds[:, 5].max() > 0.9 * loop.gw.v_max[5]  # joint 6 did run at (the timing's 95 % of) full speed
+        assert loop.gw.stats["late"] == 0
     finally:
         loop.close()
 
 
 def test_a_robot_lagging_more_than_configured_is_refused() -> None:
     """The lead check is live: the same move with a servo 40 ms behind and a bound set for 5 ms of lag trips."""
-    loop = Loop(0.04, env={"CELL__EGM__SERVO_LAG_MAX_S": "0.005"})
+    loop = Loop(0.04, env={"CELL__EGM__SERVO_LAG_MAX_S": "0.005"}, pipeline=1, late_all=True)
     try:
         loop.run_goal(schemas.MoveJoints(target=WRIST_A.tolist(), speed_scale=1.0))
         assert loop.gw.stats["refused"] >= 1
@@ -236,5 +243,21 @@ def test_a_stall_while_every_answer_is_late_resumes() -> None:
         assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
         assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
         assert loop.ctl.restarts_at_rest >= 1
+    finally:
+        loop.close()
+
+
+@pytest.mark.parametrize("missed", [1, 3, 6])
+def test_a_stall_in_the_pipelined_loop_restarts_at_rest(missed: int) -> None:
+    """The cell's loop (each command answers the packet after its state's) with motion missing ``missed`` states at
+    full speed: the packets it could not answer are repeats, motion restarts from the target they held, nothing is
+    refused, the watchdog does not trip and the goal succeeds."""
+    loop = Loop(0.02, pipeline=1, late_all=True)
+    loop.miss = set(range(300, 300 + missed))
+    try:
+        state = loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
+        assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
+        assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
+        assert loop.gw.stats["late"] == missed and loop.ctl.restarts_at_rest >= 1
     finally:
         loop.close()

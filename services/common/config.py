@@ -67,7 +67,11 @@ class EgmConfig(_Strict):
     bind_host: str = "127.0.0.1"  # where the gateway listens for EgmRobot
     port: int = 6510
     controller_host: str = "127.0.0.1"  # only packets from this address are accepted
-    answer_deadline_s: float = 0.002  # wait this long for motion's command to packet k
+    # packet k is answered with motion's command computed from state k - pipeline, waited for at most
+    # answer_deadline_s: with 1 motion has a whole cycle and the deadline (6 ms) for a command, and the
+    # controller gets its answer at once; 0 answers with the command of the packet's own state (2 ms)
+    pipeline: Annotated[int, msgspec.Meta(ge=0, le=1)] = 1
+    answer_deadline_s: float = 0.002  # wait this long for motion's command to packet k (see pipeline)
     watchdog_cycles: int = 8  # a command older than this many cycles (32 ms) is not used
     # a command may lead the measured position by what the servo's lag and four cycles cover at full speed: the
     # controller's servo follows 10-20 ms behind (ABB), 40 ms on a slow one; a jump is the speed check's to refuse

@@ -2,8 +2,9 @@
 
 For every EgmRobot packet k from the configured controller:
 1. publish the joint state (SI, robot time, seq k, armed or why holding) on ``robot/state``;
-2. wait up to ``answer_deadline_s`` for motion's command computed from state k, else take the
-   freshest earlier command (the answer is then counted late);
+2. wait up to ``answer_deadline_s`` for motion's command computed from state k - ``pipeline``
+   (k - 1 by default: motion has had a whole cycle for it), else take the freshest earlier command
+   (the answer is then counted late);
 3. answer with one EgmSensor.
 
 The command stream is *armed* or *holding*. It starts holding; motion arms it with a query whose
@@ -127,6 +128,7 @@ class Gateway:
         self.decimated: schemas.JointState | None = None  # this packet's state, for robot/state/decimated
         self.repeated = False  # the last answer sent the target before it again (late, nothing newer)
         self.standing = False  # the stream stands still since a repeat (``forwarded`` says from when)
+        self.sent_packet = -1  # the packet ``sent`` was sent in answer to (-1: the arm position, not sent yet)
         self.last_packet_at = -np.inf
         self.rate = RateMeter()
         self.latencies: deque[float] = deque(maxlen=2500)
@@ -177,9 +179,10 @@ class Gateway:
             still_since=self.forwarded[0] if repeated and self.forwarded is not None else 0.0,
         )
         self.publish_state(state)
-        cmd, on_time = self.commands.wait_for(pkt.seqno, self.config.egm.answer_deadline_s if armed else 0.0)
-        if armed and not on_time:
-            self.stats["late"] += 1
+        wanted = pkt.seqno - self.config.egm.pipeline  # the state whose command answers this packet
+        cmd, on_time = self.commands.wait_for(wanted, self.config.egm.answer_deadline_s if armed else 0.0)
+        if armed and not on_time and not (cmd is not None and cmd.source == "arm"):
+            self.stats["late"] += 1  # (the arm position stands in for motion's first command: the robot is at rest)
         with self.lock:
             q_out, v_out = self._choose(pkt, velocity, cmd, on_time)
         if pkt.seqno % self.config.egm.decimate == 0:
@@ -198,14 +201,16 @@ class Gateway:
                 self.stats["watchdog_trips"] += 1
                 age = "no command" if cmd is None else f"newest command from packet {cmd.state_seq}"
                 self._trip(pkt, f"watchdog: {age}, now packet {pkt.seqno}", "watchdog")
-            elif not on_time and self.sent is not None and self.forwarded is not None and (
-                    cmd.state_seq == self.sent[0] or cmd.stamp <= self.forwarded[0]):
+            elif self.sent is not None and self.forwarded is not None and self.sent_packet >= 0 and (
+                    cmd.state_seq == self.sent[0] or (not on_time and cmd.stamp <= self.forwarded[0])):
                 # late, and nothing newer than what was sent (or only a command computed before the
                 # stream stood still, which does not know it did): the same target again, so the
                 # stream stands still there from this packet on; the next command is checked against
                 # that, and motion restarts from it at rest (JointState.repeated) instead of jumping to
                 # where its clock ran on
                 q_last = self.sent[1]
+                if on_time and cmd.source != "arm":
+                    self.stats["late"] += 1  # on time by the deadline, but nothing newer: the robot stands all the same
                 if not self.standing:
                     self.forwarded, self.standing = (pkt.robot_time, q_last, np.zeros(6)), True
                 self.repeated = True
@@ -217,7 +222,7 @@ class Gateway:
                     self._trip(pkt, f"command refused: {refusal}", "refused")
                 else:
                     q_cmd = np.asarray(cmd.position, dtype=float)
-                    self.sent, self.standing = (cmd.state_seq, q_cmd), False
+                    self.sent, self.standing, self.sent_packet = (cmd.state_seq, q_cmd), False, pkt.seqno
                     speed = np.asarray(cmd.velocity, dtype=float) if len(cmd.velocity) == 6 else None
                     return q_cmd, speed
         if self.hold_q is None or np.abs(velocity).max() > HOLD_SETTLED_RAD_S:
@@ -288,7 +293,7 @@ class Gateway:
                 return schemas.ArmReply(armed=False, reason=f"arm request from packet {req.state_seq} is stale (now {pkt.seqno})")
             self.armed, self.hold_reason, self.hold_q = True, "", None
             self.forwarded = (req.stamp, q, np.zeros(6))
-            self.sent, self.repeated, self.standing = (req.state_seq, q), False, False
+            self.sent, self.repeated, self.standing, self.sent_packet = (req.state_seq, q), False, False, -1
             self.stats["arms"] += 1
         self.commands.put(schemas.JointCommand(stamp=req.stamp, state_seq=req.state_seq, position=q.tolist(),
                                                source="arm"))
