@@ -54,7 +54,8 @@ def app(endpoint: str) -> Iterator[FastAPI]:  # noqa: F811
             wait_until(lambda: motion.status.put(status) or link.motion_status, "a motion status")
             wrench = schemas.Wrench(stamp=0.0, frame="tool", force=[0.0] * 3, torque=[0.0] * 3)
             wait_until(lambda: ft.wrench.put(wrench) or link.wrench, "a wrench")
-            put = bus.publisher(keys.robot_state_decimated(cfg.cell_id), drop=False).put  # the API hears itself: joints for "here"
+            # the API hears itself: joints for "here"
+            put = bus.publisher(keys.robot_state_decimated(cfg.cell_id), drop=False).put
             js = schemas.JointState(stamp=0.0, seq=1, position=[0.0, 0.0, 0.0, 0.0, 1.57, 0.0], velocity=[0.0] * 6)
             wait_until(lambda: put(js) or link.joints, "a joint state")
             yield create_app(link, s, cfg)

@@ -74,8 +74,9 @@ class EgmConfig(_Strict):
     answer_deadline_s: float = 0.002  # wait this long for motion's command to packet k (see pipeline)
     watchdog_cycles: int = 8  # a command older than this many cycles (32 ms) is not used
     # a command may lead the measured position by what the servo's lag and four cycles cover at full speed: the
-    # controller's servo follows 10-20 ms behind (ABB), 40 ms on a slow one; a jump is the speed check's to refuse
-    servo_lag_max_s: Annotated[float, msgspec.Meta(gt=0.0, le=0.2)] = 0.04
+    # controller's servo follows 10-20 ms behind (ABB), 40 ms on a slow one, and a controller that misses ticks (the
+    # simulator on a loaded machine) falls further behind; a jump is the speed check's to refuse
+    servo_lag_max_s: Annotated[float, msgspec.Meta(gt=0.0, le=0.2)] = 0.06
     decimate: Annotated[int, msgspec.Meta(ge=1)] = 5  # every 5th state (50 Hz) on robot/state/decimated
     realtime: RealtimeConfig = msgspec.field(default_factory=lambda: RealtimeConfig(fifo_priority=80))
     velocity_margin: float = 1.05  # commanded joint speed may exceed the speed limit by this factor
@@ -108,6 +109,7 @@ class SimConfig(_Strict):
     rws_user: str = "Default User"  # the simulated controller's own account (not a secret)
     rws_password: str = "robotics"
     rdt_bind: str = "127.0.0.1:49152"  # ATI Net F/T RDT (UDP)
+    realtime: RealtimeConfig = msgspec.field(default_factory=lambda: RealtimeConfig(fifo_priority=60))
     rdt_rate_hz: float = 500.0  # the Net F/T box's RDT output rate: twice the robot's, and half the CPU of 1 kHz on 2 cores
     ft_noise_force: float = 0.3  # [N] 1 σ per sample
     ft_noise_torque: float = 0.02  # [N m] 1 σ per sample

@@ -122,6 +122,10 @@ def _run(config: CellConfig, nests: dict[str, np.ndarray], snapshots: Any, stop:
 
     logs.setup("sim_robot", config.log.level, config.log.json)
     cv2.setNumThreads(1)  # one core for rendering: the other stays free for the tick loop and the cell
+    try:  # an ordinary process, whatever the simulator's threads run under (its tick loop may be real-time)
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    except OSError:
+        pass
     os.nice(5)  # and the tick loop wins when they compete
     try:
         with Bus(config, "sim_cameras") as bus:

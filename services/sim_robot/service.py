@@ -39,6 +39,7 @@ from schemas import keys
 from services.common.bus import Bus
 from services.common.config import CellConfig
 from services.common.frames import matrix_to_pose, pose_to_matrix
+from services.common.realtime import RealtimeThreads
 from services.common.service import Health
 from services.sim_robot.camera_process import CameraProcess
 from services.sim_robot.egm_controller import EgmControllerSocket, build_robot_message, parse_sensor_message
@@ -386,6 +387,9 @@ def main(config: CellConfig, stop: threading.Event) -> None:
                 sim.on_cameras_lost = cameras.set_lost
             for t in threads:
                 t.start()
+            if config.sim.mode == "realtime":
+                # the simulated controller keeps its 4 ms like the real one, which runs on hardware of its own
+                RealtimeThreads(config.sim.realtime, "sim_robot").apply()
             with Health(bus, probe):
                 log.info("simulated controller: EGM to %s every %.0f ms (%s), RWS on %s, RDT on %s:%d",
                          config.sim.egm_remote, sim.dt * 1e3, config.sim.mode, rws.url, rdt_host, rdt.port)
