@@ -24,6 +24,7 @@ polled ``controller`` publication.
 
 from __future__ import annotations
 
+import gc
 import logging
 import os
 import select
@@ -370,6 +371,8 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         decimated_pub = bus.publisher(keys.robot_state_decimated(cid))
         gw = Gateway(config, state_pub.put, event_pub.put)
         gw.publish_decimated = decimated_pub.put
+        gc.collect()
+        gc.freeze()  # what is built by now stays: no full collection over it inside a packet's answer
         bus.subscribe(keys.robot_command(cid), schemas.JointCommand, gw.commands.put, direct=True)
         bus.queryable(keys.egm_arm(cid), schemas.ArmRequest, gw.arm)
         bus.queryable(keys.io_query(cid), schemas.IoRequest, io.handle, executor=rws_worker)

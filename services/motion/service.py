@@ -16,6 +16,7 @@ of its own: :mod:`services.motion.planning`) and the collision scene changed on 
 from __future__ import annotations
 
 import contextlib
+import gc
 import logging
 import sys
 import threading
@@ -52,6 +53,7 @@ MODE_DAMPING_MAX = 0.2  # an identified mode more damped than this is not a pane
 MODE_BAND = (0.67, 1.5)  # an identified mode this far from the held panel's configured one at most (ratio)
 STILL_RAD_S = 1e-6  # a hold commanding less than this is at rest: its QP's answer is zero, not solved [rad/s]
 CYCLES_KEPT = 2500  # control-step compute times kept for the health figures (10 s)
+SLOW_CYCLE_S = 0.01  # a control step longer than this is logged with what it was doing [s]
 
 
 class MotionController:
@@ -300,6 +302,9 @@ class MotionController:
             self._report(step, q_meas, js.stamp, dt)
             self.cycle_s = time.perf_counter() - t_start
             self.cycles.append(self.cycle_s)
+            if self.cycle_s > SLOW_CYCLE_S:
+                log.warning("control step took %.1f ms (mode %s, %s, clearance %.3f m to %s)", self.cycle_s * 1e3,
+                            self.active.name, step.binding or "nothing binding", step.clearance, step.clearance_pair)
             return self._command(js)
 
     def _solve(self, js: schemas.JointState, dt: float) -> Step:
@@ -373,6 +378,10 @@ def main(config: CellConfig, stop: threading.Event) -> None:
     sys.setswitchinterval(5e-4)
     planner = PlanningProcess(config)  # before any real-time thread: the child starts as an ordinary process
     ctl = MotionController(config, planner)
+    # the models built above stay for the process's life: out of the collector's reach, so a full collection
+    # (tens of milliseconds over them) never runs inside a control step
+    gc.collect()
+    gc.freeze()
     cid = config.cell_id
     realtime = RealtimeThreads(config.motion.realtime, "motion")
     with (Bus(config, "motion") as bus, ThreadPoolExecutor(2, "goal") as goals, ThreadPoolExecutor(1, "plan") as plans,
