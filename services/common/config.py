@@ -169,6 +169,7 @@ class FtConfig(_Strict):
     """The F/T service: where the Net F/T box is and how its counts read (its own section, owned by ft)."""
 
     rdt_address: str = "127.0.0.1:49152"  # the Net F/T box's RDT UDP endpoint (host:port)
+    realtime: RealtimeConfig = msgspec.field(default_factory=lambda: RealtimeConfig(fifo_priority=50))
     counts_per_force: float = 1_000_000.0  # the box's calibration: counts per N
     counts_per_torque: float = 1_000_000.0  # counts per N m
     sample_timeout_s: float = 0.02  # no sample for this long: the sensor is reported stale

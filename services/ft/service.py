@@ -40,6 +40,7 @@ from schemas import keys
 from services.common.bus import Bus, BusError
 from services.common.config import CellConfig
 from services.common.frames import inverse
+from services.common.realtime import RealtimeThreads
 from services.common.service import Health
 from services.ft.backend import FtBackend, FtBatch, FtError, FtSample
 from services.ft.compliance import AdmittanceLaw, ComplianceError
@@ -626,6 +627,9 @@ def main(config: CellConfig, stop: threading.Event, backend: FtBackend | None = 
 
         loop = threading.Thread(target=run_samples, args=(core, backend, publish, stop), name="ft-samples", daemon=True)
         loop.start()
+        # the guard's 20 ms staleness and the compliance twist per robot state: real-time like the loop's
+        # services (below them), or a vision frame or an API burst starves the sample loop into a stale stop
+        RealtimeThreads(config.ft.realtime, "ft").apply()
         with Health(bus, probe):
             log.info("F/T on %s (%s), payload %s", config.ft.rdt_address, backend.name, core.payload)
             stop.wait()
