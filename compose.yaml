@@ -49,6 +49,7 @@ services:
       CELL__EGM__CONTROLLER_HOST: "${CELL_CONTROLLER_HOST:-172.30.66.20}"
       CELL__EGM__RWS_URL: "${CELL_RWS_URL:-http://sim_robot:8880}"
       CELL__EGM__ANSWER_DEADLINE_S:  # lock-step on a small host, as `make run` (docs/containers.md); unset: the default
+      CELL__EGM__PIPELINE:  # likewise (lock-step answers each packet with its own state's command); unset: 1
       # RWS credentials, passed through from the shell or .env when set (unset: the controller's default account)
       CELL_RWS_USER:
       CELL_RWS_PASSWORD:

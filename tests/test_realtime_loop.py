@@ -38,7 +38,9 @@ class Loop:
     def __init__(self, lag_s: float, env: dict[str, str] | None = None, honour_repeats: bool = True,
                  pipeline: int = 0, late_all: bool = False) -> None:
         cfg = config.load(environ={"CELL__EGM__PORT": "0", "CELL__EGM__ANSWER_DEADLINE_S": "0.0",
-                                   "CELL__EGM__PIPELINE": str(pipeline), **(env or {})})
+                                   "CELL__EGM__PIPELINE": str(pipeline),
+                                   # the loop runs slower than real time on a loaded machine: not a lost state
+                                   "CELL__MOTION__STATE_TIMEOUT_S": "10.0", **(env or {})})
         self.ctl = MotionController(cfg)
         self.miss: set[int] = set()
         self.honour_repeats = honour_repeats
