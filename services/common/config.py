@@ -109,7 +109,9 @@ class SimConfig(_Strict):
     rws_user: str = "Default User"  # the simulated controller's own account (not a secret)
     rws_password: str = "robotics"
     rdt_bind: str = "127.0.0.1:49152"  # ATI Net F/T RDT (UDP)
-    realtime: RealtimeConfig = msgspec.field(default_factory=lambda: RealtimeConfig(fifo_priority=60))
+    # nice, not FIFO: its physics beside the loop's real-time threads put 2 cores past the kernel's RT budget
+    # (sched_rt_runtime_us), which then throttled every FIFO thread for tens of ms (control steps of 40-55 ms)
+    realtime: RealtimeConfig = msgspec.field(default_factory=lambda: RealtimeConfig(policy="nice", fifo_priority=60))
     rdt_rate_hz: float = 500.0  # the Net F/T box's RDT output rate: twice the robot's, and half the CPU of 1 kHz on 2 cores
     ft_noise_force: float = 0.3  # [N] 1 σ per sample
     ft_noise_torque: float = 0.02  # [N m] 1 σ per sample
