@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import os
+import threading
 
 from services.common.config import RealtimeConfig
 
@@ -78,3 +79,13 @@ class RealtimeThreads:
             return
         if self.policy != "fifo":
             self.policy = "nice"
+
+
+def fifo_this_thread(priority: int) -> bool:
+    """Put the calling thread alone under SCHED_FIFO at ``priority`` (a device's stream, say); False if refused."""
+    try:
+        os.sched_setscheduler(threading.get_native_id(), os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as exc:
+        log.warning("SCHED_FIFO %d for thread %s refused: %s", priority, threading.current_thread().name, exc.strerror)
+        return False
+    return True

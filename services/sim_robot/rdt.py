@@ -27,6 +27,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from services.common.realtime import fifo_this_thread
+
 HEADER = 0x1234
 REQUEST = struct.Struct(">HHI")  # header, command, sample_count
 RECORD = struct.Struct(">III6i")  # rdt_sequence, ft_sequence, status, Fx Fy Fz Tx Ty Tz [counts]
@@ -110,6 +112,7 @@ class RdtServer:
         self._remaining: int | None = None
         self._rdt_sequence = 0
         self._next_tick: int | None = None
+        self.fifo_priority = 0  # >0: the streaming thread runs under SCHED_FIFO at this priority
 
     @property
     def stats(self) -> dict[str, int]:
@@ -142,6 +145,8 @@ class RdtServer:
         return int((time.perf_counter() - self._t0) * self.rate_hz)
 
     def _run(self) -> None:
+        if self.fifo_priority:
+            fifo_this_thread(self.fifo_priority)  # a Net F/T box streams on hardware of its own
         while not self._stop.is_set():
             readable, _, _ = select.select([self._sock], [], [], self._wait_s())
             if readable:

@@ -362,6 +362,8 @@ def main(config: CellConfig, stop: threading.Event) -> None:
     rdt_host, rdt_port = host_port(config.sim.rdt_bind)
     rws = RwsServer(sim.io, rws_host, rws_port, config.sim.rws_user, config.sim.rws_password)
     rdt = RdtServer(sim.ft_sampler(), rdt_host, rdt_port, rate_hz=config.sim.rdt_rate_hz)
+    if config.sim.mode == "realtime":
+        rdt.fifo_priority = config.sim.realtime.fifo_priority
     threads: list[threading.Thread] = []
     try:
         with Bus(config, "sim_robot") as bus, rws, rdt, ThreadPoolExecutor(1, thread_name_prefix="fault") as faults:
