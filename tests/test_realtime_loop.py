@@ -44,9 +44,8 @@ class Loop:
         self.ctl = MotionController(cfg)
         self.miss: set[int] = set()
         self.honour_repeats = honour_repeats
-        self.gw = Gateway(cfg, self._on_state, self.events.append if hasattr(self, "events") else lambda _e: None)
         self.events: list[schemas.DeviceEvent] = []
-        self.gw.publish_event = self.events.append
+        self.gw = Gateway(cfg, self._on_state, self.events.append)
         self.delay = deque([HOME.copy()] * (round(lag_s / DT) + 1), maxlen=round(lag_s / DT) + 1)
         self.seq = 0
         self.sent: list[np.ndarray] = []
