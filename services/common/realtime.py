@@ -61,10 +61,9 @@ class RealtimeThreads:
         return self.policy
 
     def _fifo(self, tid: int) -> bool:
-        try:
-            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(self.settings.fifo_priority))
-        except OSError as exc:
-            self.errors.append(f"SCHED_FIFO: {exc.strerror}")
+        refused = _set_fifo(tid, self.settings.fifo_priority)
+        if refused:
+            self.errors.append(f"SCHED_FIFO: {refused}")
             return False
         self.policy = "fifo"
         return True
@@ -83,9 +82,16 @@ class RealtimeThreads:
 
 def fifo_this_thread(priority: int) -> bool:
     """Put the calling thread alone under SCHED_FIFO at ``priority`` (a device's stream, say); False if refused."""
+    refused = _set_fifo(threading.get_native_id(), priority)
+    if refused:
+        log.warning("SCHED_FIFO %d for thread %s refused: %s", priority, threading.current_thread().name, refused)
+    return not refused
+
+
+def _set_fifo(tid: int, priority: int) -> str:
+    """Put thread ``tid`` under SCHED_FIFO at ``priority``; '' or why the host refused."""
     try:
-        os.sched_setscheduler(threading.get_native_id(), os.SCHED_FIFO, os.sched_param(priority))
+        os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
     except OSError as exc:
-        log.warning("SCHED_FIFO %d for thread %s refused: %s", priority, threading.current_thread().name, exc.strerror)
-        return False
-    return True
+        return exc.strerror or str(exc)
+    return ""
