@@ -785,12 +785,16 @@ def job_run(i: int, args: argparse.Namespace) -> dict[str, Any]:
         cell = Cell(["--identify", "--run-job", "--job", "assembly", "--exit-when-done"], env)
         states: list[schemas.ProcessState] = []
         gw_last: dict[str, Any] = {}
+        last_health: dict[str, schemas.ServiceHealth] = {}
         timed_out = False
         with Bus(cfg, "bench") as bus:
             events = Events(bus)
             bus.subscribe(keys.process_state(cfg.cell_id), schemas.ProcessState, states.append)
             bus.subscribe(keys.health(cfg.cell_id, "egm_gateway"), schemas.ServiceHealth,
                           lambda h: gw_last.__setitem__("h", h))
+            for name in ("sim_robot", "ft", "motion"):
+                bus.subscribe(keys.health(cfg.cell_id, name), schemas.ServiceHealth,
+                              lambda h, n=name: last_health.__setitem__(n, h))
             try:
                 cell.proc.wait(timeout=args.job_timeout)
             except subprocess.TimeoutExpired:
@@ -830,6 +834,7 @@ def job_run(i: int, args: argparse.Namespace) -> dict[str, Any]:
             "gateway_last_health": counters,
             "gateway_fault_events": {"watchdog": ev["by_kind"].get("watchdog", 0), "refused": ev["by_kind"].get("refused", 0),
                                      "all": ev["faults"], "reasons": ev["reasons"]},
+            "last_health_counters": {n: {k: round(v, 3) for k, v in h.counters.items()} for n, h in last_health.items()},
         }
     finally:
         shutil.rmtree(work, ignore_errors=True)

@@ -78,7 +78,8 @@ class RdtServer:
     and show as a gap in ft_sequence (rdt_sequence has none).
 
     ``stats``: ``requests`` (datagrams received), ``malformed`` (of those, ignored: wrong length,
-    wrong header, unknown command), ``records_sent``, ``missed`` (samples skipped while streaming).
+    wrong header, unknown command), ``records_sent``, ``missed`` (samples skipped while streaming),
+    ``max_gap_us`` (the longest time between two records of a stream, wall clock).
     """
 
     def __init__(
@@ -102,7 +103,8 @@ class RdtServer:
         self._sock.bind((host, port))
         self._sock.setblocking(False)
         self.port: int = self._sock.getsockname()[1]
-        self._stats = {"requests": 0, "malformed": 0, "records_sent": 0, "missed": 0}
+        self._stats = {"requests": 0, "malformed": 0, "records_sent": 0, "missed": 0, "max_gap_us": 0}
+        self._last_sent = 0.0  # perf_counter of the stream's last record (0 = none yet)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._t0 = 0.0  # perf_counter of sample 0 [s]
@@ -184,7 +186,7 @@ class RdtServer:
             return False
         if command in _STARTS:
             self._client, self._remaining = addr, (sample_count or None)
-            self._rdt_sequence, self._next_tick = 0, None
+            self._rdt_sequence, self._next_tick, self._last_sent = 0, None, 0.0
         elif command == Command.STOP_STREAMING:
             self._client = None
         elif command == Command.SET_SOFTWARE_BIAS:
@@ -205,6 +207,10 @@ class RdtServer:
         try:
             self._sock.sendto(encode_record(self._rdt_sequence, tick, status, counts), client)
             self._stats["records_sent"] += 1
+            now = time.perf_counter()
+            if self._last_sent:
+                self._stats["max_gap_us"] = max(self._stats["max_gap_us"], int((now - self._last_sent) * 1e6))
+            self._last_sent = now
         except OSError:
             pass  # like the box: a vanished client is not the sensor's error
         if self._remaining is not None:

@@ -2,10 +2,11 @@
 
 Each tick (4 ms of robot time) the simulated controller sends an EgmRobot to the sensor
 address, applies the newest EgmSensor answer to the servo model, and steps the world (robot,
-cups, vacuum, panels, contact). Around the tick loop, in their own threads: the RWS server (I/O
-and controller state) and the RDT server (the F/T sensor's wrench with bias and noise); in a
-child process, the cameras (frames rendered from the true scene), so that copying 20 MB frames
-never holds up a tick.
+cups, vacuum, panels, contact). Around the tick loop: the RWS server (I/O and controller state) in
+a thread; in child processes, as on hardware of their own, the Net F/T box (the tick's true wrench
+through shared memory, with bias and noise, served over RDT: :mod:`.ft_box`) and the cameras
+(frames rendered from the true scene), so that neither a tick holds up the F/T stream nor copying
+20 MB frames a tick.
 
 - realtime: ticks are paced by the wall clock; an answer that arrives after the next tick has
   started is late (counted) and is used at the tick after.
@@ -43,9 +44,9 @@ from services.common.realtime import RealtimeThreads
 from services.common.service import Health
 from services.sim_robot.camera_process import CameraProcess
 from services.sim_robot.egm_controller import EgmControllerSocket, build_robot_message, parse_sensor_message
+from services.sim_robot.ft_box import FtBoxProcess
 from services.sim_robot.io_board import IoBoard
 from services.sim_robot.physics import ContactModel, Panel, VacuumParams
-from services.sim_robot.rdt import RdtServer
 from services.sim_robot.rws import RwsServer
 from services.sim_robot.scene import Scene
 from services.sim_robot.servo import ServoModel
@@ -95,7 +96,8 @@ class SimController:
         self.last_answer_time = -np.inf  # robot time of the last answer [s]
         self.sent_at = 0.0  # perf_counter when the last EgmRobot left
         self.stats: dict[str, float] = {"sent": 0, "answers": 0, "late": 0, "malformed": 0, "sessions": 0,
-                                        "session_timeouts": 0, "missed_ticks": 0}
+                                        "session_timeouts": 0, "missed_ticks": 0,
+                                        "tick_max_ms": 0.0}
         self.latencies: deque[float] = deque(maxlen=15_000)  # EgmRobot sent -> answer received [s], last 60 s
         self.clearance = (np.inf, "")
         self.T_world_tool = self.kin.fk(self.servo.q, "tool")
@@ -276,22 +278,6 @@ class SimController:
             clearance=min(s.clearance_m, 1e3), clearance_pair=s.clearance_pair,
         )
 
-    # ---- the F/T sensor -------------------------------------------------------------------------------
-
-    def ft_sampler(self) -> Callable[[], tuple[np.ndarray, int]]:
-        """The Net F/T's sample function: the true wrench plus a fixed bias and white noise."""
-        sim = self.config.sim
-        bias_rng = np.random.default_rng(sim.seed + 1)
-        bias = np.concatenate([bias_rng.uniform(-sim.ft_bias_force, sim.ft_bias_force, 3),
-                               bias_rng.uniform(-sim.ft_bias_torque, sim.ft_bias_torque, 3)])
-        sigma = np.array([sim.ft_noise_force] * 3 + [sim.ft_noise_torque] * 3)
-        noise_rng = np.random.default_rng(sim.seed + 2)
-
-        def sample() -> tuple[np.ndarray, int]:
-            return self.wrench_sensor + bias + sigma * noise_rng.standard_normal(6), 0
-
-        return sample
-
     # ---- figures ----------------------------------------------------------------------------------------
 
     def figures(self) -> dict[str, float]:
@@ -329,14 +315,18 @@ def run_realtime(sim: SimController, stop: threading.Event, on_tick: Callable[[]
                 break
             if _wait_readable(sim.egm.fileno(), remaining):
                 answered = sim.take_answers(sim.egm.receive_all(), time.perf_counter()) or answered
+        if not answered:  # a tick that ran long used the window up: an answer already in the socket is on time
+            answered = sim.take_answers(sim.egm.receive_all(), time.perf_counter())
         if not answered:
             sim.stats["late"] += 1
         behind = time.perf_counter() - next_tick
         if behind > period:  # we fell behind by whole ticks: count them and resynchronise
             sim.stats["missed_ticks"] += int(behind / period)
             next_tick = time.perf_counter()
+        t = time.perf_counter()
         sim.advance()
         on_tick()
+        sim.stats["tick_max_ms"] = max(sim.stats["tick_max_ms"], (time.perf_counter() - t) * 1e3)
 
 
 def run_lockstep(sim: SimController, stop: threading.Event, on_tick: Callable[[], None]) -> None:
@@ -361,25 +351,31 @@ def main(config: CellConfig, stop: threading.Event) -> None:
     rws_host, rws_port = host_port(config.sim.rws_bind)
     rdt_host, rdt_port = host_port(config.sim.rdt_bind)
     rws = RwsServer(sim.io, rws_host, rws_port, config.sim.rws_user, config.sim.rws_password)
-    rdt = RdtServer(sim.ft_sampler(), rdt_host, rdt_port, rate_hz=config.sim.rdt_rate_hz)
-    if config.sim.mode == "realtime":
-        rdt.fifo_priority = config.sim.realtime.fifo_priority
+    # the box streams on a process of its own, as on hardware of its own; in real time under SCHED_FIFO
+    rdt = FtBoxProcess(config, rdt_host, rdt_port, config.sim.realtime.fifo_priority if config.sim.mode == "realtime" else 0)
     threads: list[threading.Thread] = []
     try:
-        with Bus(config, "sim_robot") as bus, rws, rdt, ThreadPoolExecutor(1, thread_name_prefix="fault") as faults:
+        with Bus(config, "sim_robot") as bus, rws, ThreadPoolExecutor(1, thread_name_prefix="fault") as faults:
             truth_pub = bus.publisher(keys.sim_truth(config.cell_id))
             bus.queryable(keys.sim_fault(config.cell_id), schemas.SimFault, sim.fault, executor=faults)
 
             def on_tick() -> None:
+                rdt.write(sim.wrench_sensor)
                 if sim.tick % truth_every == 0:
                     truth_pub.put(sim.truth())
                 if cameras is not None and sim.tick % SNAPSHOT_EVERY == 0:
                     cameras.send(sim.snapshot)
 
             def probe() -> dict[str, object]:
-                return {"ok": sim.session_active, "detail": "" if sim.session_active else "no EGM session",
+                dead = [name for name, alive in (("the F/T box", rdt.alive), ("the cameras", cameras is None or cameras.alive))
+                        if not alive]
+                problems = [f"{name} process died" for name in dead] + ([] if sim.session_active else ["no EGM session"])
+                detail = "; ".join(problems)
+                return {"ok": sim.session_active and not dead, "detail": detail,
                         "loop_hz": 1.0 / sim.dt, "deadline_misses": int(sim.stats["missed_ticks"]),
                         "counters": sim.figures() | {"rdt_records": float(rdt.stats["records_sent"]),
+                                                     "rdt_missed": float(rdt.stats["missed"]),
+                                                     "rdt_max_gap_ms": rdt.stats["max_gap_us"] / 1e3,
                                                      "cameras_alive": float(cameras is not None and cameras.alive),
                                                      "cameras_lost": float(len(sim.cameras_lost)),
                                                      "obstacles_injected": float(len(sim.injected))}}
@@ -403,4 +399,5 @@ def main(config: CellConfig, stop: threading.Event) -> None:
             if cameras is not None:
                 cameras.close()
     finally:
+        rdt.close()
         sim.close()
