@@ -22,6 +22,7 @@ HOME = np.radians([0.0, 0.0, 0.0, 0.0, 90.0, 0.0])
 FAR = HOME + np.radians([40.0, 0.0, 0.0, 200.0, 0.0, 300.0])
 # from one end of joint 6's range to the other: long enough for it to reach its full speed under the jerk limit
 WRIST_A, WRIST_B = HOME + np.radians([0, 0, 0, -250, 0, -330]), HOME + np.radians([30, 0, 0, 250, 0, 330])
+STAND = {"CELL__EGM__COAST_CYCLES": "0"}  # a late answer stands the stream still at once (the stand-still's tests)
 
 
 class Loop:
@@ -127,7 +128,7 @@ def test_motion_restarts_at_rest_after_a_stall_and_is_never_refused(missed: int)
     gateway answers them with the target it sent before (the stream stands still there) and says so in the
     next state; motion goes on from that target at rest instead of jumping to where its clock ran on. Nothing is
     refused, the watchdog does not trip, the goal succeeds, and no target sent moves faster than the axes can."""
-    loop = Loop(0.02)
+    loop = Loop(0.02, env=STAND)
     loop.miss = set(range(300, 300 + missed))
     try:
         state = loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
@@ -143,7 +144,7 @@ def test_motion_restarts_at_rest_after_a_stall_and_is_never_refused(missed: int)
 def test_a_motion_that_ignored_the_repeat_would_be_refused() -> None:
     """The control case of the test above: the same stall, motion integrating over the whole gap as if the robot
     had gone on (what it did before the gateway said the stream stood still), is refused by the gateway."""
-    loop = Loop(0.02, honour_repeats=False)
+    loop = Loop(0.02, env=STAND, honour_repeats=False)
     loop.miss = set(range(300, 306))
     try:
         loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
@@ -188,7 +189,7 @@ def test_a_late_command_from_before_a_repeat_is_not_sent() -> None:
     """Two late answers in a row at full speed: the command motion computed for the first late packet (from the
     stream before it stood still) arrives after that packet was answered with a repeat; the gateway does not send
     it at the next late packet (it would restart the stream at full speed from rest) but repeats again."""
-    loop = Loop(0.02)
+    loop = Loop(0.02, env=STAND)
     try:
         for _ in range(5):
             loop.tick()
@@ -236,7 +237,7 @@ def test_every_answer_late_still_moves_the_robot_one_cycle_behind() -> None:
 def test_a_stall_while_every_answer_is_late_resumes() -> None:
     """A stall (motion misses three states) while every answer is late: the stream stands still, then resumes from
     the first command that knows it stood still, one cycle late, instead of standing for good."""
-    loop = Loop(0.02)
+    loop = Loop(0.02, env=STAND)
     loop.late_all = True
     loop.miss = set(range(300, 303))
     try:
@@ -253,12 +254,76 @@ def test_a_stall_in_the_pipelined_loop_restarts_at_rest(missed: int) -> None:
     """The cell's loop (each command answers the packet after its state's) with motion missing ``missed`` states at
     full speed: the packets it could not answer are repeats, motion restarts from the target they held, nothing is
     refused, the watchdog does not trip and the goal succeeds."""
-    loop = Loop(0.02, pipeline=1, late_all=True)
+    loop = Loop(0.02, env=STAND, pipeline=1, late_all=True)
     loop.miss = set(range(300, 300 + missed))
     try:
         state = loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
         assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
         assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
         assert loop.gw.stats["late"] == missed and loop.ctl.restarts_at_rest >= 1
+    finally:
+        loop.close()
+
+
+def _worst_acceleration(loop: Loop, start: int = 0) -> np.ndarray:
+    """The largest cycle-to-cycle speed change of the targets sent, per joint, as an acceleration [rad/s²]."""
+    speed = np.diff(np.asarray(loop.sent[start:]), axis=0) / DT
+    return np.abs(np.diff(speed, axis=0)).max(axis=0) / DT
+
+
+@pytest.mark.parametrize("coast", [2, 0])
+def test_a_late_answer_coasts_along_the_last_command(coast: int) -> None:
+    """The cell's loop at full speed, motion missing one state: the gateway answers that packet with the last
+    command's continuation at its speed, motion's next command goes on from there, and the stream as sent never
+    changes speed faster than the gateway's own acceleration bound; no restart, nothing refused. The control case
+    (``coast_cycles`` 0) stands the stream still for the cycle: a speed step of the whole motion, far past it."""
+    loop = Loop(0.02, env={"CELL__EGM__COAST_CYCLES": str(coast)}, pipeline=1, late_all=True)
+    loop.miss = {300}
+    try:
+        for _ in range(5):  # armed (the first command after the arm may restart: it is not the stall's)
+            loop.tick()
+        base = loop.ctl.restarts_at_rest
+        state = loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
+        assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
+        assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
+        assert loop.gw.stats["late"] == 1
+        over = _worst_acceleration(loop) > loop.gw._a_bound
+        if coast:
+            assert loop.gw.stats["coasts"] == 1 and loop.ctl.restarts_at_rest == base
+            assert not over.any(), _worst_acceleration(loop)
+        else:
+            assert loop.gw.stats["coasts"] == 0 and loop.ctl.restarts_at_rest == base + 1
+            assert over.any()
+    finally:
+        loop.close()
+
+
+def test_a_stall_longer_than_the_coast_stands_still_and_restarts() -> None:
+    """motion misses four states: two are coasted, then the stream stands still at the last coasted target and
+    motion restarts from there; nothing is refused, the watchdog does not trip and the goal succeeds."""
+    loop = Loop(0.02, pipeline=1, late_all=True)
+    loop.miss = set(range(300, 304))
+    try:
+        state = loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
+        assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
+        assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
+        assert loop.gw.stats["coasts"] == 2 and loop.ctl.restarts_at_rest >= 1
+    finally:
+        loop.close()
+
+
+def test_a_coast_never_leaves_the_joint_range() -> None:
+    """A command at a joint's limit moving towards it: the coast would leave the range, so the stream stands."""
+    loop = Loop(0.02, pipeline=1)
+    try:
+        for _ in range(5):
+            loop.tick()
+        gw = loop.gw
+        with gw.lock:
+            gw.sent = (gw.sent[0], gw.q_upper.copy())
+            gw.sent_speed = np.full(6, 0.1)
+            assert gw._coast() is None
+            gw.sent = (gw.sent[0], (gw.q_lower + gw.q_upper) / 2)
+            assert gw._coast() is not None and gw.stats["coasts"] == 1
     finally:
         loop.close()

@@ -73,6 +73,9 @@ class EgmConfig(_Strict):
     pipeline: Annotated[int, msgspec.Meta(ge=0, le=1)] = 1
     answer_deadline_s: float = 0.002  # wait this long for motion's command to packet k (see pipeline)
     watchdog_cycles: int = 8  # a command older than this many cycles (32 ms) is not used
+    # a late answer with nothing newer goes on along the last command at its speed (motion's own next target had it
+    # kept its speed) for at most this many cycles in a row, then the stream stands still there; 0: stand at once
+    coast_cycles: Annotated[int, msgspec.Meta(ge=0, le=4)] = 2
     # a command may lead the measured position by what the servo's lag and four cycles cover at full speed: the
     # controller's servo follows 10-20 ms behind (ABB), 40 ms on a slow one, and a controller that misses ticks (the
     # simulator on a loaded machine) falls further behind; a jump is the speed check's to refuse

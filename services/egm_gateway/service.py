@@ -12,11 +12,18 @@ first position must be within one cycle's motion of the measured position (no ju
 robot is still. While
 armed, a command is forwarded only if it is fresh (at most ``watchdog_cycles`` packets old),
 finite, inside the joint limits, within reach of the measured position (the servo's lag, ``servo_lag_max_s``), and
-within the velocity and acceleration limits relative to the command before it (the stream as sent:
-after a late answer, the command sent again, standing still). Anything else
-trips the stream to holding with a fault event saying why; it stays holding until motion re-arms.
-Holding answers the measured position with zero speed (following the robot while it brakes, then
-keeping where it stopped). The gateway never invents motion.
+within the velocity and acceleration limits relative to the command before it (the stream as sent).
+Anything else trips the stream to holding with a fault event saying why; it stays holding until motion
+re-arms. Holding answers the measured position with zero speed (following the robot while it brakes,
+then keeping where it stopped).
+
+A late answer with nothing newer than what was sent goes on along the last command at the speed it
+carried, for at most ``coast_cycles`` in a row: that is motion's own next target had it kept its speed,
+and what its next command continues from. Standing still for one cycle instead is a speed step of the
+whole motion (at a place, 15 mm/s stopped in 4 ms: the 95 kg load's 356 N on the F/T sensor, on top of
+the 200 N press). Past the coast the stream stands still at the last target sent, and the next states
+say so (``JointState.repeated``): motion restarts from there at rest. The gateway never invents motion
+of its own: a coast is the command's continuation, a stand or a hold none.
 
 Controller I/O (vacuum, pressures) and controller state go through RWS: an ``io`` query and a
 polled ``controller`` publication.
@@ -126,6 +133,8 @@ class Gateway:
         self.prev: RobotPacket | None = None
         self.prev_velocity: np.ndarray | None = None  # measured joint velocity at the last packet [rad/s]
         self.sent: tuple[int, np.ndarray] | None = None  # (state_seq of the command sent last, its target [rad])
+        self.sent_speed: np.ndarray | None = None  # the speed the last command sent carried [rad/s] (None: none)
+        self.coasted = 0  # late answers in a row sent as the last command's continuation
         self.decimated: schemas.JointState | None = None  # this packet's state, for robot/state/decimated
         self.repeated = False  # the last answer sent the target before it again (late, nothing newer)
         self.standing = False  # the stream stands still since a repeat (``forwarded`` says from when)
@@ -134,7 +143,7 @@ class Gateway:
         self.rate = RateMeter()
         self.latencies: deque[float] = deque(maxlen=2500)
         self.stats = {"packets": 0, "answers": 0, "late": 0, "malformed": 0, "foreign": 0,
-                      "watchdog_trips": 0, "refused": 0, "restarts": 0, "arms": 0}
+                      "watchdog_trips": 0, "refused": 0, "restarts": 0, "arms": 0, "coasts": 0}
 
     def _event(self, stamp: float, kind: str, text: str, fault: bool) -> None:
         (log.warning if fault else log.info)("%s", text)
@@ -212,6 +221,9 @@ class Gateway:
                 q_last = self.sent[1]
                 if on_time and cmd.source != "arm":
                     self.stats["late"] += 1  # on time by the deadline, but nothing newer: the robot stands all the same
+                coast = self._coast()
+                if coast is not None:
+                    return coast
                 if not self.standing:
                     self.forwarded, self.standing = (pkt.robot_time, q_last, np.zeros(6)), True
                 self.repeated = True
@@ -225,12 +237,31 @@ class Gateway:
                     q_cmd = np.asarray(cmd.position, dtype=float)
                     self.sent, self.standing, self.sent_packet = (cmd.state_seq, q_cmd), False, pkt.seqno
                     speed = np.asarray(cmd.velocity, dtype=float) if len(cmd.velocity) == 6 else None
+                    self.sent_speed, self.coasted = speed, 0
                     return q_cmd, speed
         if self.hold_q is None or np.abs(velocity).max() > HOLD_SETTLED_RAD_S:
             # While the robot still brakes, follow it (target = where it is, zero speed) so it
             # stops without being pulled back; once still, keep that position.
             self.hold_q = pkt.q.copy()
         return self.hold_q, np.zeros(6)
+
+    def _coast(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The last command's continuation at its speed, standing in for the next state's command (lock held), or
+        None: coasted ``coast_cycles`` already, standing still, no speed sent, or it would leave the joint range."""
+        assert self.sent is not None and self.forwarded is not None
+        speed = self.sent_speed
+        if self.standing or self.coasted >= self.config.egm.coast_cycles or speed is None or not speed.any():
+            return None
+        q = self.sent[1] + speed * self.dt
+        if ((q < self.q_lower) | (q > self.q_upper)).any():
+            return None
+        self.coasted += 1
+        self.stats["coasts"] += 1
+        # checked from here on as the command of the state after the one last sent: the late one, when it comes,
+        # is no newer than this (it is this, had motion kept its speed) and the one after continues from it
+        self.sent = (self.sent[0] + 1, q)
+        self.forwarded = (self.forwarded[0] + self.dt, q, speed)
+        return q, speed
 
     def _trip(self, pkt: RobotPacket, reason: str, kind: str) -> None:
         if self.armed:
@@ -295,6 +326,7 @@ class Gateway:
             self.armed, self.hold_reason, self.hold_q = True, "", None
             self.forwarded = (req.stamp, q, np.zeros(6))
             self.sent, self.repeated, self.standing, self.sent_packet = (req.state_seq, q), False, False, -1
+            self.sent_speed, self.coasted = None, 0
             self.stats["arms"] += 1
         self.commands.put(schemas.JointCommand(stamp=req.stamp, state_seq=req.state_seq, position=q.tolist(),
                                                source="arm"))

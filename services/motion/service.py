@@ -96,6 +96,7 @@ class MotionController:
         self.paths: OrderedDict[str, tuple[PathTiming, frozenset[str]]] = OrderedDict()
         self.cycle_s = 0.0  # compute time of the last cycle [s]
         self.cycles: deque[float] = deque(maxlen=CYCLES_KEPT)
+        self.coast_cycles = config.egm.coast_cycles  # the gateway goes on along a command for this many missed states
         self.restarts_at_rest = 0  # commands restarted from a target the gateway sent again (JointState.repeated)
         self.still_from: float | None = None  # the stand-still (JointState.still_since) restarted from last
 
@@ -291,6 +292,11 @@ class MotionController:
                 self.q_cmd, self.v_cmd = np.asarray(js.sent_position, dtype=float), np.zeros(6)
                 dt = still if 0.0 < still <= self.state_timeout else self.dt
                 self.restarts_at_rest += 1
+            elif dt > 1.5 * self.dt and round(dt / self.dt) - 1 <= self.coast_cycles:
+                # the states missed were answered with our last command's continuation at its speed (the gateway's
+                # coast): go on from where that left the stream, and this step's speed for the last cycle only
+                self.q_cmd = self.q_cmd + self.v_cmd * (dt - self.dt)
+                dt = self.dt
             if dt <= 0:
                 return self._command(js)  # the same (or an older) state again: the same command
             # no cap on dt: the gateway divides by the same robot time, and a gap longer than
