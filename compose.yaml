@@ -14,7 +14,7 @@ x-service: &service
   networks: [cell]
   environment: &env
     CELL__BUS__CONNECT: '["tcp/zenoh:7447"]'
-    CELL__BUS__LISTEN: '["tcp/0.0.0.0:7448"]'  # peers reach each other directly (gateway <-> motion)
+    CELL__BUS__LISTEN: '["tcp/0.0.0.0:7448"]'  # the loop's peers reach each other directly (gateway <-> motion); clients ignore it
     CELL__LOG__JSON: "true"
 
 x-health: &health

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import json
 import logging
 import threading
 import time
@@ -196,3 +197,36 @@ def test_a_reply_is_returned_before_its_query_is_finished(cell) -> None:
         for query in kept:
             query.drop()
         queryable.undeclare()
+
+
+def test_only_the_loops_services_are_peers() -> None:
+    """The 4 ms loop's services join as peers (listening, direct links); every other session is a client of the
+    router with no listener, so its joining and leaving never makes the loop's peers re-route."""
+    cfg = cellkit.load(cellkit.cell_env())
+    assert set(cfg.bus.peers) == {"egm_gateway", "motion", "ft"}
+    assert json.loads(zenoh_config(cfg.bus, peer=True).get_json("mode")) == "peer"
+    client = zenoh_config(cfg.bus)
+    assert json.loads(client.get_json("mode")) == "client"
+    assert json.loads(client.get_json("listen/endpoints")) == []
+    with cellkit.router(cfg):
+        with cellkit.bus(cfg, "motion") as motion, cellkit.bus(cfg, "api") as api:
+            assert motion.peer and not api.peer
+            cellkit.wait_until(lambda: list(motion.session.info.routers_zid()), 5, what="motion linked to the router")
+            # the client is linked to the router only: no peer knows it
+            cellkit.wait_until(lambda: list(api.session.info.routers_zid()), 5, what="api linked to the router")
+            assert list(api.session.info.peers_zid()) == []
+            assert str(api.session.info.zid()) not in {str(z) for z in motion.session.info.peers_zid()}
+
+
+def test_a_client_waits_for_a_router_that_comes_late() -> None:
+    """A client session opened before the router is up opens once it answers (a service started before it)."""
+    cfg = cellkit.load(cellkit.cell_env())
+    opened: list[Bus] = []
+    t = threading.Thread(target=lambda: opened.append(Bus(cfg, "api")), daemon=True)
+    t.start()
+    time.sleep(0.5)
+    assert not opened
+    with cellkit.router(cfg):
+        t.join(10)
+        assert opened and not opened[0].peer
+        opened[0].close()

@@ -1,7 +1,8 @@
 """The bus runtime: one Zenoh session per service, typed over the msgspec schemas.
 
-- :func:`zenoh_config` builds the session configuration from :class:`BusConfig` (peer mode,
-  explicit loopback endpoints, multicast scouting off, fast connect retries).
+- :func:`zenoh_config` builds the session configuration from :class:`BusConfig`: the loop's services
+  (``bus.peers``) are peers with direct links, every other session a client of the router; explicit
+  loopback endpoints, multicast scouting off, fast connect retries.
 - :class:`Bus` wraps the session: typed publishers and subscribers, queryables whose handlers
   take and return structs, queries with deadlines, the service's liveliness token, and the set
   of services alive. A message that fails to decode is counted, logged once per key, dropped.
@@ -23,7 +24,6 @@ from collections.abc import Callable
 from concurrent.futures import Executor
 from typing import Any, TypeVar
 
-import msgspec
 import zenoh
 
 import schemas
@@ -55,15 +55,16 @@ class NoRouter(BusError):
     """The cell's Zenoh router could not be reached within the deadline."""
 
 
-def zenoh_config(bus: BusConfig, *, router: bool = False) -> zenoh.Config:
-    """The Zenoh configuration of a service session (or, with ``router``, of the local router)."""
+def zenoh_config(bus: BusConfig, *, router: bool = False, peer: bool = False) -> zenoh.Config:
+    """The Zenoh configuration of a session: with ``router`` the local router's; with ``peer`` a peer's (listening
+    on ``bus.listen``: one of ``bus.peers``); else a client's, which only connects to the router."""
     conf = zenoh.Config()
 
     def put(path: str, value: Any) -> None:
         conf.insert_json5(path, json.dumps(value))
 
-    put("mode", "router" if router else bus.mode)
-    put("listen/endpoints", bus.router_listen if router else bus.listen)
+    put("mode", "router" if router else "peer" if peer else "client")
+    put("listen/endpoints", bus.router_listen if router else bus.listen if peer else [])
     put("connect/endpoints", [] if router else bus.connect)
     put("scouting/multicast/enabled", bus.multicast_scouting)
     put("connect/timeout_ms", {"router": -1, "peer": -1, "client": 0})
@@ -78,13 +79,32 @@ def zenoh_config(bus: BusConfig, *, router: bool = False) -> zenoh.Config:
     return conf
 
 
+ROUTER_WAIT_S = 30.0  # a client session waits this long for the router (a service started before it) [s]
+
+
+def _open_session(bus: BusConfig, peer: bool, who: str) -> zenoh.Session:
+    """A peer opens at once (it links to the others as they come); a client needs the router, and tries again
+    until ``ROUTER_WAIT_S`` (between tries a stop signal is handled)."""
+    conf = zenoh_config(bus, peer=peer)
+    deadline = time.monotonic() + ROUTER_WAIT_S
+    while True:
+        try:
+            return zenoh.open(conf)
+        except zenoh.ZError as exc:
+            if peer or time.monotonic() >= deadline:
+                raise NoRouter(f"{who}: no Zenoh router at {', '.join(bus.connect)} within {ROUTER_WAIT_S:.0f} s: {exc}") \
+                    from None
+        time.sleep(0.1)
+
+
 class Bus:
     """One service's typed view of the Zenoh session."""
 
     def __init__(self, config: CellConfig, service: str) -> None:
         self.cell_id = config.cell_id
         self.service = service
-        self.session = zenoh.open(zenoh_config(config.bus))
+        self.peer = service in config.bus.peers
+        self.session = _open_session(config.bus, self.peer, service)
         self.decode_errors = 0
         self.callback_errors = 0  # subscriber callbacks that raised (counted; logged the first time and every 1000th)
         self._warned: set[str] = set()
@@ -389,7 +409,7 @@ class SingletonClaim:
 
     def _open(self) -> zenoh.Session | None:
         """A client session to the router (no listener, no peer links), retried until ``router_timeout_s``."""
-        bus = msgspec.structs.replace(self.config.bus, mode="client", listen=[])
+        bus = self.config.bus
         deadline = time.monotonic() + self.router_timeout_s
         while True:
             try:

@@ -38,7 +38,11 @@ class _Strict(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
 class BusConfig(_Strict):
     """The Zenoh session every service opens."""
 
-    mode: Literal["peer", "client"] = "peer"
+    # The sessions that join as peers (direct links between them, listening on ``listen``): the services of the
+    # 4 ms loop. Every other session (the other services, the launcher, tools, benches) is a client of the router,
+    # whose joining and leaving is the router's business: a peer leaving makes every peer re-route, and the robot
+    # states stood still for 40 ms in motion's subscriber, past the gateway's watchdog (docs/design.md, "The bus").
+    peers: list[str] = msgspec.field(default_factory=lambda: ["egm_gateway", "motion", "ft"])
     listen: list[str] = msgspec.field(default_factory=lambda: ["tcp/127.0.0.1:0"])
     connect: list[str] = msgspec.field(default_factory=lambda: ["tcp/127.0.0.1:7447"])
     router_listen: list[str] = msgspec.field(default_factory=lambda: ["tcp/127.0.0.1:7447"])
