@@ -252,15 +252,16 @@ def test_a_stall_while_every_answer_is_late_resumes() -> None:
 @pytest.mark.parametrize("missed", [1, 3, 6])
 def test_a_stall_in_the_pipelined_loop_restarts_at_rest(missed: int) -> None:
     """The cell's loop (each command answers the packet after its state's) with motion missing ``missed`` states at
-    full speed: the packets it could not answer are repeats, motion restarts from the target they held, nothing is
-    refused, the watchdog does not trip and the goal succeeds."""
+    full speed: the packets it could not answer are repeats, and so is the next (its command was computed from the
+    state before the stand-still was told), motion restarts from the target they held, nothing is refused, the
+    watchdog does not trip and the goal succeeds."""
     loop = Loop(0.02, env=STAND, pipeline=1, late_all=True)
     loop.miss = set(range(300, 300 + missed))
     try:
         state = loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
         assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
         assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
-        assert loop.gw.stats["late"] == missed and loop.ctl.restarts_at_rest >= 1
+        assert missed <= loop.gw.stats["late"] <= missed + 1 and loop.ctl.restarts_at_rest >= 1
     finally:
         loop.close()
 
@@ -286,7 +287,7 @@ def test_a_late_answer_coasts_along_the_last_command(coast: int) -> None:
         state = loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
         assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
         assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
-        assert loop.gw.stats["late"] == 1
+        assert loop.gw.stats["late"] == (1 if coast else 2)  # a stand-still also refuses the pipelined command after
         over = _worst_acceleration(loop) > loop.gw._a_bound
         if coast:
             assert loop.gw.stats["coasts"] == 1 and loop.ctl.restarts_at_rest == base
@@ -325,5 +326,43 @@ def test_a_coast_never_leaves_the_joint_range() -> None:
             assert gw._coast() is None
             gw.sent = (gw.sent[0], (gw.q_lower + gw.q_upper) / 2)
             assert gw._coast() is not None and gw.stats["coasts"] == 1
+    finally:
+        loop.close()
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_commands_arriving_late_at_random_are_never_refused(seed: int) -> None:
+    """The cell's loop at full speed with one command in ten arriving one to three packets after its deadline (a far
+    harsher machine than measured: 0.3 % late): coasts and stand-stills, nothing refused, both goals succeed. (At one
+    in five a stand-still whose restart commands come late too can still be refused: motion restarts once per
+    stand-still and does not see that its first restarted commands were never sent.)"""
+    rng = np.random.default_rng(seed)
+    loop = Loop(0.02, pipeline=1)
+    held: list[tuple[int, schemas.JointCommand]] = []
+
+    def on_state(js: schemas.JointState) -> None:
+        cmd = loop.ctl.step(js)
+        if not js.armed:
+            loop.gw.commands.put(cmd)
+            loop.gw.arm(schemas.ArmRequest(stamp=js.stamp, state_seq=js.seq, position=js.position))
+            return
+        late = int(rng.choice([1, 1, 2, 3])) if rng.random() < 0.1 else 0
+        held.append((loop.seq + late, cmd))
+
+    def deliver() -> None:
+        for due, cmd in list(held):
+            if due <= loop.seq:
+                loop.gw.commands.put(cmd)
+                held.remove((due, cmd))
+
+    loop.gw.publish_state = on_state
+    tick = loop.tick
+    loop.tick = lambda: (tick(), deliver())  # type: ignore[method-assign]
+    try:
+        for target in (WRIST_A, WRIST_B):
+            state = loop.run_goal(schemas.MoveJoints(target=target.tolist(), speed_scale=1.0), limit_s=40.0)
+            assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
+        assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
+        assert loop.gw.stats["coasts"] > 50
     finally:
         loop.close()

@@ -48,6 +48,7 @@ import numpy as np
 
 import schemas
 from schemas import keys
+from services.common import logs
 from services.common.bus import Bus
 from services.common.config import CellConfig
 from services.common.loop import RateMeter
@@ -129,6 +130,10 @@ class Gateway:
         self.hold_reason = "not armed yet"
         self.hold_q: np.ndarray | None = None
         self.forwarded: tuple[float, np.ndarray, np.ndarray] | None = None  # (stamp [s], position, velocity)
+        # the last command of motion's own forwarded (``forwarded`` moves on with each coast): the command after a coast
+        # is checked against it, over the time since, as motion's own stream (the coast held its speed a cycle while
+        # motion, accelerating at its limit, did not: against the coast it read as three times its acceleration)
+        self.own: tuple[float, np.ndarray, np.ndarray] | None = None
         self.seqno = 0
         self.prev: RobotPacket | None = None
         self.prev_velocity: np.ndarray | None = None  # measured joint velocity at the last packet [rad/s]
@@ -212,15 +217,19 @@ class Gateway:
                 age = "no command" if cmd is None else f"newest command from packet {cmd.state_seq}"
                 self._trip(pkt, f"watchdog: {age}, now packet {pkt.seqno}", "watchdog")
             elif self.sent is not None and self.forwarded is not None and self.sent_packet >= 0 and (
-                    cmd.state_seq == self.sent[0] or (not on_time and cmd.stamp <= self.forwarded[0])):
-                # late, and nothing newer than what was sent (or only a command computed before the
-                # stream stood still, which does not know it did): the same target again, so the
-                # stream stands still there from this packet on; the next command is checked against
-                # that, and motion restarts from it at rest (JointState.repeated) instead of jumping to
-                # where its clock ran on
+                    cmd.state_seq == self.sent[0] or cmd.stamp <= self.forwarded[0]):
+                # nothing newer than what was sent: late, or a command computed from a state no later than the
+                # one a coast or a stand-still stood in for, which does not know of it (on time or not: the
+                # pipelined command of the state the stand-still began at once took the stream back 0.6 deg to
+                # where motion's clock had run on). The last command's continuation, or the same target again,
+                # so the stream stands still there from this packet on; the next command is checked against
+                # that, and motion restarts from it at rest (JointState.repeated) instead of jumping to where its
+                # clock ran on
                 q_last = self.sent[1]
-                if on_time and cmd.source != "arm":
-                    self.stats["late"] += 1  # on time by the deadline, but nothing newer: the robot stands all the same
+                if on_time and cmd.source != "arm" and self.sent_speed is not None:
+                    # on time by the deadline, but nothing newer: the robot stands all the same (not counted while the
+                    # stream still stands at the arm position: the command of the arm's own state changes nothing)
+                    self.stats["late"] += 1
                 coast = self._coast()
                 if coast is not None:
                     return coast
@@ -283,7 +292,7 @@ class Gateway:
             j = int(np.argmax(lead))
             return f"joint {j + 1} jumps {np.degrees(abs(q[j] - pkt.q[j])):.2f} deg from the measured position"
         assert self.forwarded is not None
-        t0, q0, v0 = self.forwarded
+        t0, q0, v0 = self.own if self.coasted and not self.standing and self.own is not None else self.forwarded
         elapsed = cmd.stamp - t0  # robot time between the states the two commands were computed from
         if elapsed <= 0:
             return ""  # the same command again
@@ -297,7 +306,7 @@ class Gateway:
         if (over_a > 0).any():
             j = int(np.argmax(over_a))
             return f"joint {j + 1} acceleration {abs(a[j]):.1f} rad/s^2 is over its limit"
-        self.forwarded = (cmd.stamp, q, v)
+        self.forwarded = self.own = (cmd.stamp, q, v)
         return ""
 
     # ---- arming (query thread) -------------------------------------------------------------------
@@ -324,7 +333,7 @@ class Gateway:
             if pkt.seqno - req.state_seq > self.config.egm.watchdog_cycles:
                 return schemas.ArmReply(armed=False, reason=f"arm request from packet {req.state_seq} is stale (now {pkt.seqno})")
             self.armed, self.hold_reason, self.hold_q = True, "", None
-            self.forwarded = (req.stamp, q, np.zeros(6))
+            self.forwarded = self.own = (req.stamp, q, np.zeros(6))
             self.sent, self.repeated, self.standing, self.sent_packet = (req.state_seq, q), False, False, -1
             self.sent_speed, self.coasted = None, 0
             self.stats["arms"] += 1
@@ -385,6 +394,7 @@ def controller_io(config: CellConfig) -> ControllerIo:
     """The RWS client, with the credentials from the environment variables the configuration names."""
     egm = config.egm
     user, password = os.environ.get(egm.rws_user_env), os.environ.get(egm.rws_password_env)
+    logs.secret(password)
     if user is None or password is None:
         log.info("no RWS credentials in %s/%s: using the controller's default account", egm.rws_user_env, egm.rws_password_env)
     return ControllerIo(egm.rws_url, user, password, egm.io_timeout_s)
