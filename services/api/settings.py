@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
+from services.common import logs
 from services.common.cell import CONFIG_DIR
 from services.common.config import CellConfig, ConfigError
 
@@ -77,6 +78,7 @@ class Settings:
             if secret in tokens:
                 raise ConfigError(f"key `api.tokens[{i}]`: {spec.user} has the same token as {tokens[secret].name}")
             tokens[secret] = User(spec.user, spec.role)
+        logs.secret(*tokens)  # never in a log line, whichever logger writes it
         if api.auth == "dev":
             dev = True
         elif api.auth == "tokens":

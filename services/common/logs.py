@@ -4,8 +4,37 @@ from __future__ import annotations
 
 import json
 import logging
+import re
 import sys
+import threading
 import time
+
+# Secrets never reach a log, whichever logger writes them (ours, uvicorn's handshake lines, a library's): the
+# formatter masks credentials in URLs and headers by their form, and every value registered with :func:`secret`.
+_FORMS = [
+    (re.compile(r"([?&](?:token|ticket|access_token|password|passwd|secret)=)[^&\s\"'#]+", re.IGNORECASE), r"\1***"),
+    (re.compile(r"\b(Bearer|Basic|Digest)\s+[A-Za-z0-9._~+/=-]+", re.IGNORECASE), r"\1 ***"),
+    (re.compile(r"(://[^/\s:@]+:)[^/\s@]+@"), r"\1***@"),  # user:password@host
+]
+_SECRETS: set[str] = set()
+_SECRETS_LOCK = threading.Lock()
+_SECRET_MIN = 4  # shorter values are not masked (they would mask ordinary words)
+
+
+def secret(*values: str | None) -> None:
+    """Register values (tokens, passwords) that must never appear in a log line of this process."""
+    with _SECRETS_LOCK:
+        _SECRETS.update(v for v in values if v and len(v) >= _SECRET_MIN)
+
+
+def redact(text: str) -> str:
+    """``text`` with every credential form and registered secret masked as ``***``."""
+    for pattern, repl in _FORMS:
+        text = pattern.sub(repl, text)
+    for value in sorted(_SECRETS, key=len, reverse=True):  # the longest first: one secret may contain another
+        if value in text:
+            text = text.replace(value, "***")
+    return text
 
 
 class _Text(logging.Formatter):
@@ -22,7 +51,7 @@ class _Text(logging.Formatter):
             line += " " + " ".join(f"{k}={v}" for k, v in extra.items())
         if record.exc_info:
             line += "\n" + self.formatException(record.exc_info)
-        return line
+        return redact(line)
 
 
 class _Json(_Text):
@@ -37,7 +66,7 @@ class _Json(_Text):
         }
         if record.exc_info:
             doc["exc"] = self.formatException(record.exc_info)
-        return json.dumps(doc, default=str)
+        return redact(json.dumps(doc, default=str))
 
 
 def setup(service: str, level: str = "INFO", as_json: bool = False) -> None:

@@ -37,6 +37,7 @@ import numpy as np
 
 import schemas
 from schemas import keys
+from services.common import logs
 from services.common.bus import Bus
 from services.common.config import CellConfig
 from services.common.frames import matrix_to_pose, pose_to_matrix
@@ -350,6 +351,7 @@ def main(config: CellConfig, stop: threading.Event) -> None:
     truth_every = max(1, round(1.0 / (config.sim.truth_rate_hz * sim.dt)))
     rws_host, rws_port = host_port(config.sim.rws_bind)
     rdt_host, rdt_port = host_port(config.sim.rdt_bind)
+    logs.secret(config.sim.rws_password)
     rws = RwsServer(sim.io, rws_host, rws_port, config.sim.rws_user, config.sim.rws_password)
     # the box streams on a process of its own, as on hardware of its own; in real time under SCHED_FIFO
     rdt = FtBoxProcess(config, rdt_host, rdt_port, config.sim.realtime.fifo_priority if config.sim.mode == "realtime" else 0)
