@@ -419,6 +419,7 @@ OPERATIONS = {
     "get_recording": ("/api/v1/recordings/{name}", "get"),
     "get_recording_panels": ("/api/v1/recordings/{name}/panels.csv", "get"),
     "get_me": ("/api/v1/auth/me", "get"),
+    "post_ws_ticket": ("/api/v1/auth/ws-ticket", "post"),
     "get_audit": ("/api/v1/audit", "get"),
 }
 
@@ -540,7 +541,8 @@ def test_ws_joint_state_is_decimated(
             time.sleep(max(0.0, t0 + i * period - time.monotonic()))
         elapsed = time.monotonic() - t0
         received = [m["data"]["seq"] for m in reader.drain() if m["topic"] == "joints" and m["data"]["seq"] >= first]
-    assert link.joints is not None and link.joints.seq == seqs[-1]  # the latest is kept for REST
+    # the latest is kept for REST (it may still be on its way through the router)
+    wait_until(lambda: link.joints is not None and link.joints.seq == seqs[-1], "the latest joint state at the link")
     assert 0.25 * settings.ws_rate_hz * elapsed <= len(received) <= settings.ws_rate_hz * elapsed + 2
     assert received == sorted(received)
 
@@ -626,7 +628,7 @@ def test_main_serves_and_stops(endpoint: str) -> None:
 
 def test_main_serves_the_websocket(endpoint: str) -> None:
     """Through uvicorn (which needs the websockets package) the WebSocket answers a subscription."""
-    client = pytest.importorskip("websockets.sync.client")
+    from websockets.sync import client  # uvicorn's WebSocket implementation: required, never skipped
     with served_api(endpoint, "apitest_main_ws") as port:
         url = f"ws://127.0.0.1:{port}/api/v1/ws"
         ws = wait_until(lambda: _try(lambda: client.connect(url, open_timeout=1.0)), "the WebSocket to open", 5.0)

@@ -416,9 +416,14 @@ def test_a_job_is_recorded_to_mcap(
         js = schemas.JointState(stamp=3.0, seq=77, position=[0.1] * 6, velocity=[0.0] * 6)
         wait_until(lambda: put(js) or cell.link.joints == js, "joints during the job")
     peers["camera"].boards.put(peers["camera"].detections(99))
-    wait_until(lambda: cell.link.detections()["overhead"][0].frame_seq == 99, "detections during the job")
+    wait_until(lambda: (d := cell.link.detections().get("overhead")) is not None and d[0].frame_seq == 99,
+               "detections during the job")
     process.publish_event("half way")
     wait_until(lambda: [e.text for e in cell.link.events(1)] == ["half way"], "the event")
+    record = schemas.PanelRecord(stamp=3.5, job="j1", panel_index=0, panel="tip", nest="assembly_a", status="placed",
+                                 step_times={"place": 4.25}, peak_force={"place": 231.0}, placement_error=[1e-4, -2e-4])
+    process.bus.publisher(keys.process_panels(cell.cfg.cell_id), drop=False).put(record)
+    wait_until(lambda: cell.link.recorder.written >= 1 and cell.link.recorder.flush(), "the panel record written")
     active = cell.link.recorder.active
     listed = {r["name"]: r for r in client.get(f"{V1}/recordings").json()["data"]}
     assert listed[active]["active"] is True
@@ -439,13 +444,17 @@ def test_a_job_is_recorded_to_mcap(
     assert {"/process/state", "/process/events", "/robot/state", "/ft/wrench", "/vision/overhead/boards"} <= topics.keys()
     assert [s["state"] for s in topics["/process/state"]][-1] == "stopped"
     assert any(e["text"] == "half way" for e in topics["/process/events"])
-    assert any(e["kind"] == "command" or e["text"] for e in topics["/process/events"])
+    assert all(e["kind"] in {"transition", "fault", "command", "info"} and e["text"] for e in topics["/process/events"])
     assert topics["/robot/state"][-1]["seq"] == 77 and topics["/vision/overhead/boards"][-1]["frame_seq"] == 99
     schemas_ = {s.name: json.loads(s.data) for s in reader.get_summary().schemas.values()}
     assert schemas_["Wrench"]["properties"]["force"]["description"] == "force [N]"
     assert client.get(f"{V1}/recordings").json()["data"][0]["job"] == "two_panels"
-    body = assert_problem(client.get(f"{V1}/recordings/{name}/panels.csv"), 404)
-    assert "does not publish" in body["detail"]
+    (recorded,) = topics["/process/panels"]
+    assert recorded["panel"] == "tip" and recorded["peak_force"] == {"place": 231.0}
+    csv = client.get(f"{V1}/recordings/{name}/panels.csv")
+    assert csv.status_code == 200, csv.text
+    header, row = csv.text.splitlines()
+    assert "panel" in header.split(",") and "tip" in row.split(",") and "231.0" in row
     assert_problem(client.get(f"{V1}/recordings/nothing.mcap"), 404)
     assert_problem(client.get(f"{V1}/recordings/..%2Fsecret.mcap"), 404)
 
@@ -563,15 +572,23 @@ def test_good_token_commands_and_is_audited(secured: TestClient, motion: FakeMot
     assert process.commands[-1].user == "ana"
 
 
-def test_ws_needs_a_token(secured: TestClient) -> None:
-    """The WebSocket without a token answers one 401 error and closes; with a viewer token it streams but refuses teleop."""
+def test_ws_needs_a_token(secured: TestClient, motion: Any) -> None:
+    """The WebSocket without a token answers one 401 error and closes; with a viewer token it streams but refuses
+    teleop and the speed override with 403, and nothing of them reaches motion; an operator's teleop does."""
     with secured.websocket_connect(f"{V1}/ws") as ws:
         assert ws.receive_json()["data"]["status"] == 401
     with secured.websocket_connect(f"{V1}/ws?token=v-secret") as ws:
-        ws.send_json({"teleop": {"axes": [0] * 6, "deadman": True}})
-        while (msg := ws.receive_json())["topic"] != "error":
-            pass
-        assert msg["data"]["status"] == 403
+        ws.send_json({"teleop": {"axes": [0.3, 0, 0, 0, 0, 0], "deadman": True, "seq": 1}})
+        ws.send_json({"speed": {"scale": 1.0, "seq": 1}})
+        refused = []
+        while len(refused) < 2:
+            if (msg := ws.receive_json())["topic"] == "error":
+                refused.append(msg["data"]["status"])
+        assert refused == [403, 403]
+    with secured.websocket_connect(f"{V1}/ws?token=o-secret") as ws:  # the control: the same path delivers
+        ws.send_json({"teleop": {"axes": [0.3, 0, 0, 0, 0, 0], "deadman": True, "seq": 2}})
+        wait_until(lambda: len(motion.teleop) >= 1, "the operator's teleop at motion")
+    assert [t.seq for t in motion.teleop if t.deadman] == [2] and motion.speeds == []
 
 
 def test_token_configuration_fails_fast() -> None:
@@ -587,3 +604,91 @@ def test_token_configuration_fails_fast() -> None:
         Settings.from_config(load(environ={"CELL__API__HOST": "0.0.0.0"}), environ={})
     assert Settings.from_config(load(environ={}), environ={}).dev_mode  # loopback, no tokens: development mode
     assert Settings.from_config(load(environ={"CELL__API__HOST": "0.0.0.0", "CELL__API__AUTH": "dev"}), environ={}).dev_mode
+
+
+# ---- bounds on what a client sends ------------------------------------------------------------------
+
+
+def test_an_oversize_body_is_413_before_parsing(bare: Api) -> None:
+    """A 5 MB command body (declared, and sent in chunks without a length) is a 413 problem; the route never parses
+    it (no 422), and a body within the bound still reaches validation."""
+    from services.api.limits import BODY_MAX_BYTES
+
+    big = b'{"command": "start", "job": "' + b"x" * (5 * 1024 * 1024) + b'"}'
+    r = bare.client.post(f"{V1}/process/commands", content=big, headers={"content-type": "application/json"})
+    assert "at most" in assert_problem(r, 413)["detail"]
+
+    def chunks() -> Iterator[bytes]:
+        for i in range(0, len(big), 64 * 1024):
+            yield big[i : i + 64 * 1024]
+
+    r = bare.client.post(f"{V1}/process/commands", content=chunks(), headers={"content-type": "application/json"})
+    assert_problem(r, 413)
+    small = b'{"command": "nonsense"}'
+    assert len(small) < BODY_MAX_BYTES
+    assert_problem(bare.client.post(f"{V1}/process/commands", content=small,
+                                    headers={"content-type": "application/json"}), 422)
+
+
+def test_an_oversize_or_flooding_websocket_message_closes_the_socket(bare: Api) -> None:
+    """A client message over WS_MAX_BYTES, or more than WS_BURST at once, is answered with an error and the socket
+    is closed (1009 too big, 1008 too fast); ordinary subscriptions are not."""
+    from starlette.websockets import WebSocketDisconnect
+
+    from services.api.limits import WS_BURST, WS_MAX_BYTES
+
+    with bare.client.websocket_connect(f"{V1}/ws") as ws:
+        ws.send_text(json.dumps({"subscribe": ["process"], "pad": "x" * WS_MAX_BYTES}))
+        msgs = []
+        with pytest.raises(WebSocketDisconnect) as closed:
+            while True:
+                msgs.append(json.loads(ws.receive_text()))
+        assert closed.value.code == 1009
+        assert any(m.get("topic") == "error" and m["data"]["status"] == 413 for m in msgs), msgs
+    with bare.client.websocket_connect(f"{V1}/ws") as ws:
+        with pytest.raises(WebSocketDisconnect) as closed:
+            for _ in range(WS_BURST * 3):
+                ws.send_text(json.dumps({"subscribe": ["process"]}))
+            while True:
+                ws.receive_text()
+        assert closed.value.code == 1008
+
+
+def test_the_schema_is_where_the_readme_says_with_tokens_configured(secured: TestClient) -> None:
+    """With tokens configured (a real cell), the OpenAPI schema and its page are at the paths the README names."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert "`/api/v1/openapi.json`" in readme and "`/api/v1/docs`" in readme
+    schema = secured.get(f"{V1}/openapi.json")
+    assert schema.status_code == 200 and schema.json()["info"]["title"] == "Panel-assembly cell API"
+    assert "/api/v1/process/commands" in schema.json()["paths"]
+    assert secured.get(f"{V1}/docs").status_code == 200
+
+
+def test_a_websocket_ticket_opens_one_socket_as_its_user(secured: TestClient) -> None:
+    """A viewer's ticket from POST /auth/ws-ticket opens the socket as that viewer once; used again, unknown or
+    without a token to ask for it, it is a 401."""
+    assert_problem(secured.post(f"{V1}/auth/ws-ticket"), 401)
+    r = secured.post(f"{V1}/auth/ws-ticket", headers=bearer("v-secret"))
+    assert r.status_code == 200 and r.json()["expires_in_s"] > 0
+    ticket = r.json()["ticket"]
+    assert "v-secret" not in ticket
+    with secured.websocket_connect(f"{V1}/ws?ticket={ticket}") as ws:
+        ws.send_json({"teleop": {"axes": [0] * 6, "deadman": True}})
+        while (msg := ws.receive_json())["topic"] != "error":
+            pass
+        assert msg["data"]["status"] == 403 and "vic is viewer" in msg["data"]["detail"]  # the ticket's user
+    for used in (ticket, "not-a-ticket"):
+        with secured.websocket_connect(f"{V1}/ws?ticket={used}") as ws:
+            assert ws.receive_json()["data"]["status"] == 401
+
+
+def test_a_ticket_expires() -> None:
+    from services.api.auth import Tickets
+    from services.api.problems import Problem
+
+    now = [0.0]
+    tickets = Tickets(ttl_s=30.0, clock=lambda: now[0])
+    t = tickets.issue(User("vic", "viewer"))
+    now[0] = 30.5
+    with pytest.raises(Problem, match="expired"):
+        tickets.take(t)

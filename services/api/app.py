@@ -7,6 +7,8 @@ from fastapi.routing import APIRoute
 
 from services.api import problems
 from services.api.audit import AuditLog
+from services.api.auth import Tickets
+from services.api.limits import BodyLimit
 from services.api.link import CellLink
 from services.api.routes import api_router, page
 from services.api.settings import API_V1, Settings
@@ -21,7 +23,8 @@ REST and WebSocket API of the panel-assembly cell, for the operator page, MES an
 - **Errors** are RFC 9457 problem details (`application/problem+json`): 401 no or unknown token,
   403 role too low, 404 unknown resource, 409 illegal in the current state, 422 invalid input,
   502 a service answered with an error, 503 a service is not running, 504 it did not answer in time.
-- **Live data**: WebSocket `/api/v1/ws` (`?token=` for auth), see the `live` tag.
+- **Live data**: WebSocket `/api/v1/ws`, see the `live` tag; it authenticates with a one-use ticket
+  (`POST /api/v1/auth/ws-ticket`, then `?ticket=`), or `?token=`.
 """
 
 
@@ -45,7 +48,9 @@ def create_app(link: CellLink, settings: Settings, config: CellConfig | None = N
     app.state.config = config if config is not None else _default_config(settings)
     app.state.cell = app.state.config.cell()
     app.state.audit = AuditLog(settings.audit_log)
+    app.state.tickets = Tickets()
     problems.install(app)
+    app.add_middleware(BodyLimit)
     app.include_router(api_router, prefix=API_V1)
     app.include_router(page.router)
     return app

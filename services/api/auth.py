@@ -1,13 +1,19 @@
 """Bearer tokens with roles viewer < operator < admin, from the configuration.
 
-HTTP requests carry ``Authorization: Bearer <token>``; a WebSocket (whose browser API cannot set
-headers) passes ``?token=<token>``. In development mode (``Settings.dev_mode``) no token is needed
-and every request is the admin ``dev`` (or the name in an ``X-Operator`` header, for the audit log).
+HTTP requests carry ``Authorization: Bearer <token>``. A WebSocket (whose browser API cannot set
+headers) passes a **ticket**, ``?ticket=<ticket>``: fetched with the bearer token from
+``POST /auth/ws-ticket``, good for one handshake within ``TICKET_TTL_S``, so the long-lived token is
+never in a URL (proxies and browsers keep URLs); ``?token=<token>`` still works. In development
+mode (``Settings.dev_mode``) no token is needed and every request is the admin ``dev`` (or the name
+in an ``X-Operator`` header, for the audit log).
 """
 
 from __future__ import annotations
 
 import hmac
+import secrets
+import threading
+import time
 from collections.abc import Awaitable, Callable
 from typing import Annotated
 
@@ -19,6 +25,35 @@ from services.api.problems import Problem, problem_type
 from services.api.settings import ROLES, Role, Settings, User
 
 bearer = HTTPBearer(auto_error=False, description="a token from the cell configuration (api.tokens)")
+TICKET_TTL_S = 30.0  # a WebSocket ticket opens one socket within this long of being issued [s]
+TICKETS_MAX = 1000  # tickets outstanding at most (the oldest are forgotten)
+
+
+class Tickets:
+    """One-use WebSocket tickets: issued to an authenticated user, taken by the handshake that uses it."""
+
+    def __init__(self, ttl_s: float = TICKET_TTL_S, clock: Callable[[], float] = time.monotonic) -> None:
+        self.ttl_s, self.clock = ttl_s, clock
+        self._issued: dict[str, tuple[User, float]] = {}
+        self._lock = threading.Lock()
+
+    def issue(self, user: User) -> str:
+        ticket = secrets.token_urlsafe(24)
+        now = self.clock()
+        with self._lock:
+            self._issued = {t: v for t, v in self._issued.items() if v[1] > now}
+            while len(self._issued) >= TICKETS_MAX:
+                self._issued.pop(next(iter(self._issued)))
+            self._issued[ticket] = (user, now + self.ttl_s)
+        return ticket
+
+    def take(self, ticket: str) -> User:
+        """The ticket's user, once; a 401 :class:`Problem` for an unknown, used or expired ticket."""
+        with self._lock:
+            found = self._issued.pop(ticket, None)
+        if found is None or found[1] <= self.clock():
+            raise _unauthorized("the WebSocket ticket is unknown, used or expired (POST /auth/ws-ticket for another)")
+        return found[0]
 
 
 def authenticate(settings: Settings, token: str | None, operator: str = "") -> User:

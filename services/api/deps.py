@@ -9,7 +9,7 @@ from starlette.requests import HTTPConnection
 
 from services.api import problems
 from services.api.audit import AuditLog
-from services.api.auth import require
+from services.api.auth import Tickets, require
 from services.api.link import CellLink
 from services.api.recorder import Recorder
 from services.api.settings import Settings, User
@@ -42,6 +42,11 @@ def get_audit(conn: HTTPConnection) -> AuditLog:
     return audit
 
 
+def get_tickets(conn: HTTPConnection) -> Tickets:
+    tickets: Tickets = conn.app.state.tickets
+    return tickets
+
+
 def get_recorder(conn: HTTPConnection) -> Recorder | None:
     recorder: Recorder | None = conn.app.state.link.recorder
     return recorder
@@ -53,6 +58,7 @@ ConfigDep = Annotated[CellConfig, Depends(get_config)]
 CellDep = Annotated[Cell, Depends(get_cell)]  # built once: its kinematics load the URDF
 AuditDep = Annotated[AuditLog, Depends(get_audit)]
 RecorderDep = Annotated[Recorder | None, Depends(get_recorder)]
+TicketsDep = Annotated[Tickets, Depends(get_tickets)]
 ViewerDep = Annotated[User, Depends(require("viewer"))]  # any valid token
 OperatorDep = Annotated[User, Depends(require("operator"))]  # commands that move the robot
 AdminDep = Annotated[User, Depends(require("admin"))]

@@ -23,6 +23,7 @@ from schemas import (
     CommandReply,
     JointState,
     MotionStatus,
+    PanelRecord,
     PlanReply,
     Pose,
     ProcessCommand,
@@ -34,7 +35,7 @@ from schemas import (
     Wrench,
     keys,
 )
-from services.api.recorder import Recorder
+from services.api.recorder import PANELS_TOPIC, Recorder
 from services.api.settings import Settings
 from services.common.bus import Bus, BusError, QueryTimeout
 
@@ -152,6 +153,7 @@ class CellLink:
         bus.subscribe(keys.health_all(cell), ServiceHealth, self._on_health)
         bus.subscribe(keys.wrench(cell), Wrench, self._on_wrench)
         bus.subscribe(keys.motion_status(cell), MotionStatus, self._on_motion)
+        bus.subscribe(keys.process_panels(cell), PanelRecord, self._on_panel)
         for camera in cameras:
             bus.subscribe(keys.board_detections(cell, camera), BoardDetections, self._on_detections)
         self._teleop = bus.publisher(keys.motion_teleop(cell), express=True)
@@ -342,6 +344,10 @@ class CellLink:
             self.recorder.offer("/ft/wrench", msg)
         if self._wrench_ws(self._clock()):
             self._fan_out("wrench", msg)
+
+    def _on_panel(self, msg: PanelRecord) -> None:
+        if self.recorder is not None:
+            self.recorder.offer(PANELS_TOPIC, msg)  # never decimated: one per step of a panel
 
     def _on_motion(self, msg: MotionStatus) -> None:
         self._motion = msg

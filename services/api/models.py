@@ -378,6 +378,13 @@ class Detections(BaseModel):
     age_s: dict[str, float] = Field(description="camera name -> time since those arrived [s]")
 
 
+class WsTicket(BaseModel):
+    """A one-use ticket for the WebSocket's handshake: ``/api/v1/ws?ticket=<ticket>``."""
+
+    ticket: str = Field(description="good for one handshake, as the user who asked for it")
+    expires_in_s: float = Field(description="the handshake must come within this long [s]")
+
+
 class Me(BaseModel):
     """Who the request's token belongs to."""
 

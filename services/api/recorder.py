@@ -34,7 +34,7 @@ import schemas
 
 log = logging.getLogger("api.recorder")
 END_PACKML = frozenset({"Complete", "Stopped", "Aborted"})
-PANELS_TOPIC = "/process/panels"  # per-panel records, once the process service publishes them
+PANELS_TOPIC = "/process/panels"  # the process's per-panel records (PanelRecord), after each step of a panel
 PREROLL_S = 2.0
 _SAFE = re.compile(r"[^A-Za-z0-9_\-]+")
 _json = msgspec.json.Encoder()

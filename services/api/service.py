@@ -8,6 +8,7 @@ import threading
 import uvicorn
 
 from services.api.app import create_app
+from services.api.limits import WS_MAX_BYTES
 from services.api.link import CellLink
 from services.api.recorder import Recorder
 from services.api.settings import Settings
@@ -49,6 +50,7 @@ def main(config: CellConfig, stop: threading.Event) -> None:
                     log_config=None,  # keep the cell's log format (services.common.logs)
                     access_log=False,  # one line per poll would drown the cell's log, and a WebSocket's ?token= with it
                     timeout_graceful_shutdown=2,
+                    ws_max_size=WS_MAX_BYTES,  # a longer client message closes the socket (1009)
                 )
             )
             done = threading.Event()

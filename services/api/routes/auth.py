@@ -7,8 +7,9 @@ from typing import Annotated
 from fastapi import APIRouter, Query
 
 from services.api import problems
-from services.api.deps import AdminDep, AuditDep, SettingsDep, ViewerDep
-from services.api.models import AuditEntries, Me
+from services.api.auth import TICKET_TTL_S
+from services.api.deps import AdminDep, AuditDep, SettingsDep, TicketsDep, ViewerDep
+from services.api.models import AuditEntries, Me, WsTicket
 
 router = APIRouter(tags=["auth"])
 
@@ -17,6 +18,12 @@ router = APIRouter(tags=["auth"])
 async def get_me(user: ViewerDep, settings: SettingsDep) -> Me:
     """The user and role of the request's bearer token."""
     return Me(user=user.name, role=user.role, dev_mode=settings.dev_mode)
+
+
+@router.post("/auth/ws-ticket", response_model=WsTicket, responses=problems.responses(401, 403))
+async def post_ws_ticket(user: ViewerDep, tickets: TicketsDep) -> WsTicket:
+    """A one-use ticket opening the WebSocket as the request's user: the long-lived token stays out of URLs."""
+    return WsTicket(ticket=tickets.issue(user), expires_in_s=TICKET_TTL_S)
 
 
 @router.get("/audit", response_model=AuditEntries, responses=problems.responses(401, 403))

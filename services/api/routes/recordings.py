@@ -90,7 +90,7 @@ def get_recording(name: Name, settings: SettingsDep, recorder: RecorderDep, _use
 )
 def get_recording_panels(name: Name, settings: SettingsDep, recorder: RecorderDep, _user: ViewerDep) -> Response:
     """The per-panel records of a job as CSV (messages on /process/panels, one row each, nested fields dotted).
-    404 when the recording has none: the process service does not publish panel records yet."""
+    404 when the recording has none (a job stopped before any step of a panel ended)."""
     path = _file(settings, name, recorder.active if recorder is not None else None)
     try:
         text = panels_csv(path)
@@ -104,7 +104,7 @@ def get_recording_panels(name: Name, settings: SettingsDep, recorder: RecorderDe
     if text is None:
         raise problems.Problem(
             404,
-            f"{name} has no per-panel records ({PANELS_TOPIC}); the process service does not publish them yet",
+            f"{name} has no per-panel records ({PANELS_TOPIC}): the job ended before a step of a panel did",
             type_=problems.problem_type("no-panel-records"),
             title="No panel records",
         )

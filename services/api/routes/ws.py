@@ -34,7 +34,8 @@ import schemas
 from services.api import problems
 from services.api.audit import AuditLog
 from services.api.auth import authenticate, authorize
-from services.api.deps import AuditDep, LinkDep, SettingsDep
+from services.api.deps import AuditDep, LinkDep, SettingsDep, TicketsDep
+from services.api.limits import WS_MAX_BYTES, WS_RATE_HZ, RateLimit
 from services.api.link import CellLink, Topic, WsClient, ws_message
 from services.api.problems import problem_type
 from services.api.settings import User
@@ -72,11 +73,15 @@ class Session:
 
 
 @router.websocket("/ws", name="ws")
-async def ws(websocket: WebSocket, link: LinkDep, settings: SettingsDep, audit: AuditDep) -> None:
+async def ws(websocket: WebSocket, link: LinkDep, settings: SettingsDep, audit: AuditDep, tickets: TicketsDep) -> None:
     await websocket.accept()
     try:
-        token = websocket.query_params.get("token") or _bearer(websocket.headers.get("authorization", ""))
-        user = authenticate(settings, token, websocket.query_params.get("operator", "")[:64])
+        ticket = websocket.query_params.get("ticket")
+        if ticket:
+            user = tickets.take(ticket)
+        else:
+            token = websocket.query_params.get("token") or _bearer(websocket.headers.get("authorization", ""))
+            user = authenticate(settings, token, websocket.query_params.get("operator", "")[:64])
     except problems.Problem as exc:
         await websocket.send_text(ws_message("error", exc.body()))
         await websocket.close(code=4401, reason=exc.detail[:120])
@@ -115,11 +120,21 @@ async def _send(websocket: WebSocket, client: WsClient) -> None:
 
 
 async def _receive(websocket: WebSocket, link: CellLink, client: WsClient, session: Session, audit: AuditLog) -> None:
+    rate = RateLimit()
     while True:
         message = await websocket.receive()
         if message["type"] == "websocket.disconnect":
             return
         raw = message.get("text") or message.get("bytes") or b""
+        size = len(raw.encode() if isinstance(raw, str) else raw)
+        if size > WS_MAX_BYTES or not rate.allow():
+            why = (f"a message of {size} bytes: at most {WS_MAX_BYTES}" if size > WS_MAX_BYTES
+                   else f"more than {WS_RATE_HZ:.0f} messages per second")
+            problem = {"type": problem_type("too-large" if size > WS_MAX_BYTES else "too-fast"), "status": 413 if
+                       size > WS_MAX_BYTES else 429, "title": "Message refused", "detail": f"{why}; the socket is closed"}
+            await websocket.send_text(ws_message("error", problem))
+            await websocket.close(code=1009 if size > WS_MAX_BYTES else 1008, reason=why[:120])
+            return
         try:
             msg = _decode.decode(raw)
             if msg.subscribe is not None:
