@@ -18,7 +18,9 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import zenoh
 
@@ -29,6 +31,7 @@ from services.common.bus import Bus, BusError, zenoh_config
 from services.common.localcell import LOCKSTEP
 
 ROOT = Path(__file__).resolve().parents[1]
+T = TypeVar("T")
 
 # The cell's services and their commands (compose.yaml runs the same; a test checks it).
 SERVICES: dict[str, list[str]] = {
@@ -138,37 +141,104 @@ def _set_priority(pid: int, nice: int) -> None:
             pass  # not allowed to raise priority here: it runs at the default
 
 
-def _wait_alive(bus: Bus, wanted: set[str], launcher: Launcher, timeout: float) -> set[str]:
+def _wait_alive(bus: Bus, wanted: set[str], launcher: Launcher, timeout: float, stop: threading.Event) -> set[str]:
+    """Until every service has declared its liveliness token, ``timeout`` [s] passed, or a stop request."""
     deadline = time.monotonic() + timeout
     alive: set[str] = set()
-    while time.monotonic() < deadline:
+    while time.monotonic() < deadline and not stop.is_set():
         alive = bus.alive_services(timeout=0.3)
         if wanted <= alive:
             break
         launcher.supervise()
-        time.sleep(0.2)
+        stop.wait(0.2)
     return alive
 
 
-def _wait_ready(bus: Bus, cell_id: str, wanted: set[str], launcher: Launcher, timeout: float) -> dict[str, str]:
-    """Wait until every service's health says ok; returns the ones that never did, with why."""
-    latest: dict[str, schemas.ServiceHealth] = {}
-    bus.subscribe(keys.health_all(cell_id), schemas.ServiceHealth, lambda h: latest.__setitem__(h.service, h))
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if all(name in latest and latest[name].ok for name in wanted):
-            return {}
-        launcher.supervise()
-        time.sleep(0.1)
-    return {n: (latest[n].detail or "not ok") if n in latest else "no health yet" for n in wanted
-            if n not in latest or not latest[n].ok}
+READINESS_REPEAT_S = 15.0  # while a service waits (for the robot, the F/T box), the launcher says so again this often
+FIRST_HEALTH_S = 3.0  # the first report waits this long for every service's first health (published each second)
+
+
+class Readiness:
+    """Each service's latest health, and what the launcher last said of it. A real cell is started before the robot
+    is: a service waiting for it is alive and not ready, and the launcher says which wait for what, says it again
+    every READINESS_REPEAT_S while they wait, says each one that becomes ready (or stops being), and all ready once."""
+
+    def __init__(self, bus: Bus, cell_id: str, wanted: list[str]) -> None:
+        self.wanted = wanted
+        self.latest: dict[str, schemas.ServiceHealth] = {}
+        self.said: dict[str, str] | None = None  # service -> "" (said ready) or the reason said; None: nothing yet
+        self.said_at = -float("inf")
+        self.all_said = False
+        self.since = time.monotonic()
+        bus.subscribe(keys.health_all(cell_id), schemas.ServiceHealth, lambda h: self.latest.__setitem__(h.service, h))
+
+    def not_ready(self) -> dict[str, str]:
+        """The services not ready, with why (their health's detail)."""
+        latest = dict(self.latest)
+        return {n: (latest[n].detail or "not ok") if n in latest else "no health yet" for n in self.wanted
+                if n not in latest or not latest[n].ok}
+
+    def report(self, launcher: Launcher) -> dict[str, str]:
+        """Say what changed since the last report; the services not ready."""
+        waiting = self.not_ready()
+        now = time.monotonic()
+        if self.said is None and any(n not in self.latest for n in self.wanted) and now - self.since < FIRST_HEALTH_S:
+            return waiting  # their first health is on its way
+        if self.said is not None:
+            for name in self.wanted:
+                why, before = waiting.get(name, ""), self.said.get(name, "")
+                if bool(why) != bool(before):
+                    launcher.say("cell", f"{name} not ready: {why}" if why else f"{name} ready")
+        if waiting and (self.said is None or now - self.said_at >= READINESS_REPEAT_S):
+            launcher.say("cell", "waiting for: " + "; ".join(f"{k}: {v}" for k, v in sorted(waiting.items())))
+            self.said_at = now
+        self.said = {n: waiting.get(n, "") for n in self.wanted}
+        if not waiting and not self.all_said:
+            launcher.say("cell", f"all {len(self.wanted)} services ready")
+        self.all_said = not waiting
+        return waiting
+
+    def wait(self, launcher: Launcher, stop: threading.Event, timeout: float) -> dict[str, str]:
+        """Until every service is ready, ``timeout`` [s] passed, or a stop request, reporting as it goes; the
+        services still not ready."""
+        deadline = time.monotonic() + timeout
+        waiting = self.report(launcher)
+        while waiting and time.monotonic() < deadline and not stop.is_set():
+            launcher.supervise()
+            stop.wait(0.1)
+            waiting = self.report(launcher)
+        return waiting
 
 
 IDENTIFY_TIMEOUT_S = 180.0  # the whole identification: the robot visits ft.identify_poses_deg and comes back
 PROCESS_STATE_WAIT_S = 5.0  # the process publishes its state at least every 0.5 s
 
 
-def _ensure_gripper_load(bus: Bus, cfg: config_mod.CellConfig, launcher: Launcher) -> bool:
+def _unless_stopped(stop: threading.Event | None, call: Callable[[], T]) -> T | None:
+    """``call()`` in a thread of its own, waited for until it returns (its value, or its exception raised here) or
+    a stop request comes (None: the call is left to its own deadline)."""
+    if stop is None:
+        return call()
+    out: list[T] = []
+    err: list[BaseException] = []
+
+    def run() -> None:
+        try:
+            out.append(call())
+        except BaseException as exc:  # noqa: BLE001 - raised again in the caller's thread
+            err.append(exc)
+
+    worker = threading.Thread(target=run, name="launcher-query", daemon=True)
+    worker.start()
+    while worker.is_alive() and not stop.is_set():
+        worker.join(0.1)
+    if err:
+        raise err[0]
+    return out[0] if out else None
+
+
+def _ensure_gripper_load(bus: Bus, cfg: config_mod.CellConfig, launcher: Launcher,
+                         stop: threading.Event | None = None) -> bool:
     """The empty gripper's load, which the assembly job compensates at every press, known to ft: selected when it
     has been identified (a saved one), else identified now, which moves the robot through ft's identification
     poses. True when ft uses it."""
@@ -184,10 +254,14 @@ def _ensure_gripper_load(bus: Bus, cfg: config_mod.CellConfig, launcher: Launche
     launcher.say("cell", f"ft cannot compensate the empty gripper: {known.reason}. Identifying {payload!r} now: the "
                          f"robot visits {len(cfg.ft.identify_poses_deg)} poses and comes back")
     try:
-        reply = bus.query(keys.ft_identify(cid), schemas.IdentifyRequest(payload=payload, timeout_s=IDENTIFY_TIMEOUT_S),
-                          schemas.IdentifyReply, IDENTIFY_TIMEOUT_S + 10.0)
+        reply = _unless_stopped(stop, lambda: bus.query(
+            keys.ft_identify(cid), schemas.IdentifyRequest(payload=payload, timeout_s=IDENTIFY_TIMEOUT_S),
+            schemas.IdentifyReply, IDENTIFY_TIMEOUT_S + 10.0))
     except BusError as exc:
         launcher.say("cell", f"the identification of {payload!r} did not answer: {exc}")
+        return False
+    if reply is None:
+        launcher.say("cell", f"stopped while {payload!r} was identified: the robot stops with the cell")
         return False
     if not reply.ok or reply.load is None:
         launcher.say("cell", f"the identification of {payload!r} failed: {reply.reason}")
@@ -231,7 +305,7 @@ def _run_job(bus: Bus, cfg: config_mod.CellConfig, job: str, launcher: Launcher,
         launcher.say("cell", "the process is stopped (an aborted job: a panel may still hang on the gripper): the "
                              "gripper's load is identified from idle or complete only; reset the process first")
         return False
-    if identify and not _ensure_gripper_load(bus, cfg, launcher):
+    if identify and not _ensure_gripper_load(bus, cfg, launcher, stop):
         return False
     try:
         reply = bus.query(keys.process_command(cell_id), schemas.ProcessCommand(command=schemas.ProcessCommandKind.START,
@@ -313,25 +387,32 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with Bus(cfg, "launcher") as bus:
             launcher.start()
-            alive = _wait_alive(bus, set(services), launcher, args.startup_timeout)
+            readiness = Readiness(bus, cfg.cell_id, services)
+            alive = _wait_alive(bus, set(services), launcher, args.startup_timeout, stop)
+            if stop.is_set():
+                return 0
             missing = set(services) - alive
             if missing:
                 launcher.say("cell", f"not alive after {args.startup_timeout:.0f} s: {', '.join(sorted(missing))}")
                 return 1
-            not_ready = _wait_ready(bus, cfg.cell_id, set(services), launcher, args.startup_timeout)
-            if not_ready:
-                launcher.say("cell", "not ready: " + "; ".join(f"{k}: {v}" for k, v in sorted(not_ready.items())))
-                if args.run_job:
-                    return 1
             api = cfg.api
-            launcher.say("cell", f"all {len(services)} services alive and ready; operator page http://{api.host}:{api.port}/")
+            launcher.say("cell", f"all {len(services)} services alive; operator page http://{api.host}:{api.port}/")
             if args.run_job:
+                not_ready = readiness.wait(launcher, stop, args.startup_timeout)
+                if stop.is_set():
+                    return 0
+                if not_ready:
+                    launcher.say("cell", f"not ready after {args.startup_timeout:.0f} s: the job is not started")
+                    return 1
                 ok = _run_job(bus, cfg, args.job or cfg.process.job, launcher, stop, identify=args.identify)
+                if stop.is_set():
+                    return 0
                 launcher.say("cell", "job complete" if ok else "job did not complete")
                 if args.exit_when_done:
                     return 0 if ok else 1
             while not stop.is_set():
                 launcher.supervise()
+                readiness.report(launcher)
                 stop.wait(0.2)
     finally:
         launcher.say("cell", "stopping")
