@@ -78,7 +78,7 @@ def served(cfg, settings: Settings) -> Iterator[tuple[str, CellLink]]:  # type: 
 def test_operator_page_runs_a_job_and_jogs(endpoint: str, chromium: str) -> None:  # noqa: F811
     """Click Start: the page shows the new state and its PackML name; hold a jog button: TeleopInput samples
     with the deadman held reach motion while it is held; release it: a last sample with the deadman released."""
-    sync_api = pytest.importorskip("playwright.sync_api")
+    from playwright import sync_api  # a dev dependency: missing is a failure (only chromium may be absent)
     cfg = cell_config(endpoint, "apibrowser")
     with tempfile.TemporaryDirectory() as tmp:
         settings = dataclasses.replace(Settings.from_config(cfg, environ={}), port=free_port(),

@@ -33,6 +33,7 @@ class Controller(threading.Thread):
         self.answers = 0
         self.restart_at: int | None = None
         self.halt = threading.Event()
+        self.failures: list[str] = []  # what the thread found wrong (an assert there would die with the thread)
 
     def run(self) -> None:
         t0 = time.perf_counter()
@@ -56,7 +57,9 @@ class Controller(threading.Thread):
                 continue
             answer = egm_pb2.EgmSensor()
             answer.ParseFromString(data)
-            assert answer.header.mtype == egm_pb2.EgmHeader.MSGTYPE_CORRECTION
+            if answer.header.mtype != egm_pb2.EgmHeader.MSGTYPE_CORRECTION:
+                self.failures.append(f"answer to packet {self.seq} has message type {answer.header.mtype}")
+                continue
             self.q_deg = np.asarray(answer.planned.joints.joints, dtype=float)
             self.answers += 1
             time.sleep(0.003)
@@ -84,6 +87,7 @@ def cell(tmp_path):
             finally:
                 ctl.halt.set()
                 ctl.join(2)
+            assert not ctl.failures, ctl.failures[:5]
 
 
 def test_move_through_an_independent_controller(cell) -> None:

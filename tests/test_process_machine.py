@@ -46,11 +46,28 @@ def test_every_state_has_packml_and_every_step_can_stop() -> None:
         assert {"pause", "abort", "teleop"} <= set(m.allowed(s))
 
 
-@pytest.mark.parametrize("row", ROWS, ids=[f"{s}-{t}" for (s, t), _ in ROWS])
-def test_pure_transition(row) -> None:
-    """machine.target gives each declared row's target."""
-    (src, trig), dst = row
-    assert m.target(src, trig) == dst
+@pytest.mark.parametrize("step", sorted(m.STEPS))
+def test_every_step_stops_pauses_faults_and_hands_over_as_an_operator_expects(step: str) -> None:
+    """What each trigger means in every step, stated apart from the table: abort stops, a fault is a fault, pause,
+    a single step's end and a restarted process all hold (nothing resumes by itself), teleop takes over, and a
+    step that is done goes on to the next."""
+    assert m.target(step, "abort") == m.STOPPED
+    assert m.target(step, "fault") == m.FAULT
+    for held in ("pause", "stepped", "restarted"):
+        assert m.target(step, held) == m.HELD, held
+    assert m.target(step, "teleop") == m.TELEOP
+    assert m.target(step, "done") == m.NEXT
+    for command in ("start", "reset", "clear", "resume"):
+        assert (step, command) not in m.TABLE, f"{command} in {step}"  # a running step only stops, pauses or hands over
+
+
+def test_a_job_starts_at_home_only_from_rest_and_nothing_resumes_a_fault_directly() -> None:
+    """start only from idle, stopped or complete, always at home; a fault is cleared to held (then resumed) or
+    stopped, never resumed as it stands; resume goes back into the interrupted step from held or teleop only."""
+    assert {s for (s, t) in m.TABLE if t == "start"} == {m.IDLE, m.STOPPED, m.COMPLETE}
+    assert {m.target(s, "start") for s in (m.IDLE, m.STOPPED, m.COMPLETE)} == {"home"}
+    assert (m.FAULT, "resume") not in m.TABLE and m.target(m.FAULT, "clear") == m.HELD
+    assert {s for (s, t) in m.TABLE if t == "resume"} == {m.HELD, m.TELEOP}
 
 
 @pytest.mark.parametrize("state", m.STATES)

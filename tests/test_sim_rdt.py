@@ -50,7 +50,8 @@ def server(source: Source) -> Iterator[RdtServer]:
 @pytest.fixture
 def sensor(server: RdtServer) -> Iterator:
     """A NetFT client aimed at the server (its port is fixed at 49152, so its socket is re-aimed)."""
-    netft = pytest.importorskip("NetFT")
+    import NetFT as netft  # a dev dependency: missing is a failure, not a skip
+
     s = netft.Sensor("127.0.0.1")
     s.sock.connect(("127.0.0.1", server.port))
     s.sock.settimeout(RECV_TIMEOUT_S)  # its recv has no timeout of its own
