@@ -43,7 +43,13 @@ Modes
   gateway's watchdog trips, late answers and refused commands (its last health before the cell stopped,
   and its fault events as they came).
 
-``--quick``: still 5 s, plans 2, moving 30 s, job runs 1. ``--commit REV``: the services (and the launcher) run
+- ``--scenario churn [--visits 20] [--visitor-peer]``: the cell standing still (as ``still``) while a visitor session
+  (a tool, an operator's viewer, a restarted service) joins the bus, subscribes to the robot states and four other
+  keys, stays 1 s and leaves, ``--visits`` times, 1.5 s apart: the same figures, and how many visits saw a watchdog
+  trip. The visitor is a client of the router as every session outside ``bus.peers`` is; ``--visitor-peer`` makes it
+  a peer (the design before: every session a peer).
+
+``--quick``: still 5 s, plans 2, moving 30 s, job runs 1, churn visits 5. ``--commit REV``: the services (and the launcher) run
 from ``git archive REV`` in a temporary directory instead of the working tree, so a measurement of committed code
 does not pick up someone's edits in progress (the bench's own figures of the cell — limits, home, deadline — still
 come from the working tree's configuration). The JSON names the code measured (``code``). A missed goal never fails
@@ -73,6 +79,7 @@ from pathlib import Path
 from typing import Any
 
 import httpx
+import msgspec
 import numpy as np
 from _cell import BenchError, HealthLog, emit, free_port
 from loop_latency import CLK_TCK, _stat, find_services, groups, sample
@@ -474,8 +481,8 @@ def scenario_goals(kind: str, fig: dict[str, Any], goals_ok: tuple[int, int] | N
     gw, peer, cpu, motion = fig["gateway"], fig["peer"], fig["cpu_cores"], fig["motion"]
     p99 = peer["latency"]["p99_ms"]
     out: dict[str, Any] = {}
-    if kind == "moving":
-        out["watchdog_trips"] = goal("0 in the moving run", gw["watchdog_trips"], gw["watchdog_trips"] == 0)
+    if kind in ("moving", "churn"):
+        out["watchdog_trips"] = goal(f"0 in the {kind} run", gw["watchdog_trips"], gw["watchdog_trips"] == 0)
         out["refused"] = goal("0 in the moving run", gw["refused"], gw["refused"] == 0)
     lf = gw["late_fraction"]
     out["late_fraction"] = goal(f"<= {LATE_FRACTION_MAX:.1%} (gateway late / answers)", lf,
@@ -486,8 +493,8 @@ def scenario_goals(kind: str, fig: dict[str, Any], goals_ok: tuple[int, int] | N
                                           f"{ok}/{total}", total > 0 and ok == total)
     out["peer_answer_p99"] = goal(f"<= {PEER_P99_MS_MAX} ms (peer: send -> answer)", p99,
                                   None if p99 is None else p99 <= PEER_P99_MS_MAX)
-    if kind in ("still", "moving"):
-        cap = CPU_STILL_MAX if kind == "still" else CPU_MOVING_MAX
+    if kind in ("still", "moving", "churn"):
+        cap = CPU_MOVING_MAX if kind == "moving" else CPU_STILL_MAX
         out["services_cpu"] = goal(f"<= {cap} core ({kind})", cpu["services_total"], cpu["services_total"] <= cap)
     mp99 = motion["cycle_p99_ms"]
     out["motion_cycle_p99"] = goal(f"<= {MOTION_CYCLE_P99_MS_MAX} ms (motion's cycle_p99_ms; null: not published)",
@@ -736,6 +743,29 @@ class NoSimBench:
         fig["goals"] = scenario_goals("plans", fig, (ok, len(plans)))
         return fig
 
+    def _churn(self, op: Operator) -> dict[str, Any]:
+        args = self.args
+        names = [f"visitor{i}" for i in range(args.visits)]
+        peers = list(self.cfg.bus.peers) + (names if args.visitor_peer else [])
+        vcfg = msgspec.structs.replace(self.cfg, bus=msgspec.structs.replace(self.cfg.bus, peers=peers))
+        cid = self.cfg.cell_id
+        m = Measure(self)
+        m.start()
+        tripped = 0
+        for name in names:
+            trips0 = self.health.next("egm_gateway").counters.get("watchdog_trips", 0.0)
+            with Bus(vcfg, name) as visitor:
+                visitor.subscribe(keys.robot_state(cid), schemas.JointState, lambda _m: None)
+                for service in ("process", "motion", "ft", "vision"):
+                    visitor.subscribe(keys.health(cid, service), schemas.ServiceHealth, lambda _m: None)
+                time.sleep(1.0)
+            time.sleep(1.5)
+            tripped += self.health.next("egm_gateway").counters.get("watchdog_trips", 0.0) > trips0
+        fig = m.stop()
+        fig["visits"] = {"count": len(names), "as": "peer" if args.visitor_peer else "client", "with_a_trip": tripped}
+        fig["goals"] = scenario_goals("churn", fig)
+        return fig
+
     def _moving(self, op: Operator) -> dict[str, Any]:
         before = op.summary()
         m = Measure(self)
@@ -890,7 +920,9 @@ def code_state() -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--scenario", choices=["still", "plans", "moving", "all", "job"], default="all")
+    parser.add_argument("--scenario", choices=["still", "plans", "moving", "all", "job", "churn"], default="all")
+    parser.add_argument("--visits", type=int, default=20, help="visitor sessions joining and leaving (--scenario churn)")
+    parser.add_argument("--visitor-peer", action="store_true", help="the visitors join as peers, not clients (churn)")
     parser.add_argument("--still-seconds", type=float, default=30.0)
     parser.add_argument("--plans", type=int, default=5, help="path plans in the plans scenario")
     parser.add_argument("--moving-seconds", type=float, default=600.0)
@@ -916,7 +948,7 @@ def main(argv: list[str] | None = None) -> int:
     if not 10.0 <= args.lag_ms <= 40.0:
         parser.error("--lag-ms must be within 10-40")
     if args.quick:
-        args.still_seconds, args.plans, args.moving_seconds, args.runs = 5.0, 2, 30.0, 1
+        args.still_seconds, args.plans, args.moving_seconds, args.runs, args.visits = 5.0, 2, 30.0, 1, 5
 
     t0 = time.monotonic()
     code = code_state()
