@@ -88,6 +88,14 @@ class JointCommand(Message):
     position: Annotated[Vec6, _d("joint position target [rad]")]
     velocity: Annotated[list[float], _d("joint speed reference [rad/s]; empty for none")] = []
     source: Annotated[str, _d("which motion mode produced it, e.g. 'trajectory', 'hold'")] = ""
+    restart_of: Annotated[
+        float, _d("the stand-still (JointState.still_since) this command's stream restarted from at rest; 0: none (the "
+                  "stream from the arm). While the stream stands still the gateway takes only a stream restarted from it")
+    ] = 0.0
+    chain: Annotated[
+        int, _d("which of motion's streams it belongs to: the seq of the state its restart began at, 0 from the arm. "
+                "The gateway takes only the stream it took last (or, standing still, a restart of it)")
+    ] = 0
 
 
 class ArmRequest(Message):

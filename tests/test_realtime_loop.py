@@ -143,12 +143,16 @@ def test_motion_restarts_at_rest_after_a_stall_and_is_never_refused(missed: int)
 
 def test_a_motion_that_ignored_the_repeat_would_be_refused() -> None:
     """The control case of the test above: the same stall, motion integrating over the whole gap as if the robot
-    had gone on (what it did before the gateway said the stream stood still), is refused by the gateway."""
+    had gone on (what it did before the gateway said the stream stood still), is never sent: none of its commands is
+    of a stream restarted from the stand-still, so the stream stands until the watchdog trips (or the jump is
+    refused), and no target sent moves faster than the axes can."""
     loop = Loop(0.02, env=STAND, honour_repeats=False)
     loop.miss = set(range(300, 306))
     try:
         loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
-        assert loop.gw.stats["refused"] >= 1
+        assert loop.gw.stats["refused"] + loop.gw.stats["watchdog_trips"] >= 1
+        speeds = np.abs(np.diff(np.asarray(loop.sent), axis=0)) / DT
+        assert np.all(speeds <= loop.gw.v_max * loop.gw.config.egm.velocity_margin + 1e-9)
     finally:
         loop.close()
 
@@ -332,10 +336,9 @@ def test_a_coast_never_leaves_the_joint_range() -> None:
 
 @pytest.mark.parametrize("seed", [1, 2])
 def test_commands_arriving_late_at_random_are_never_refused(seed: int) -> None:
-    """The cell's loop at full speed with one command in ten arriving one to three packets after its deadline (a far
-    harsher machine than measured: 0.3 % late): coasts and stand-stills, nothing refused, both goals succeed. (At one
-    in five a stand-still whose restart commands come late too can still be refused: motion restarts once per
-    stand-still and does not see that its first restarted commands were never sent.)"""
+    """The cell's loop at full speed with one command in five arriving one to three packets after its deadline (a far
+    harsher machine than measured: 0.3 % late): coasts, stand-stills and restarts that come late too, nothing
+    refused, both goals succeed."""
     rng = np.random.default_rng(seed)
     loop = Loop(0.02, pipeline=1)
     held: list[tuple[int, schemas.JointCommand]] = []
@@ -346,7 +349,7 @@ def test_commands_arriving_late_at_random_are_never_refused(seed: int) -> None:
             loop.gw.commands.put(cmd)
             loop.gw.arm(schemas.ArmRequest(stamp=js.stamp, state_seq=js.seq, position=js.position))
             return
-        late = int(rng.choice([1, 1, 2, 3])) if rng.random() < 0.1 else 0
+        late = int(rng.choice([1, 1, 2, 3])) if rng.random() < 0.2 else 0
         held.append((loop.seq + late, cmd))
 
     def deliver() -> None:
@@ -364,5 +367,46 @@ def test_commands_arriving_late_at_random_are_never_refused(seed: int) -> None:
             assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
         assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
         assert loop.gw.stats["coasts"] > 50
+    finally:
+        loop.close()
+
+
+@pytest.mark.parametrize("seed", [3, 6])
+def test_motion_stalling_in_bursts_is_never_refused(seed: int) -> None:
+    """motion stalls now and then for one to five cycles, its commands of those states then arriving together (a
+    control step of 12-24 ms, as on the loaded machine): its restarts after a stand-still arrive late too, and it
+    restarts again; the gateway takes only the stream it took last, or a restart of the stand-still. Three full-speed
+    moves of every joint succeed with nothing refused."""
+    rng = np.random.default_rng(seed)
+    loop = Loop(0.02, pipeline=1)
+    held: list[tuple[int, schemas.JointCommand]] = []
+    stall_until = [0]
+
+    def on_state(js: schemas.JointState) -> None:
+        cmd = loop.ctl.step(js)
+        if not js.armed:
+            loop.gw.commands.put(cmd)
+            loop.gw.arm(schemas.ArmRequest(stamp=js.stamp, state_seq=js.seq, position=js.position))
+            return
+        if loop.seq >= stall_until[0] and rng.random() < 0.02:
+            stall_until[0] = loop.seq + int(rng.integers(1, 6))
+        held.append((max(loop.seq, stall_until[0]), cmd))
+
+    def deliver() -> None:
+        for due, cmd in list(held):
+            if due <= loop.seq:
+                loop.gw.commands.put(cmd)
+                held.remove((due, cmd))
+
+    loop.gw.publish_state = on_state
+    tick = loop.tick
+    loop.tick = lambda: (tick(), deliver())  # type: ignore[method-assign]
+    try:
+        for target in (HOME + np.radians([30, 20, -10, 150, 20, 200]), HOME + np.radians([-30, -10, 10, -150, -40, -200]),
+                       HOME):
+            state = loop.run_goal(schemas.MoveJoints(target=target.tolist(), speed_scale=1.0), limit_s=60.0)
+            assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
+        assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
+        assert loop.ctl.restarts_at_rest > 20  # the stand-stills and the restarts this is about did happen
     finally:
         loop.close()

@@ -134,6 +134,8 @@ class Gateway:
         # is checked against it, over the time since, as motion's own stream (the coast held its speed a cycle while
         # motion, accelerating at its limit, did not: against the coast it read as three times its acceleration)
         self.own: tuple[float, np.ndarray, np.ndarray] | None = None
+        self.chain: int | None = None  # motion's stream last taken (JointCommand.chain; None: any, after an arm)
+        self.unused = 0  # answers in a row with nothing newer than what was sent
         self.seqno = 0
         self.prev: RobotPacket | None = None
         self.prev_velocity: np.ndarray | None = None  # measured joint velocity at the last packet [rad/s]
@@ -217,15 +219,27 @@ class Gateway:
                 age = "no command" if cmd is None else f"newest command from packet {cmd.state_seq}"
                 self._trip(pkt, f"watchdog: {age}, now packet {pkt.seqno}", "watchdog")
             elif self.sent is not None and self.forwarded is not None and self.sent_packet >= 0 and (
-                    cmd.state_seq == self.sent[0] or cmd.stamp <= self.forwarded[0]):
+                    cmd.state_seq == self.sent[0] or cmd.stamp <= self.forwarded[0]
+                    or (self.standing and cmd.restart_of != self.forwarded[0])
+                    or (not self.standing and self.chain is not None and cmd.chain != self.chain)):
                 # nothing newer than what was sent: late, or a command computed from a state no later than the
                 # one a coast or a stand-still stood in for, which does not know of it (on time or not: the
                 # pipelined command of the state the stand-still began at once took the stream back 0.6 deg to
-                # where motion's clock had run on). The last command's continuation, or the same target again,
-                # so the stream stands still there from this packet on; the next command is checked against
-                # that, and motion restarts from it at rest (JointState.repeated) instead of jumping to where its
-                # clock ran on
+                # where motion's clock had run on), or, while standing, one not of a stream restarted from this
+                # stand-still, or one of another of motion's streams than the one taken. The last command's
+                # continuation, or the same target again, so the stream stands still there from this packet on; the
+                # next command is checked against that, and motion restarts from it at rest (JointState.repeated)
+                # instead of jumping to where its clock ran on
                 q_last = self.sent[1]
+                self.unused += 1
+                # fresh commands, none continuing what was sent, for twice the watchdog (a stand-still and motion's
+                # restart from it take a few cycles more than the stall itself): a motion that never restarts
+                if self.unused > 2 * self.config.egm.watchdog_cycles:
+                    self.stats["watchdog_trips"] += 1
+                    self._trip(pkt, f"watchdog: no command continuing the stream for {self.unused} packets (newest from "
+                                    f"packet {cmd.state_seq}, stream {cmd.chain})", "watchdog")
+                    self.unused = 0
+                    return self._choose(pkt, velocity, None, on_time)
                 if on_time and cmd.source != "arm" and self.sent_speed is not None:
                     # on time by the deadline, but nothing newer: the robot stands all the same (not counted while the
                     # stream still stands at the arm position: the command of the arm's own state changes nothing)
@@ -246,7 +260,7 @@ class Gateway:
                     q_cmd = np.asarray(cmd.position, dtype=float)
                     self.sent, self.standing, self.sent_packet = (cmd.state_seq, q_cmd), False, pkt.seqno
                     speed = np.asarray(cmd.velocity, dtype=float) if len(cmd.velocity) == 6 else None
-                    self.sent_speed, self.coasted = speed, 0
+                    self.sent_speed, self.coasted, self.chain, self.unused = speed, 0, cmd.chain, 0
                     return q_cmd, speed
         if self.hold_q is None or np.abs(velocity).max() > HOLD_SETTLED_RAD_S:
             # While the robot still brakes, follow it (target = where it is, zero speed) so it
@@ -306,7 +320,11 @@ class Gateway:
         if (over_a > 0).any():
             j = int(np.argmax(over_a))
             return f"joint {j + 1} acceleration {abs(a[j]):.1f} rad/s^2 is over its limit"
-        self.forwarded = self.own = (cmd.stamp, q, v)
+        # the next command is checked against the speed motion says this one has: the same as the difference above
+        # while the stream runs, and the right one after a coast or a stand-still, where the difference is an average
+        # over the gap (a restarted stream accelerating from rest read as twice its acceleration against it)
+        claimed = np.asarray(cmd.velocity, dtype=float) if len(cmd.velocity) == 6 else v
+        self.forwarded = self.own = (cmd.stamp, q, claimed)
         return ""
 
     # ---- arming (query thread) -------------------------------------------------------------------
@@ -335,7 +353,7 @@ class Gateway:
             self.armed, self.hold_reason, self.hold_q = True, "", None
             self.forwarded = self.own = (req.stamp, q, np.zeros(6))
             self.sent, self.repeated, self.standing, self.sent_packet = (req.state_seq, q), False, False, -1
-            self.sent_speed, self.coasted = None, 0
+            self.sent_speed, self.coasted, self.chain, self.unused = None, 0, None, 0
             self.stats["arms"] += 1
         self.commands.put(schemas.JointCommand(stamp=req.stamp, state_seq=req.state_seq, position=q.tolist(),
                                                source="arm"))

@@ -99,6 +99,7 @@ class MotionController:
         self.coast_cycles = config.egm.coast_cycles  # the gateway goes on along a command for this many missed states
         self.restarts_at_rest = 0  # commands restarted from a target the gateway sent again (JointState.repeated)
         self.still_from: float | None = None  # the stand-still (JointState.still_since) restarted from last
+        self.chain = 0  # the stream the commands belong to (JointCommand.chain): the state its last restart began at
 
     @property
     def mode(self) -> str:
@@ -285,9 +286,10 @@ class MotionController:
             if js.repeated and len(js.sent_position) == 6 and prev is not None and js.still_since != self.still_from:
                 # the gateway answered the packet before late, with the target before it again: the robot was
                 # told to stand there, so go on from there at rest over the time it stood (never jump to where
-                # our clock ran on); the gateway checks this command against that stand-still. Once per
-                # stand-still: the states after it that still say so were answered before it learnt of this one
-                self.still_from = js.still_since
+                # our clock ran on); the gateway checks this command against that stand-still, and while it stands
+                # takes only a command of a stream restarted from it (restart_of). Once per stand-still: the states
+                # after it that still say so were answered before the restart could reach the gateway
+                self.still_from, self.chain = js.still_since, js.seq
                 still = js.stamp - js.still_since
                 self.q_cmd, self.v_cmd = np.asarray(js.sent_position, dtype=float), np.zeros(6)
                 dt = still if 0.0 < still <= self.state_timeout else self.dt
@@ -348,8 +350,10 @@ class MotionController:
 
     def _command(self, js: schemas.JointState) -> schemas.JointCommand:
         assert self.q_cmd is not None
+        restart_of = self.still_from if self.chain and self.still_from is not None else 0.0
         return schemas.JointCommand(stamp=js.stamp, state_seq=js.seq, position=self.q_cmd.tolist(),
-                                    velocity=self.v_cmd.tolist(), source=self.active.name)
+                                    velocity=self.v_cmd.tolist(), source=self.active.name, restart_of=restart_of,
+                                    chain=self.chain)
 
     def rearm(self, bus: Bus, request: schemas.ArmRequest) -> None:
         """Ask the gateway to forward our commands again, from the measured position."""
