@@ -812,6 +812,7 @@ def job_run(i: int, args: argparse.Namespace) -> dict[str, Any]:
         cfg = config_mod.load(environ=dict(os.environ) | env)
         log.info("job run %d: cell %s", i + 1, cfg.cell_id)
         t0 = time.monotonic()
+        machine0 = machine_ticks()
         cell = Cell(["--identify", "--run-job", "--job", "assembly", "--exit-when-done"], env)
         states: list[schemas.ProcessState] = []
         gw_last: dict[str, Any] = {}
@@ -833,6 +834,7 @@ def job_run(i: int, args: argparse.Namespace) -> dict[str, Any]:
             evs = events.between(-1.0, time.monotonic() + 1.0)
         code = cell.stop()
         wall = time.monotonic() - t0
+        machine1 = machine_ticks()
         started = cell.said("job assembly started")
         ended = cell.said("job complete") or cell.said("job did not complete")
         ident0 = cell.said("ft cannot compensate")
@@ -865,6 +867,7 @@ def job_run(i: int, args: argparse.Namespace) -> dict[str, Any]:
             "gateway_fault_events": {"watchdog": ev["by_kind"].get("watchdog", 0), "refused": ev["by_kind"].get("refused", 0),
                                      "all": ev["faults"], "reasons": ev["reasons"]},
             "last_health_counters": {n: {k: round(v, 3) for k, v in h.counters.items()} for n, h in last_health.items()},
+            "machine_cores": {k: round((machine1[k] - machine0[k]) / wall, 3) for k in ("busy", "steal")},
         }
     finally:
         shutil.rmtree(work, ignore_errors=True)

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import sys
 
-import msgspec
-
 from services.common import config as config_mod
 from services.common.bus import Bus
 
@@ -24,8 +22,7 @@ def main(argv: list[str]) -> int:
     except config_mod.ConfigError as exc:
         print(f"healthcheck: {exc}", file=sys.stderr)
         return 2
-    cfg = msgspec.structs.replace(cfg, bus=msgspec.structs.replace(cfg.bus, mode="client", listen=[]))
-    with Bus(cfg, f"healthcheck-{service}") as bus:
+    with Bus(cfg, f"healthcheck-{service}") as bus:  # not one of bus.peers: a client of the router
         alive = service in bus.alive_services(timeout=2.0)
     print(f"{service}: {'alive' if alive else 'not alive'}")
     return 0 if alive else 1

@@ -201,7 +201,7 @@ def test_only_the_loops_services_are_peers() -> None:
     """The 4 ms loop's services join as peers (listening, direct links); every other session is a client of the
     router with no listener, so its joining and leaving never makes the loop's peers re-route."""
     cfg = cellkit.load(cellkit.cell_env())
-    assert set(cfg.bus.peers) == {"egm_gateway", "motion", "ft"}
+    assert set(cfg.bus.peers) == {"egm_gateway", "motion", "ft", "vision", "sim_cameras"}
     assert json.loads(zenoh_config(cfg.bus, peer=True).get_json("mode")) == "peer"
     client = zenoh_config(cfg.bus)
     assert json.loads(client.get_json("mode")) == "client"

@@ -157,7 +157,8 @@ def _seconds(text: str) -> float:
 def test_each_services_environment_is_a_valid_configuration(name: str) -> None:
     """The environment compose gives a service passes the cell's configuration loader (no unknown key, no bad value)."""
     cfg = _config(name)
-    assert cfg.bus.mode == "peer"
+    # the loop's services and the camera frames' ends link directly, the rest are clients
+    assert set(cfg.bus.peers) == {"egm_gateway", "motion", "ft", "vision", "sim_cameras"}
 
 
 def test_every_service_reaches_the_router() -> None:

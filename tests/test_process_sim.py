@@ -6,7 +6,8 @@ import pytest
 
 from bench import job
 
-pytestmark = pytest.mark.slow
+# the whole two-panel job in lock-step: about 2.5 min on 2 cores, longer on a machine that loses time to its host
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(600)]
 
 
 def test_two_panel_job_on_the_simulator(tmp_path) -> None:

@@ -27,6 +27,7 @@ import heapq
 import json
 import os
 import random
+import re
 import select
 import signal
 import socket
@@ -313,7 +314,8 @@ class Cell:
         bus.subscribe(keys.process_panels(self.cid), schemas.PanelRecord,
                       lambda r: self.records.__setitem__((r.job, r.panel_index), r))
         bus.subscribe(keys.health_all(self.cid), schemas.ServiceHealth, lambda h: self.health.__setitem__(h.service, h))
-        self.wait(lambda: "services alive and ready" in self.log(), UP_TIMEOUT_S, "every service alive and ready")
+        self.wait(lambda: re.search(r"all \d+ services ready", self.log()) is not None, UP_TIMEOUT_S,
+                  "every service alive and ready")
         # one frame of each camera before any job, as bench/job.py does: the simulator's renderer sets up its frame
         # buffers on the first (seconds of wall on a loaded machine), which localize's 10 s must not pay for
         for cam in self.cfg.description.cameras:
