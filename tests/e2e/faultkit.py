@@ -592,8 +592,8 @@ BAD_REQUESTS: list[tuple[str, str, Any, int]] = [
     ("POST", "/process/commands", {"command": "resume", "unknown": 1}, 422),
     ("POST", "/process/commands", [1, 2, 3], 422),
     ("POST", "/process/commands", {"command": "start", "job": "x" * 100}, 422),
-    ("POST", "/process/commands", {"command": "start", "job": "x" * BIG}, 422),
-    ("POST", "/process/commands", b"\xff\xfe" * (BIG // 2), 422),
+    ("POST", "/process/commands", {"command": "start", "job": "x" * BIG}, 413),  # over the body bound: refused unread
+    ("POST", "/process/commands", b"\xff\xfe" * (BIG // 2), 413),
     ("POST", "/process/commands", {"command": "resume"}, 409),  # illegal while a step runs
     ("POST", "/process/commands", {"command": "clear"}, 409),
     ("POST", "/process/commands", {"command": "reset"}, 409),
