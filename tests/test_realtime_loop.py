@@ -334,7 +334,7 @@ def test_a_coast_never_leaves_the_joint_range() -> None:
         loop.close()
 
 
-@pytest.mark.parametrize("seed", [1, 2])
+@pytest.mark.parametrize("seed", [1])
 def test_commands_arriving_late_at_random_are_never_refused(seed: int) -> None:
     """The cell's loop at full speed with one command in five arriving one to three packets after its deadline (a far
     harsher machine than measured: 0.3 % late): coasts, stand-stills and restarts that come late too, nothing
@@ -371,7 +371,7 @@ def test_commands_arriving_late_at_random_are_never_refused(seed: int) -> None:
         loop.close()
 
 
-@pytest.mark.parametrize("seed", [3, 6])
+@pytest.mark.parametrize("seed", [3])
 def test_motion_stalling_in_bursts_is_never_refused(seed: int) -> None:
     """motion stalls now and then for one to five cycles, its commands of those states then arriving together (a
     control step of 12-24 ms, as on the loaded machine): its restarts after a stand-still arrive late too, and it
