@@ -5,6 +5,7 @@ robot does, and a real jump still is."""
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 
 import msgspec
 import numpy as np
@@ -334,13 +335,9 @@ def test_a_coast_never_leaves_the_joint_range() -> None:
         loop.close()
 
 
-@pytest.mark.parametrize("seed", [1])
-def test_commands_arriving_late_at_random_are_never_refused(seed: int) -> None:
-    """The cell's loop at full speed with one command in five arriving one to three packets after its deadline (a far
-    harsher machine than measured: 0.3 % late): coasts, stand-stills and restarts that come late too, nothing
-    refused, both goals succeed."""
-    rng = np.random.default_rng(seed)
-    loop = Loop(0.02, pipeline=1)
+def _deliver_late(loop: Loop, due: Callable[[], int]) -> None:
+    """motion's commands reach the gateway at the packet ``due()`` names (at the latest ``loop.seq``: on time); the
+    arm goes at once, as in the cell."""
     held: list[tuple[int, schemas.JointCommand]] = []
 
     def on_state(js: schemas.JointState) -> None:
@@ -349,18 +346,27 @@ def test_commands_arriving_late_at_random_are_never_refused(seed: int) -> None:
             loop.gw.commands.put(cmd)
             loop.gw.arm(schemas.ArmRequest(stamp=js.stamp, state_seq=js.seq, position=js.position))
             return
-        late = int(rng.choice([1, 1, 2, 3])) if rng.random() < 0.2 else 0
-        held.append((loop.seq + late, cmd))
+        held.append((due(), cmd))
 
     def deliver() -> None:
-        for due, cmd in list(held):
-            if due <= loop.seq:
+        for at, cmd in list(held):
+            if at <= loop.seq:
                 loop.gw.commands.put(cmd)
-                held.remove((due, cmd))
+                held.remove((at, cmd))
 
     loop.gw.publish_state = on_state
     tick = loop.tick
     loop.tick = lambda: (tick(), deliver())  # type: ignore[method-assign]
+
+
+@pytest.mark.parametrize("seed", [1])
+def test_commands_arriving_late_at_random_are_never_refused(seed: int) -> None:
+    """The cell's loop at full speed with one command in five arriving one to three packets after its deadline (a far
+    harsher machine than measured: 0.3 % late): coasts, stand-stills and restarts that come late too, nothing
+    refused, both goals succeed."""
+    rng = np.random.default_rng(seed)
+    loop = Loop(0.02, pipeline=1)
+    _deliver_late(loop, lambda: loop.seq + (int(rng.choice([1, 1, 2, 3])) if rng.random() < 0.2 else 0))
     try:
         for target in (WRIST_A, WRIST_B):
             state = loop.run_goal(schemas.MoveJoints(target=target.tolist(), speed_scale=1.0), limit_s=40.0)
@@ -379,28 +385,14 @@ def test_motion_stalling_in_bursts_is_never_refused(seed: int) -> None:
     moves of every joint succeed with nothing refused."""
     rng = np.random.default_rng(seed)
     loop = Loop(0.02, pipeline=1)
-    held: list[tuple[int, schemas.JointCommand]] = []
     stall_until = [0]
 
-    def on_state(js: schemas.JointState) -> None:
-        cmd = loop.ctl.step(js)
-        if not js.armed:
-            loop.gw.commands.put(cmd)
-            loop.gw.arm(schemas.ArmRequest(stamp=js.stamp, state_seq=js.seq, position=js.position))
-            return
+    def due() -> int:
         if loop.seq >= stall_until[0] and rng.random() < 0.02:
-            stall_until[0] = loop.seq + int(rng.integers(1, 6))
-        held.append((max(loop.seq, stall_until[0]), cmd))
+            stall_until[0] = loop.seq + int(rng.integers(1, 6))  # the commands of the next states come in a burst
+        return max(loop.seq, stall_until[0])
 
-    def deliver() -> None:
-        for due, cmd in list(held):
-            if due <= loop.seq:
-                loop.gw.commands.put(cmd)
-                held.remove((due, cmd))
-
-    loop.gw.publish_state = on_state
-    tick = loop.tick
-    loop.tick = lambda: (tick(), deliver())  # type: ignore[method-assign]
+    _deliver_late(loop, due)
     try:
         for target in (HOME + np.radians([30, 20, -10, 150, 20, 200]), HOME + np.radians([-30, -10, 10, -150, -40, -200]),
                        HOME):

@@ -31,6 +31,15 @@ log = logging.getLogger("sim_robot.cameras")
 _CTX = mp.get_context("spawn")  # never fork a process that runs Zenoh's threads
 
 
+def stop_child(proc: Any, stop: Any, grace_s: float = 3.0) -> None:
+    """Stop a child of the simulator: its stop event, ``grace_s`` to end, then SIGKILL."""
+    stop.set()
+    proc.join(timeout=grace_s)
+    if proc.is_alive():
+        proc.kill()
+        proc.join(timeout=1.0)
+
+
 class CameraLost(RuntimeError):
     """Fault injection (sim/fault): the camera gives no frame."""
 
@@ -64,11 +73,7 @@ class CameraProcess:
             self.dropped += 1  # the cameras are busy rendering: they get the next one
 
     def close(self) -> None:
-        self._stop.set()
-        self._proc.join(timeout=3.0)
-        if self._proc.is_alive():
-            self._proc.kill()
-            self._proc.join(timeout=1.0)
+        stop_child(self._proc, self._stop)
         self._queue.cancel_join_thread()
 
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from services.common import logs
 from services.common.config import CellConfig
+from services.sim_robot.camera_process import stop_child
 
 log = logging.getLogger("sim_robot.ft_box")
 _CTX = mp.get_context("spawn")  # never fork a process that runs Zenoh's threads
@@ -65,11 +66,7 @@ class FtBoxProcess:
         return dict(zip(STATS, self._stats[:], strict=True))
 
     def close(self) -> None:
-        self._stop.set()
-        self._proc.join(timeout=3.0)
-        if self._proc.is_alive():
-            self._proc.kill()
-            self._proc.join(timeout=1.0)
+        stop_child(self._proc, self._stop)
 
 
 def sensor_model(config: CellConfig, truth: Any) -> Any:
