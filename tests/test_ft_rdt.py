@@ -273,3 +273,27 @@ def test_a_batch_of_only_dropped_datagrams_is_no_batch(box: FakeBox) -> None:
         assert client.stats["malformed"] == 1 and client.stats["out_of_order"] == 1
     finally:
         client.close()
+
+
+def test_a_record_come_in_after_the_wait_timed_out_is_no_silence(box: FakeBox, monkeypatch) -> None:
+    """The reader is descheduled past its deadline: select reports the timeout, but a record came in meanwhile.
+    The read returns it (the sensor was not silent), not None (which the guard takes for a silent sensor)."""
+    client = NetFtBackend(f"127.0.0.1:{box.port}", 1e6, 1e3)
+    client.start()
+    try:
+        box.expect_request()
+        box.record(1, 1)
+        assert client.read_batch(READ_S) is not None
+        real_select = rdt.select.select
+
+        def late_select(r, w, x, timeout):
+            real_select(r, w, x, timeout)  # the whole wait passes with nothing
+            box.record(2, 2)  # in just after it, before the reader runs again
+            real_select(r, w, x, READ_S)  # (delivered to the socket)
+            return [], [], []
+
+        monkeypatch.setattr(rdt.select, "select", late_select)
+        batch = client.read_batch(0.01)
+        assert batch is not None and batch.rdt_sequence == [2]
+    finally:
+        client.close()

@@ -205,7 +205,9 @@ class NetFtBackend(FtBackend):
                 readable, _, _ = select.select([self._sock], [], [], wait)
                 if not readable:
                     if time.monotonic() >= deadline:
-                        return None
+                        # a reader descheduled past its deadline finds the select timed out with a record come in
+                        # meanwhile: that sensor was not silent (a starved ft once stopped the robot for it)
+                        return self._drain()
                     continue
             batch = self._drain()
             if batch is not None:
