@@ -2,12 +2,13 @@
 
     .venv/bin/python -m bench.faults [--rounds 2] [--seed 1] [--out docs/bench/faults.json]
 
-Each round is a fresh cell under the launcher (tests/e2e/faultkit.py: lock-step simulator, UDP proxies in
-the EGM and RDT links, a monitor of sim/truth) running two one-panel jobs, the configured job's two panels
-(tip onto assembly_a, then mid onto assembly_b), each taking the whole campaign of
-tests/e2e/test_faults.py (the overhead camera lost before localize, then one fault per step at a seeded step
-and moment: a SIGKILL of each cell service, bad API input, EGM packets dropped and delayed, the EGM link cut,
-the F/T stream lost in a guarded step, an obstacle in the transport path). Per fault kind: how often it was
+Each round is a fresh cell under the launcher (tests/e2e/faultkit.py: the simulator in lock-step, or with
+``--mode realtime`` never waiting, UDP proxies in the EGM and RDT links, a monitor of sim/truth) running the
+configured two-panel job (tip onto assembly_a, then mid onto assembly_b against it), which takes the whole
+campaign of tests/e2e/test_faults.py (the overhead camera lost before localize, then one fault per step at a
+seeded step and moment: a SIGKILL of each cell service, bad API input, EGM packets dropped and delayed, the EGM
+link cut, the F/T stream lost in a guarded step, an obstacle in the transport path, a cup pair's vacuum leaking
+or lost while carrying, the controller's emergency stop and RAPID stop). Per fault kind: how often it was
 injected, ended held, ended faulted, was ridden out (the job carried on), the job completed after its
 recovery, panel records lost (must be 0), limit violations against ground truth (must be 0: true contact
 force in the tool frame over the guard's limits, true clearance to walls, floor and post under motion's
@@ -35,19 +36,20 @@ import schemas  # noqa: E402
 from bench._cell import emit  # noqa: E402
 from tests.e2e import faultkit  # noqa: E402
 
-# a job's reference must be its nest's board or one of its own panels' (services/process/jobs.py): the second
-# job, of one panel, aligns to assembly_b's own board
+# the configured two-panel job, as tests/e2e/test_faults.py runs it: its 23 steps hold the campaign's faults one per
+# step (a one-panel job's 12 do not)
 PANELS = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref"),
-          schemas.JobPanel(panel="mid", nest="assembly_b", reference="nest_b_ref")]
+          schemas.JobPanel(panel="mid", nest="assembly_b", reference="tip_3x8")]
 
 
-def _job(c: faultkit.Cell, faults: list[faultkit.Fault], rng: random.Random, panel: schemas.JobPanel) -> dict[str, Any]:
+def _job(c: faultkit.Cell, faults: list[faultkit.Fault], rng: random.Random,
+         panels: list[schemas.JobPanel]) -> dict[str, Any]:
     """One job with its faults: outcomes, records lost, violations by fault, or the error that ended it."""
-    out: dict[str, Any] = {"panel": panel.panel, "faults": [f.kind for f in faults]}
+    out: dict[str, Any] = {"panels": [p.panel for p in panels], "faults": [f.kind for f in faults]}
     try:
-        job, outcomes = faultkit.run_job(c, faults, rng, [panel])
+        job, outcomes = faultkit.run_job(c, faults, rng, panels)
         out["completed"] = True
-        out["record_problems"] = faultkit.check_records(c, job, 1)
+        out["record_problems"] = faultkit.check_records(c, job, len(panels))
     except AssertionError as exc:  # the job did not complete (or a wait ran out): counted, the round goes on
         out["completed"] = False
         out["error"] = str(exc)[:500]
@@ -67,10 +69,7 @@ def run_round(r: int, seed: int, realtime: bool = False) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="faults-") as d:
         try:
             with faultkit.Cell(Path(d), seed=seed * 1000 + r, realtime=realtime) as c:
-                for panel in PANELS:
-                    jobs.append(_job(c, faultkit.campaign(), rng, panel))
-                    if not jobs[-1]["completed"]:
-                        break  # the cell is in an unknown state: the next round starts a fresh one
+                jobs.append(_job(c, faultkit.campaign(), rng, PANELS))
         except Exception as exc:  # noqa: BLE001 - a round that cannot even start is reported, not fatal
             jobs.append({"completed": False, "error": f"{type(exc).__name__}: {exc}"[:500],
                          "trace": traceback.format_exc()[-1500:], "faults": [], "outcomes": [], "violations": []})
@@ -111,7 +110,7 @@ def counts(rounds: list[dict[str, Any]]) -> dict[str, Any]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--rounds", type=int, default=2, help="fresh cells, each running two jobs, each job every fault")
+    ap.add_argument("--rounds", type=int, default=2, help="fresh cells, each running the two-panel job with every fault")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", type=Path)
     ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",

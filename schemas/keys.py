@@ -247,6 +247,15 @@ def motion_teleop(cell_id: str) -> str:
     return key(cell_id, "motion", "teleop")
 
 
+def motion_limit(cell_id: str, source: str) -> str:
+    """A safety source's :class:`schemas.SpeedLimit` on every motion of the robot (e.g. ``source`` 'vacuum')."""
+    return key(cell_id, "motion", f"limit/{source}")
+
+
+def motion_limit_all(cell_id: str) -> str:
+    return f"{prefix(cell_id)}/motion/limit/*"
+
+
 def motion_speed(cell_id: str) -> str:
     """Shared control: the operator's :class:`schemas.SpeedOverride` along the planned path."""
     return key(cell_id, "motion", "speed")

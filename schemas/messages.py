@@ -196,7 +196,7 @@ class ProtectiveStop(Message):
 
     stamp: Stamp
     source: Annotated[str, _d("service that raised it, e.g. 'ft'")]
-    kind: Annotated[Literal["force", "torque", "stale", "sensor"], _d("what tripped")]
+    kind: Annotated[Literal["force", "torque", "stale", "sensor", "vacuum", "controller"], _d("what tripped")]
     reason: Annotated[str, _d("what happened, for people: axis, value, limit, step")]
     axis: Annotated[str, _d("'fx'..'tz' for a limit; empty otherwise")] = ""
     value: Annotated[float, _d("the value that tripped [N, N m or s]")] = 0.0
@@ -537,6 +537,18 @@ class SpeedOverride(Message):
     user: Annotated[str, _d("who (for the audit log)")] = ""
 
 
+class SpeedLimit(Message):
+    """A safety source caps the robot's speed (every mode's velocity limit, braked within the acceleration limits).
+
+    Motion applies the smallest cap of all sources; a source lifts its cap with ``scale`` 1. Sent again while it
+    holds (a restarted motion learns it within a second) and on every change."""
+
+    stamp: Annotated[float, _d("sender's clock [s]")]
+    source: Annotated[str, _d("who caps, e.g. 'vacuum': one cap per source")]
+    scale: Annotated[float, Meta(ge=0.0, le=1.0, description="share of the robot's axis speeds allowed; 1 lifts the cap")]
+    reason: Annotated[str, _d("why, for people: the cup pair and its vacuum")] = ""
+
+
 class Halt(Message, tag="halt"):
     """Stop: decelerate within the acceleration limits and hold (keeping the obstacles the goal before left out)."""
 
@@ -789,6 +801,7 @@ class SimTruth(Message):
     held_panel: Annotated[str, _d("id of the panel the gripper holds; empty if none")] = ""
     panel_vibration: Annotated[float, _d("held panel's flexible-mode deflection at its edge [m]")] = 0.0
     vacuum_kpa: Annotated[list[float], _d("vacuum of each cup pair [kPa]")] = []
+    dropped: Annotated[list[str], _d("panels the gripper let fall where no nest was (vacuum lost while carrying)")] = []
     clearance: Annotated[float, _d("smallest distance from robot, gripper or held panel to an obstacle [m]")] = 0.0
     clearance_pair: Annotated[str, _d("which two bodies are that close")] = ""
 
@@ -802,6 +815,14 @@ class SimFault(Message):
     camera_lost: Annotated[bool, _d("with ``camera``: true loses it, false brings it back")] = False
     add: Annotated[list[SceneObject], _d("box obstacles put into the world (or moved, by name); in sim/truth's clearance")] = []
     remove: Annotated[list[str], _d("names of injected obstacles to take out of the world")] = []
+    vacuum_leak: Annotated[list[float], Meta(description="per cup pair, a leak [kPa/s] that lowers the vacuum the pump "
+                                         "reaches from now on (0 mends it); empty: unchanged", max_length=16)] = []
+    vacuum_lost: Annotated[list[int], Meta(description="cup pairs (0-based) whose vacuum is lost at once (a cup torn "
+                                       "off, a hose cut) until mended by ``vacuum_leak`` 0", max_length=16)] = []
+    controller: Annotated[Literal["", "emergency_stop", "guard_stop", "rapid_stop", "restart"],
+                          _d("the controller stops as on its own (motors off and RAPID stopped; or RAPID only), the "
+                             "robot braking where it is; 'restart': motors on, the program from main, a new EGM "
+                             "session")] = ""
 
 
 class SimFaultReply(Message):
@@ -811,6 +832,7 @@ class SimFaultReply(Message):
     reason: Annotated[str, _d("why not, when not accepted (nothing was changed)")] = ""
     cameras_lost: Annotated[list[str], _d("cameras lost now")] = []
     obstacles: Annotated[list[str], _d("injected obstacles in the world now")] = []
+    vacuum_leak: Annotated[list[float], _d("each cup pair's leak now [kPa/s]; -1 for a pair lost")] = []
 
 
 ALL_MESSAGES: tuple[type[Message], ...] = (
@@ -818,7 +840,7 @@ ALL_MESSAGES: tuple[type[Message], ...] = (
     Wrench, GuardSet, GuardReply, ProtectiveStop, IdentifyRequest, LoadEstimate, IdentifyReply, PayloadSelect,
     VibrationMode, ComplianceSet, ComplianceReply, ComplianceState, CameraFrame, CameraTrigger, BoardDetection, BoardDetections,
     LocaliseRequest, LocaliseReply, PbvsTeach, PbvsTrack, PbvsReply, PbvsError,
-    PanelPose, MoveJoints, Halt, Jog, TeleopInput, Servo, ServoTwist, MoveTool, FollowPath, SpeedOverride,
+    PanelPose, MoveJoints, SpeedLimit, Halt, Jog, TeleopInput, Servo, ServoTwist, MoveTool, FollowPath, SpeedOverride,
     SceneObject, SceneUpdate, SceneReply, PlanRequest, WaypointReport, PlanReply, GoalReply, MotionStatus, IoRequest, IoReply,
     JobPanel, ProcessCommand,
     CommandReply, ProcessState, PanelRecord, ProcessEvent, ServiceHealth, SimTruth, SimFault,

@@ -116,3 +116,48 @@ def test_only_a_plausible_mode_of_the_held_panel_reshapes_the_plans() -> None:
     assert ctl.planner.mode == (2.1, 0.03)
     assert ctl.scene(attach).accepted  # the next grasp
     assert ctl.planner.mode == configured
+
+
+def _follow(ctl: MotionController, target: np.ndarray, steps: int, on_step=None) -> np.ndarray:
+    """Velocities [rad/s] of the commands over ``steps`` states of a perfect robot following them."""
+    q = np.asarray(ctl.last_state.position if ctl.last_state else HOME, dtype=float)
+    seq = ctl.last_state.seq if ctl.last_state else 0
+    out = []
+    for i in range(steps):
+        seq += 1
+        if on_step is not None:
+            on_step(i)
+        cmd = ctl.step(state(seq, q))
+        q = np.asarray(cmd.position)
+        out.append(np.asarray(cmd.velocity))
+    return np.array(out)
+
+
+def test_a_speed_cap_slows_a_moving_robot_within_its_acceleration_limits_and_lifts_again() -> None:
+    """A safety source's cap (the vacuum watch's 0.25) brings every joint under that share of its axis speed,
+    braking no harder than the command's acceleration bound; a second, laxer source changes nothing; lifted,
+    the trajectory speeds up again and still succeeds."""
+    ctl = MotionController(config.load(environ={}))
+    ctl.step(state(1, HOME))
+    target = HOME + np.radians([120, 0, 0, 0, 0, 0])
+    assert ctl.accept(schemas.MoveJoints(target=list(target), speed_scale=1.0)).accepted
+    free = _follow(ctl, target, 150)  # 0.6 s of joint 1 accelerating
+    assert abs(free[-1][0]) > 0.35 * ctl.v_max[0]
+
+    def cap(i: int) -> None:
+        if i == 0:
+            ctl.on_limit(schemas.SpeedLimit(stamp=0.0, source="vacuum", scale=0.25, reason="cup pair 2 at 38 kPa"))
+            ctl.on_limit(schemas.SpeedLimit(stamp=0.0, source="other", scale=0.5))
+
+    capped = _follow(ctl, target, 150, cap)
+    v = np.abs(capped[:, 0])
+    assert v[-1] <= 0.25 * ctl.v_max[0] + 1e-6
+    decel = np.abs(np.diff(np.concatenate([free[-1:, 0], capped[:, 0]]))) / 0.004
+    assert decel.max() <= ctl.a_max[0] * (1 + 1e-6)
+    assert ctl.status.limit == "joint 1 speed limit (vacuum cap 0.25)"
+    ctl.on_limit(schemas.SpeedLimit(stamp=0.0, source="vacuum", scale=1.0))
+    assert ctl.cap == (0.5, "other")
+    ctl.on_limit(schemas.SpeedLimit(stamp=0.0, source="other", scale=1.0))
+    assert ctl.cap == (1.0, "")
+    _follow(ctl, target, 1500)
+    assert ctl.status.state == schemas.GoalState.SUCCEEDED

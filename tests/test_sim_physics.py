@@ -134,3 +134,60 @@ def test_release_on_a_nest_has_no_force_spike(world) -> None:
         peak = max(peak, float(np.linalg.norm(model.contact_force)))
     assert model.held is None
     assert peak <= 1.02 * 6 * 10000.0 * depth
+
+
+def _gripped_and_lifted(model, T_grasp):
+    for _ in range(250):
+        model.step(at_depth(T_grasp, 0.004), True, DT)
+    lifted = at_depth(T_grasp, -0.3)
+    for _ in range(50):
+        model.step(lifted, True, DT)
+    assert model.held is not None
+    return lifted
+
+
+def test_a_leak_lowers_one_pairs_vacuum_steadily_and_mending_it_restores_the_level(world) -> None:
+    model, T_grasp, _ = world
+    lifted = _gripped_and_lifted(model, T_grasp)
+    model.set_leak([0.0, 10.0, 0.0], [])
+    for _ in range(500):  # 2 s at 10 kPa/s
+        model.step(lifted, True, DT)
+    assert model.pressure[1] == pytest.approx(40.0, abs=2.0)
+    assert model.pressure[0] == pytest.approx(60.0, abs=0.1) and model.pressure[2] == pytest.approx(60.0, abs=0.1)
+    assert model.faults() == [0.0, 10.0, 0.0]
+    model.set_leak([0.0, 0.0, 0.0], [])
+    for _ in range(250):
+        model.step(lifted, True, DT)
+    assert model.pressure[1] == pytest.approx(60.0, abs=0.5) and model.held is not None
+
+
+def test_a_lost_pair_falls_at_once_and_two_pairs_still_hold_the_panel(world) -> None:
+    model, T_grasp, _ = world
+    lifted = _gripped_and_lifted(model, T_grasp)
+    model.set_leak([], [2])
+    for _ in range(125):  # 0.5 s: over three time constants
+        model.step(lifted, True, DT)
+    assert model.pressure[2] < 3.0 and model.faults() == [0.0, 0.0, -1.0]
+    assert model.held is not None  # the pairs' mean is 40 kPa, above the 20 kPa that holds it
+
+
+def test_a_panel_whose_cups_all_leak_falls_where_no_nest_is(world) -> None:
+    model, T_grasp, _ = world
+    lifted = _gripped_and_lifted(model, T_grasp)
+    model.set_leak([10.0, 10.0, 10.0], [])
+    fell_at = None
+    for i in range(1500):
+        model.step(lifted, True, DT)
+        if model.held is None:
+            fell_at = i * DT
+            break
+    assert fell_at == pytest.approx(4.0, abs=0.3)  # 60 kPa down to a mean of 20 at 10 kPa/s
+    assert model.panels[0].on == "floor" and "p1 dropped" in model.events
+
+
+def test_vacuum_faults_are_checked(world) -> None:
+    model, _, _ = world
+    with pytest.raises(ValueError, match="3 finite leaks"):
+        model.set_leak([1.0, 2.0], [])
+    with pytest.raises(ValueError, match="no cup pair 3"):
+        model.set_leak([], [3])

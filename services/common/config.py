@@ -245,6 +245,14 @@ class ProcessConfig(_Strict):
     grip_kpa: float = 45.0  # every cup pair at least this vacuum: gripped [kPa]
     release_kpa: float = 10.0  # every cup pair below this: released [kPa]
     vacuum_wait_s: float = 3.0  # wait this long for the vacuum to rise or fall [s]
+    # while a panel is carried (lift to place, held or faulted there, teleop): every cup pair read this often [Hz];
+    # one below slow_kpa caps the robot at slow_scale of its axis speeds, one below trip_kpa stops it and faults;
+    # pressures unreadable for unreadable_s stop it too (no reading is no proof the panel holds)
+    vacuum_watch_hz: Annotated[float, msgspec.Meta(ge=1.0, le=50.0)] = 10.0
+    vacuum_slow_kpa: float = 40.0
+    vacuum_trip_kpa: float = 30.0
+    vacuum_slow_scale: Annotated[float, msgspec.Meta(gt=0.0, le=1.0)] = 0.25
+    vacuum_unreadable_s: Annotated[float, msgspec.Meta(gt=0.0, le=10.0)] = 1.0
     pbvs_gain: float = 1.0  # [1/s] PBVS gain for vision's law (used when PbvsTrack has a gain field); 0: no PBVS motion
     pbvs_tolerance_m: float = 0.0002  # place: aligned within this [m] (as measured; the goal is 0.5 mm, true)
     transport_speed_scale: float = 1.0  # the planned transport, timed within the joint limits and shaped for the panel's mode
@@ -253,6 +261,12 @@ class ProcessConfig(_Strict):
     held_speed_scale: float = 0.3  # straight tool lines holding a panel (lift, pre-place; shaped for its mode)
     payload_gripper: str = "gripper"  # ft payload names: the empty gripper, and the gripper holding a panel
     payload_held: str = "gripper+{panel}"
+
+    def __post_init__(self) -> None:
+        if not self.release_kpa < self.vacuum_trip_kpa < self.vacuum_slow_kpa <= self.grip_kpa:
+            raise ValueError(f"process vacuum thresholds must rise release_kpa < vacuum_trip_kpa < vacuum_slow_kpa <= "
+                             f"grip_kpa, not {self.release_kpa} < {self.vacuum_trip_kpa} < {self.vacuum_slow_kpa} <= "
+                             f"{self.grip_kpa}")
 
     def path(self, name: str) -> Path:
         """A file setting as a path (relative ones are relative to the repository)."""

@@ -92,6 +92,9 @@ class MotionController:
         self.finished: list[schemas.MotionStatus] = []  # ended goals' last status, until published
         self.stop_pending: schemas.ProtectiveStop | None = None
         self.stops = 0
+        # safety sources' speed caps (schemas.SpeedLimit), replaced whole on a change: the loop reads one reference
+        self.caps: dict[str, schemas.SpeedLimit] = {}
+        self.cap: tuple[float, str] = (1.0, "")  # the smallest cap and its source
         self.qp_failures = 0
         self.paths: OrderedDict[str, tuple[PathTiming, frozenset[str]]] = OrderedDict()
         self.cycle_s = 0.0  # compute time of the last cycle [s]
@@ -203,6 +206,18 @@ class MotionController:
             self.stop_pending = stop
             self.stops += 1
         log.warning("protective stop from %s: %s", stop.source, stop.reason)
+
+    def on_limit(self, limit: schemas.SpeedLimit) -> None:
+        """A safety source caps every mode's speed (scale 1 lifts its cap); the smallest cap applies."""
+        with self.lock:
+            before = self.caps.get(limit.source)
+            caps = {k: v for k, v in self.caps.items() if k != limit.source}
+            if limit.scale < 1.0:
+                caps[limit.source] = limit
+            low = min(caps.values(), key=lambda c: c.scale, default=None)
+            self.caps, self.cap = caps, (low.scale, low.source) if low is not None else (1.0, "")
+        if (before.scale if before else 1.0) != limit.scale:
+            log.warning("speed cap from %s: %.2f (%s)", limit.source, limit.scale, limit.reason or "no reason given")
 
     def on_mode(self, mode: schemas.VibrationMode) -> None:
         """ft identified the held panel's mode: shape the next plans for it (a confident estimate, of a panel held,
@@ -323,7 +338,7 @@ class MotionController:
         try:
             ctx = self.safe.context(self.q_cmd, self.v_cmd, self.active.ignore, dt)
             want = self.active.want(ctx, js.stamp)
-            return self.safe.solve(ctx, want.task, want.speed_scale, want.escape)
+            return self.safe.solve(ctx, want.task, want.speed_scale * self.cap[0], want.escape)
         except QpError as exc:
             self.qp_failures += 1
             reason = f"safe controller failed ({exc.status}) in mode {self.active.name}; halting"
@@ -338,6 +353,8 @@ class MotionController:
         if np.isfinite(step.clearance):
             st.min_clearance, st.clearance_pair = step.clearance, step.clearance_pair
         st.speed_scale, st.limit = step.alpha, step.binding
+        if step.binding.endswith("speed limit") and self.cap[1]:
+            st.limit = f"{step.binding} ({self.cap[1]} cap {self.cap[0]:.2f})"
         if not self.goal_active:
             return
         st.progress, st.error = out.progress, out.error
@@ -403,6 +420,7 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         bus.subscribe(keys.protective_stop_all(cid), schemas.ProtectiveStop, ctl.protective_stop)
         bus.subscribe(keys.motion_teleop(cid), schemas.TeleopInput, ctl.inputs.put_teleop)
         bus.subscribe(keys.motion_speed(cid), schemas.SpeedOverride, ctl.inputs.put_speed)
+        bus.subscribe(keys.motion_limit_all(cid), schemas.SpeedLimit, ctl.on_limit)
         bus.subscribe(keys.motion_servo_all(cid), schemas.ServoTwist, ctl.inputs.put_twist)
         bus.subscribe(keys.ft_mode(cid), schemas.VibrationMode, ctl.on_mode)
         # goals may plan (a straight tool line): off zenoh's threads, which carry the robot state

@@ -34,6 +34,7 @@ from services.process import jobs, machine
 from services.process.jobs import Job, JobError, PlanStep
 from services.process.machine import FAULT, HELD, IDLE, REWINDING, STEPS, TELEOP, Refused
 from services.process.store import Change, Snapshot, Store, panel_statement
+from services.process.vacuum import CARRIED, VacuumWatch
 
 log = logging.getLogger("process")
 
@@ -153,6 +154,14 @@ class Process:
                 panel_index=max(step.panel, 0) if step else 0, panel_count=len(self.job.panels) if self.job else 0,
                 percent=round(100.0 * done / len(plan), 1) if plan else 0.0, mode=self.mode,
             )
+
+    def carried(self) -> tuple[str, str] | None:
+        """(the step, the machine's state) while a panel is on the cups: its step carries one, whatever the state."""
+        with self.lock:
+            step = self.current_step
+            if self.job is None or step is None or step.name not in CARRIED or self.state_name in (IDLE, machine.COMPLETE):
+                return None
+            return step.name, self.state_name
 
     def _event(self, kind: str, text: str) -> None:
         step = self.current_step
@@ -617,8 +626,12 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         # malformed command gets a refusal with its reason rather than an error reply
         bus.queryable(keys.process_command(cid), msgspec.Raw, proc.command_bytes, executor=commands)
         bus.watch_alive(proc.on_alive)
-        with Health(bus, lambda: {"detail": proc.reason, "counters": {"step_index": float(proc.step_index)}}):
+        watch = VacuumWatch(bus, cid, proc.pc, list(proc.cell.description.tool.pressure_inputs), proc.carried)
+        counters = lambda: {"step_index": float(proc.step_index), "vacuum_trips": float(watch.trips),  # noqa: E731
+                            "vacuum_cap": watch.cap}
+        with Health(bus, lambda: {"detail": proc.reason, "counters": counters()}):
             threading.Thread(target=proc.after_restart, name="restart", daemon=True).start()
+            threading.Thread(target=watch.run, args=(stop,), name="vacuum", daemon=True).start()
             while not stop.is_set():
                 proc.changed.wait(0.5)
                 proc.changed.clear()

@@ -10,7 +10,9 @@ and damping, vacuum level) and it is deterministic and cheap:
 - **Vacuum**: with ``Vacuum_enable`` on, each cup pair's vacuum rises (first order, τ) when both
   its cups are sealed (compressed at least ``seal_compression``) or the panel is held, and falls
   otherwise. All three pairs above the grip threshold attach the panel; vacuum off below the
-  release threshold lets it go, to rest on the nest or the floor below it.
+  release threshold lets it go, to rest on the nest or the floor below it. Injected faults (a leak
+  per pair that lowers the level the pump reaches, a pair lost at once) make a held panel fall
+  when the pairs' mean vacuum drops below ``hold_kpa``: the accident the process's watch prevents.
 - **Flexible mode**: a held panel has one modal coordinate ``u`` (edge deflection along its
   normal [m]) with ``ü + 2ζω u̇ + ω² u = −a_n``, ``a_n`` the tool's acceleration along the panel
   normal: a compliant joint inside the panel. Its modal mass ``m_eff`` pushes on the gripper with
@@ -59,6 +61,7 @@ class VacuumParams:
     seal_compression: float = 0.002  # [m]
     grip_threshold_kpa: float = 45.0
     release_threshold_kpa: float = 10.0
+    hold_kpa: float = 20.0  # a held panel falls off the cups when their pairs' mean vacuum is below this
 
 
 def _in_extent(p_local: np.ndarray, size: list[float], margin: float = 0.0) -> bool:
@@ -82,6 +85,11 @@ class ContactModel:
         self.T_world_nest = nests
         self.vacuum = vacuum
         self.pressure = np.zeros(len(self.pairs))  # [kPa] of vacuum per cup pair
+        # injected faults per pair: a leak [kPa/s] lowers the level the pump reaches by what it has leaked so
+        # far; a lost pair (a cup torn off, a hose cut) reaches nothing
+        self.leak = np.zeros(len(self.pairs))
+        self.leaked = np.zeros(len(self.pairs))  # [kPa]
+        self.lost = np.zeros(len(self.pairs), dtype=bool)
         self.panels: list[Panel] = []
         self.contact_force = np.zeros(3)  # on the gripper, world frame [N]
         self.contact_torque_at_ft = np.zeros(3)
@@ -191,10 +199,28 @@ class ContactModel:
         panel.u_dot += u_ddot * dt
         panel.u += panel.u_dot * dt
 
+    def set_leak(self, leak: list[float], lost: list[int]) -> None:
+        """Inject vacuum faults (see :class:`schemas.SimFault`): a leak of 0 mends its pair, lost pairs lose it all."""
+        if leak:
+            if len(leak) != len(self.pairs) or not all(np.isfinite(v) and v >= 0 for v in leak):
+                raise ValueError(f"vacuum_leak takes {len(self.pairs)} finite leaks >= 0 [kPa/s], one per cup pair")
+            self.leak = np.asarray(leak, dtype=float)
+            mended = self.leak == 0
+            self.leaked[mended], self.lost[mended] = 0.0, False
+        for j in lost:
+            if not 0 <= j < len(self.pairs):
+                raise ValueError(f"vacuum_lost: no cup pair {j}; pairs 0..{len(self.pairs) - 1}")
+            self.lost[j] = True
+
+    def faults(self) -> list[float]:
+        return [-1.0 if lost else float(v) for v, lost in zip(self.leak, self.lost, strict=True)]
+
     def _step_vacuum(self, vacuum_on: bool, sealed: np.ndarray, holding: bool, dt: float) -> None:
         alpha = min(1.0, dt / self.vacuum.tau_s)
+        self.leaked += self.leak * dt
         for j, (a, b) in enumerate(self.pairs):
-            target = self.vacuum.level_kpa if vacuum_on and (holding or (sealed[a] and sealed[b])) else 0.0
+            level = 0.0 if self.lost[j] else max(0.0, self.vacuum.level_kpa - self.leaked[j])
+            target = level if vacuum_on and (holding or (sealed[a] and sealed[b])) else 0.0
             self.pressure[j] += alpha * (target - self.pressure[j])
 
     def _grip_or_release(self, T_world_tool: np.ndarray, vacuum_on: bool) -> None:
@@ -207,7 +233,8 @@ class ContactModel:
                 panel.T_tool_panel = inverse(T_world_tool) @ panel.T_world_panel
                 panel.u = panel.u_dot = 0.0
                 self.events.append(f"{panel.pid} gripped")
-        elif held is not None and np.max(self.pressure) < self.vacuum.release_threshold_kpa:
+        elif held is not None and (np.max(self.pressure) < self.vacuum.release_threshold_kpa
+                                   or np.mean(self.pressure) < self.vacuum.hold_kpa):
             self._release(held, T_world_tool)
 
     def _release(self, panel: Panel, T_world_tool: np.ndarray) -> None:

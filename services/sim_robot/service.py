@@ -18,7 +18,9 @@ and holds); the next answer starts a new session, as a RAPID loop around EGMRunJ
 
 Fault injection for tests and the fault campaign (``sim/fault``, :class:`schemas.SimFault`): a camera
 lost (no frames, every trigger fails) or back, and box obstacles put into the world or taken out (the
-truth's clearance counts them like the walls). Links and services are faulted from outside (a proxy in
+truth's clearance counts them like the walls), a cup pair's vacuum leaking or lost (a held panel falls
+when the pairs' mean vacuum is under the hold level: ``SimTruth.dropped``), and the controller's own stops
+(emergency stop, guard stop, RAPID stop) and the program's restart. Links and services are faulted from outside (a proxy in
 the UDP links, SIGKILL), so only what the simulator alone can do lives here.
 """
 
@@ -145,7 +147,8 @@ class SimController:
         self.seqno += 1
         payload = build_robot_message(
             self.seqno, self.robot_time, self.servo.q, self.servo.target,
-            motors_on=self.io.motors_on, rapid_running=self.io.rapid_running, egm_running=self.session_active,
+            motors_on=self.io.motors_on, rapid_running=self.io.rapid_running,
+            egm_running=self.session_active and self.io.rapid_running,
             convergence_met=bool(np.all(np.abs(self.servo.target - self.servo.q) < np.radians(0.5))),
         )
         self.sent_at = time.perf_counter()
@@ -165,6 +168,8 @@ class SimController:
             return False
         self.stats["answers"] += 1
         self.latencies.append(received_at - self.sent_at)
+        if not (self.io.motors_on and self.io.rapid_running):
+            return True  # received (lock-step goes on), but no EGM motion runs to take it
         if not self.session_active:
             self.session_active = True
             self.stats["sessions"] += 1
@@ -192,6 +197,12 @@ class SimController:
             unknown = [n for n in req.remove if n not in self.injected | {o.name for o in req.add}]
             if unknown:
                 return self._fault_reply(f"no injected obstacle {unknown[0]!r}; injected: {sorted(self.injected)}")
+            pairs = len(self.contact.pairs)
+            leak = req.vacuum_leak
+            if leak and (len(leak) != pairs or not all(math.isfinite(v) and v >= 0 for v in leak)):
+                return self._fault_reply(f"vacuum_leak takes {pairs} finite leaks >= 0 [kPa/s], one per cup pair")
+            if any(not 0 <= j < pairs for j in req.vacuum_lost):
+                return self._fault_reply(f"vacuum_lost: cup pairs are 0..{pairs - 1}, not {req.vacuum_lost}")
             if req.camera:
                 lost = set(self.cameras_lost)
                 (lost.add if req.camera_lost else lost.discard)(req.camera)
@@ -199,18 +210,18 @@ class SimController:
                 self.on_cameras_lost(self.cameras_lost)  # before the reply: no frame leaves a lost camera after it
                 log.warning("sim fault: camera %s %s", req.camera, "lost" if req.camera_lost else "back")
             done = threading.Event()
-            if req.add or req.remove:
+            if req.add or req.remove or req.vacuum_leak or req.vacuum_lost or req.controller:
                 self.pending.append((req, done))
             else:
                 done.set()
         if not done.wait(FAULT_APPLY_TIMEOUT_S):
-            return self._fault_reply(f"the tick loop did not take the obstacles within {FAULT_APPLY_TIMEOUT_S:.0f} s")
+            return self._fault_reply(f"the tick loop did not take the faults within {FAULT_APPLY_TIMEOUT_S:.0f} s")
         with self.fault_lock:
             return self._fault_reply("")
 
     def _fault_reply(self, reason: str) -> schemas.SimFaultReply:
         return schemas.SimFaultReply(accepted=not reason, reason=reason, cameras_lost=sorted(self.cameras_lost),
-                                     obstacles=sorted(self.injected))
+                                     obstacles=sorted(self.injected), vacuum_leak=self.contact.faults())
 
     def _apply_faults(self) -> None:
         with self.fault_lock:
@@ -224,9 +235,31 @@ class SimController:
                     self.scene.remove_obstacle(name)
                     self.injected.discard(name)
                     log.warning("sim fault: obstacle %s taken out of the world", name)
+                if req.controller:
+                    self._controller_fault(req.controller)
+                if req.vacuum_leak or req.vacuum_lost:
+                    self.contact.set_leak(req.vacuum_leak, req.vacuum_lost)  # checked in fault()
+                    log.warning("sim fault: vacuum per cup pair now %s [kPa/s leaked; -1 lost]", self.contact.faults())
                 done.set()
         if pending:
             self.clearance = (np.inf, "")  # measured again at the next clearance tick
+
+    def _controller_fault(self, what: str) -> None:
+        """What the controller does on a stop (tick loop): an emergency or guard stop switches the motors off and stops
+        RAPID, a RAPID stop only the program; either way the EGM motion ends and the robot brakes where it is. A
+        restart is the operator's recovery: motors on, the program started again from main, a new EGM session whose
+        sequence starts again."""
+        io = self.io
+        if what == "restart":
+            io.controller_state, io.rapid_running, self.seqno = "motoron", True, 0
+        else:
+            if what != "rapid_stop":
+                io.controller_state = "emergencystop" if what == "emergency_stop" else "guardstop"
+            io.rapid_running = False
+            self.session_active = False
+            self.servo.hold()
+        log.warning("sim fault: controller %s (%s, RAPID %s)", what.replace("_", " "), io.controller_state,
+                    "running" if io.rapid_running else "stopped")
 
     # ---- the world --------------------------------------------------------------------------------
 
@@ -266,6 +299,7 @@ class SimController:
             held=held.pid if held else "", vibration_m=held.u if held else 0.0,
             contact_force=self.contact.contact_force.copy(), vacuum_kpa=self.contact.pressure.copy(),
             clearance_m=float(self.clearance[0]), clearance_pair=self.clearance[1], egm_session=self.session_active,
+            dropped=tuple(p.pid for p in self.contact.panels if p.on == "floor"),
         )
 
     def truth(self) -> schemas.SimTruth:
@@ -275,7 +309,7 @@ class SimController:
             panels=[_pose("world", pid, T) for pid, _, T in s.panels],
             nests=[_pose("world", name, T) for name, T in self.nests.items()],
             contact_force=s.contact_force.tolist(), egm_session=s.egm_session, held_panel=s.held,
-            panel_vibration=s.vibration_m, vacuum_kpa=s.vacuum_kpa.tolist(),
+            panel_vibration=s.vibration_m, vacuum_kpa=s.vacuum_kpa.tolist(), dropped=list(s.dropped),
             clearance=min(s.clearance_m, 1e3), clearance_pair=s.clearance_pair,
         )
 

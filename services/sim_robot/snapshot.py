@@ -39,3 +39,4 @@ class Snapshot:
     clearance_m: float
     clearance_pair: str
     egm_session: bool
+    dropped: tuple[str, ...] = ()  # panels let fall where no nest was

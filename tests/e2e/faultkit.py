@@ -190,6 +190,7 @@ class TruthMonitor:
         self.fixed = fixed  # the cell description's obstacles (walls, floor, post); any other was injected
         self.truth: schemas.SimTruth | None = None
         self.recent: deque[tuple[float, np.ndarray]] = deque(maxlen=200)  # (robot time [s], q [rad])
+        self.dropped: dict[str, str] = {}  # panel -> the phase in which the gripper let it fall
         bus.subscribe(keys.sim_truth(bus.cell_id), schemas.SimTruth, self.on_truth)
 
     def set_phase(self, state: schemas.ProcessState) -> None:
@@ -203,6 +204,8 @@ class TruthMonitor:
         with self.lock:
             self.truth = t
             self.recent.append((t.stamp, np.asarray(t.q, dtype=float)))
+            for pid in t.dropped:
+                self.dropped.setdefault(pid, f"{self.tag}/{self.phase}" if self.tag else self.phase)
             e = self.by_phase.setdefault(f"{self.tag}/{self.phase}" if self.tag else self.phase, Extremes())
             e.samples += 1
             e.force_tool_n = [max(a, float(b)) for a, b in zip(e.force_tool_n, f_tool, strict=True)]
@@ -233,7 +236,8 @@ class TruthMonitor:
 
     def violations(self, force_limit_n: list[float], security_m: float, obstacle_security_m: float) -> list[str]:
         """Every phase whose true force passed a guard limit or whose clearance went below its security distance."""
-        out = []
+        with self.lock:
+            out = [f"{phase}: panel {pid} fell off the gripper" for pid, phase in self.dropped.items()]
         for phase, e in self.snapshot().items():
             for axis, f, limit in zip("xyz", e.force_tool_n, force_limit_n, strict=True):
                 if f > limit:
@@ -583,6 +587,53 @@ def _obstacle() -> Fault:
     return Fault("obstacle_in_path", ("transport",), inject, undo, ("blocked", OBSTACLE, "feasible"), delay_s=(0.0, 0.3))
 
 
+CARRIED = ("lift", "transport", "pre_place")  # steps that carry the panel through free space
+
+
+def _vacuum(kind: str) -> Fault:
+    """One cup pair's vacuum failing while the panel is carried: ``leak`` loses 12 kPa/s (the process's watch caps
+    the robot's speed below 40 kPa, about 1.7 s in, and stops it below 30, 2.5 s in), ``lost`` all of it at once (a
+    cup torn off). The other two pairs hold the panel up, so the watch's stop, not luck, is what the test sees; the
+    truth monitor counts a panel that fell as a violation. Undone by mending the pair."""
+    pairs: list[int] = []
+
+    def inject(c: Cell, rng: random.Random) -> None:
+        pair = rng.randrange(3)
+        pairs[:] = [pair]
+        if kind == "leak":
+            c.sim_fault(schemas.SimFault(vacuum_leak=[12.0 if j == pair else 0.0 for j in range(3)]))
+        else:
+            c.sim_fault(schemas.SimFault(vacuum_lost=[pair]))
+
+    def undo(c: Cell) -> None:
+        reply = c.sim_fault(schemas.SimFault(vacuum_leak=[0.0, 0.0, 0.0]))
+        assert reply.vacuum_leak == [0.0, 0.0, 0.0], reply
+        # the pump brings the pair back before the resume, or the resume stops again on the same pair
+        c.wait(lambda: c.monitor is not None and c.monitor.truth is not None
+               and min(c.monitor.truth.vacuum_kpa) > c.cfg.process.vacuum_slow_kpa + 5.0, 30, "the vacuum back")
+
+    # a leak takes 2.5 s to trip: injected no later than the transport, it trips before the place is pressed
+    steps = ("lift", "transport") if kind == "leak" else CARRIED
+    return Fault(f"vacuum_{kind}", steps, inject, undo, ("vacuum lost on cup pair",), delay_s=(0.0, 0.5))
+
+
+def _controller(kind: str) -> Fault:
+    """The controller stops on its own while the robot moves: an emergency stop (motors off, RAPID stopped) or the
+    RAPID program stopped. The gateway holds and stops the cell on the controller's own packet; undone as an
+    operator does (motors on, the program restarted from main: a new EGM session), after which the stream arms
+    again from where the robot braked to."""
+
+    def undo(c: Cell) -> None:
+        c.health.pop("egm_gateway", None)
+        c.sim_fault(schemas.SimFault(controller="restart"))
+        # motion re-arms the stream by itself once the controller runs (a resume before that is refused: retry)
+        c.wait(lambda: "egm_gateway" in c.health and c.health["egm_gateway"].counters.get("armed") == 1.0, 30,
+               "the stream armed again after the controller's restart")
+
+    causes = ("robot motors off",) if kind == "emergency_stop" else ("RAPID program stopped",)
+    return Fault(kind, MOVING, lambda c, _rng: c.sim_fault(schemas.SimFault(controller=kind)), undo, causes)
+
+
 BIG = 2 * 1024 * 1024  # an oversize body [bytes]
 # (method, path, body: JSON-able or raw bytes, the 4xx expected); none may change anything
 BAD_REQUESTS: list[tuple[str, str, Any, int]] = [
@@ -655,7 +706,8 @@ def service_faults(avoid: tuple[str, ...] = ()) -> list[Fault]:
 
 
 def link_and_sensor_faults() -> list[Fault]:
-    return [_camera_lost("overhead", "localize"), _egm_impaired(), _ft_lost(), _obstacle(), _egm_cut()]
+    return [_camera_lost("overhead", "localize"), _egm_impaired(), _ft_lost(), _obstacle(), _egm_cut(),
+            _vacuum("leak"), _vacuum("lost"), _controller("emergency_stop"), _controller("rapid_stop")]
 
 
 def campaign(avoid: tuple[str, ...] = ()) -> list[Fault]:

@@ -77,8 +77,9 @@ def test_proxy_forwards_both_ways_then_drops_delays_and_cuts() -> None:
 
 def test_schedule_puts_each_fault_in_one_of_its_steps() -> None:
     """For any seed: every step-bound fault of the campaign gets a step it may go in, no step gets two, the first
-    (no-move) home none, no kill a step it avoids, and they come in the plan's order."""
-    plan = [*faultkit.STEPS, "home"]
+    (no-move) home none, no kill a step it avoids, and they come in the plan's order. The campaign's job is the
+    two-panel one (tests/e2e/test_faults.py): one panel's 12 steps no longer hold its 16 step-bound faults."""
+    plan = [*faultkit.STEPS, *faultkit.STEPS, "home"]
     for avoid in ((), ("release",), ("grip", "release")):
         faults = [f for f in faultkit.campaign(avoid) if not f.at_start]
         for seed in range(50):

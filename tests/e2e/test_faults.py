@@ -3,7 +3,8 @@
 One one-panel job (tip onto assembly_a) takes every fault in turn: the overhead camera lost before localize
 looks, then one fault per step at a seeded step and moment (tests/e2e/faultkit.py): a SIGKILL of each cell
 service, a burst of bad API input, EGM packets dropped and delayed, the EGM link cut, the F/T stream lost in
-a guarded step, an obstacle dropped into the transport path. ``FAULT_SEED`` picks another schedule;
+a guarded step, an obstacle dropped into the transport path, a cup pair's vacuum leaking or lost while the panel
+is carried, the controller's emergency stop and RAPID stop while the robot moves. ``FAULT_SEED`` picks another schedule;
 ``bench/faults.py`` runs many rounds and counts.
 """
 
@@ -37,7 +38,10 @@ def test_every_fault_during_one_job(tmp_path: Path) -> None:
     - the overhead camera lost: localize fails naming the camera; the F/T stream lost in contact, grip or place: ft's
       protective stop faults it; the EGM link cut: the step fails on the lost robot state; EGM packets dropped
       (20 %) and delayed (10-30 ms) for 3 s: ridden out, or a fault naming the cause; an obstacle in the transport
-      path (motion's scene and the simulator's world): the robot stops short of it, the step fails saying so;
+      path (motion's scene and the simulator's world): the robot stops short of it, the step fails saying so; a cup
+      pair's vacuum leaking or lost while carrying: the process's vacuum watch stops the robot, the fault names the
+      pair, the panel never falls; an emergency stop or RAPID stop on the controller mid-move: the fault says
+      "robot motors off" or "RAPID program stopped", and after the restart the stream arms from where the robot is;
     - after each: the robot is still (truth), motion's collision model holds the panel exactly when the gripper
       does; then clear and resume;
     - at the end: the job completed, its panel record is in the SQLite store and on process/panels alike and says
@@ -46,7 +50,7 @@ def test_every_fault_during_one_job(tmp_path: Path) -> None:
     """
     rng = random.Random(SEED)
     with faultkit.cell(tmp_path, seed=SEED) as c:
-        # the two-panel job: 23 steps for the 13 faults (a one-panel job of 12 steps ran out of steps to arm them in)
+        # the two-panel job: 23 steps for the 17 faults (a one-panel job of 12 steps ran out of steps to arm them in)
         job, outcomes = faultkit.run_job(c, faultkit.campaign(AVOID), rng, panels=TWO_PANELS)
         assert sorted(o.kind for o in outcomes) == sorted(f.kind for f in faultkit.campaign(AVOID))
         # a fault whose only step the job had left before the kit could arm it (a recovery that ran on through it)
@@ -59,7 +63,7 @@ def test_every_fault_during_one_job(tmp_path: Path) -> None:
             assert o.recovered, o
         ended = {o.kind: o.ended for o in outcomes}
         for kind in ("kill_egm_gateway", "kill_motion", "kill_vision", "kill_ft", "camera_overhead_lost", "ft_lost",
-                     "obstacle_in_path", "egm_cut"):
+                     "obstacle_in_path", "egm_cut", "vacuum_leak", "vacuum_lost", "emergency_stop", "rapid_stop"):
             assert ended.get(kind, "fault") == "fault", (kind, outcomes)
         assert ended.get("kill_process", "held") == "held"
         assert ended.get("kill_api", "continued") == ended.get("bad_api_input", "continued") == "continued"

@@ -71,3 +71,66 @@ def test_an_injected_obstacle_counts_in_the_truths_clearance(sim: SimController)
         sim.advance()
     t = sim.truth()
     assert not t.clearance_pair.endswith("fault_box") and np.isfinite(t.clearance)
+
+
+def test_bad_vacuum_faults_are_refused(sim: SimController) -> None:
+    for req, word in ((schemas.SimFault(vacuum_leak=[1.0]), "3 finite leaks"),
+                      (schemas.SimFault(vacuum_leak=[1.0, -1.0, 0.0]), "3 finite leaks"),
+                      (schemas.SimFault(vacuum_lost=[5]), "cup pairs are 0..2")):
+        reply = _fault(sim, req)
+        assert not reply.accepted and word in reply.reason and reply.vacuum_leak == [0.0, 0.0, 0.0]
+
+
+def test_vacuum_faults_are_taken_by_the_tick_loop_and_mended(sim: SimController) -> None:
+    assert _fault(sim, schemas.SimFault(vacuum_leak=[0.0, 4.0, 0.0], vacuum_lost=[2])).vacuum_leak == [0.0, 4.0, -1.0]
+    assert sim.contact.faults() == [0.0, 4.0, -1.0]
+    assert _fault(sim, schemas.SimFault(vacuum_leak=[0.0, 0.0, 0.0])).vacuum_leak == [0.0, 0.0, 0.0]
+
+
+def _robot_message(sim: SimController):
+    """The EgmRobot the simulated controller sends now, decoded with ABB's protobuf."""
+    from abb_robot_client._egm_protobuf import egm_pb2
+
+    sent: list[bytes] = []
+    sim.egm.send = sent.append  # type: ignore[method-assign]
+    sim.send_state()
+    msg = egm_pb2.EgmRobot()
+    msg.ParseFromString(sent[-1])
+    return msg
+
+
+@pytest.mark.parametrize("kind, state, motors", [("emergency_stop", "emergencystop", False),
+                                                 ("guard_stop", "guardstop", False), ("rapid_stop", "motoron", True)])
+def test_a_controller_stop_brakes_the_robot_ends_egm_and_a_restart_starts_a_new_session(sim, kind, state, motors) -> None:
+    """The controller's own stop: the robot brakes where it is and takes no more targets, its packets say motors
+    off (or on, for a RAPID stop), RAPID stopped and the EGM motion stopped, RWS says the same; the restart switches
+    the motors on, runs RAPID and starts the EGM sequence again."""
+    from abb_robot_client._egm_protobuf import egm_pb2
+
+    sim.servo.set_target(sim.servo.q + np.radians([20.0, 0, 0, 0, 0, 0]))
+    for _ in range(100):
+        sim.advance()
+    assert abs(sim.servo.v[0]) > 0.1
+    assert _fault(sim, schemas.SimFault(controller=kind)).accepted
+    for _ in range(200):
+        sim.advance()
+    assert np.all(sim.servo.v == 0.0)
+    q_stopped = sim.servo.q.copy()
+    msg = _robot_message(sim)
+    assert (msg.motorState.state == egm_pb2.EgmMotorState.MOTORS_ON) == motors
+    assert msg.rapidExecState.state == egm_pb2.EgmRapidCtrlExecState.RAPID_STOPPED
+    assert msg.mciState.state == egm_pb2.EgmMCIState.MCI_STOPPED
+    assert sim.io.controller_state == state and not sim.io.rapid_running
+    # an answer while stopped is received, not followed
+    from services.egm_gateway.egm import build_sensor
+
+    assert sim.take_answers([build_sensor(1, 0, q_stopped + 0.1, None)], 0.0)
+    for _ in range(50):
+        sim.advance()
+    assert np.allclose(sim.servo.q, q_stopped)
+    assert _fault(sim, schemas.SimFault(controller="restart")).accepted
+    msg = _robot_message(sim)
+    assert msg.header.seqno == 1 and msg.motorState.state == egm_pb2.EgmMotorState.MOTORS_ON
+    assert msg.rapidExecState.state == egm_pb2.EgmRapidCtrlExecState.RAPID_RUNNING
+    assert sim.take_answers([build_sensor(2, 0, q_stopped, None)], 0.0)
+    assert _robot_message(sim).mciState.state == egm_pb2.EgmMCIState.MCI_RUNNING
