@@ -10,7 +10,7 @@ import schemas
 from services.common import config
 from services.egm_gateway.egm import MalformedPacket, parse_robot
 from services.egm_gateway.service import Gateway
-from services.sim_robot.egm_controller import build_robot_message, parse_sensor_message
+from services.sim_robot.egm_controller import parse_sensor_message
 from tests import cellkit
 
 CONTROLLER = ("127.0.0.1", 40000)
@@ -21,15 +21,27 @@ def gw():
     cfg = config.load(environ={"CELL__EGM__PORT": "0", "CELL__EGM__ANSWER_DEADLINE_S": "0.0"})
     published: list[schemas.JointState] = []
     events: list[schemas.DeviceEvent] = []
-    g = Gateway(cfg, published.append, events.append)
-    g.published, g.events = published, events  # type: ignore[attr-defined]
+    stops: list[schemas.ProtectiveStop] = []
+    g = Gateway(cfg, published.append, events.append, stops.append)
+    g.published, g.events, g.stops = published, events, stops  # type: ignore[attr-defined]
     yield g
     g.close()
 
 
-def packet(seq: int, q_deg, t: float | None = None) -> bytes:
-    q = np.radians(q_deg)
-    return build_robot_message(seq, seq * 0.004 if t is None else t, q, q, True, True, True, True)
+def packet(seq: int, q_deg, t: float | None = None, motors_on: bool = True, rapid_running: bool = True,
+           mci=egm_pb2.EgmMCIState.MCI_RUNNING) -> bytes:
+    """An EgmRobot built from ABB's protobuf directly (not the simulator's encoder): degrees, ms, the states."""
+    t = seq * 0.004 if t is None else t
+    msg = egm_pb2.EgmRobot()
+    msg.header.seqno, msg.header.tm, msg.header.mtype = seq, int(t * 1000), egm_pb2.EgmHeader.MSGTYPE_DATA
+    msg.feedBack.joints.joints.extend(float(v) for v in q_deg)
+    msg.feedBack.time.sec, msg.feedBack.time.usec = int(t), int(round((t - int(t)) * 1e6))
+    msg.planned.joints.joints.extend(float(v) for v in q_deg)
+    msg.motorState.state = egm_pb2.EgmMotorState.MOTORS_ON if motors_on else egm_pb2.EgmMotorState.MOTORS_OFF
+    msg.mciState.state = mci
+    msg.rapidExecState.state = (egm_pb2.EgmRapidCtrlExecState.RAPID_RUNNING if rapid_running
+                                else egm_pb2.EgmRapidCtrlExecState.RAPID_STOPPED)
+    return msg.SerializeToString()
 
 
 def command(seq: int, q_deg) -> schemas.JointCommand:
@@ -186,6 +198,36 @@ def test_controller_restart_is_detected_and_trips(gw) -> None:
     assert any(e.kind == "restart" for e in gw.events)
 
 
+@pytest.mark.parametrize("stop, words", [
+    ({"motors_on": False}, "robot motors off"),
+    ({"rapid_running": False}, "RAPID program stopped"),
+    ({"mci": egm_pb2.EgmMCIState.MCI_STOPPED}, "EGM motion not running"),
+])
+def test_a_controller_that_stops_holds_the_stream_stops_the_cell_and_refuses_to_arm(gw, stop, words) -> None:
+    """Motors off, RAPID stopped or the EGM motion ended, by the controller's own packet: the stream holds at once
+    (the command is not sent), one protective stop names the reason, arming is refused while it lasts, and once
+    the controller runs again the stream arms from the measured position (where the robot braked to)."""
+    armed(gw, 1)
+    moved = [0.5, 0, 0, 0, 90, 0]
+    gw.commands.put(command(1, moved))
+    out = answer(gw.handle(packet(2, [0.1, 0, 0, 0, 90, 0], **stop), CONTROLLER, 0.0))
+    assert out == pytest.approx([0.1, 0, 0, 0, 90, 0])  # the measured position, not the command
+    js = gw.published[-1]
+    assert not js.armed and words in js.hold_reason
+    for seq in range(3, 6):
+        gw.handle(packet(seq, [0.1, 0, 0, 0, 90, 0], **stop), CONTROLLER, 0.0)
+    assert len(gw.stops) == 1 and gw.stops[0].kind == "controller" and words in gw.stops[0].reason
+    assert gw.stats["controller_stops"] == 1
+    assert any(e.kind == "controller" and e.fault for e in gw.events)
+    here = np.radians([0.1, 0, 0, 0, 90, 0]).tolist()
+    reply = gw.arm(schemas.ArmRequest(stamp=5 * 0.004, state_seq=5, position=here))
+    assert not reply.armed and words in reply.reason
+    gw.handle(packet(6, [0.1, 0, 0, 0, 90, 0]), CONTROLLER, 0.0)  # running again
+    reply = gw.arm(schemas.ArmRequest(stamp=6 * 0.004, state_seq=6, position=here))
+    assert reply.armed, reply.reason
+    assert gw.stops[-1:] == gw.stops[:1]  # no stop for a controller that runs
+
+
 def test_parse_rejects_missing_feedback() -> None:
     """An EgmRobot without joint feedback is malformed, with the reason said."""
     msg = egm_pb2.EgmRobot()
@@ -220,3 +262,50 @@ def test_sim_controller_talks_to_abb_robot_client() -> None:
     finally:
         client.close()
         ctl.close()
+
+
+def _run_up(gw, v_share) -> tuple[int, np.ndarray, list[np.ndarray]]:
+    """Arm at home and command a run-up at 0.8 of the acceleration limits to ``v_share`` of the axis speeds, each
+    packet's measured position the target answered before it (a servo without lag): (last seq, speed, targets)."""
+    dt = 0.004
+    armed(gw, 1)
+    meas = np.radians(HOME)
+    gw.handle(packet(2, np.degrees(meas)), CONTROLLER, 0.0)  # answered with the arm position
+    q, v, top = meas.copy(), np.zeros(6), gw.v_max * np.asarray(v_share)
+    targets = [meas.copy()]
+    seq = 2
+    while np.any(v < top - 1e-12):
+        seq += 1
+        v = np.minimum(v + 0.8 * gw.a_max * dt, top)
+        q = q + v * dt
+        gw.commands.put(schemas.JointCommand(stamp=(seq - 1) * dt, state_seq=seq - 1, position=q.tolist(),
+                                             velocity=v.tolist(), source="trajectory"))
+        meas = np.radians(answer(gw.handle(packet(seq, np.degrees(meas)), CONTROLLER, 0.0)))
+        targets.append(meas)
+    assert gw.armed and gw.stats["refused"] == 0 and np.allclose(targets[-1], q)
+    return seq, v, targets
+
+
+def test_a_refused_command_at_speed_brakes_from_the_last_one_sent(gw) -> None:
+    """A command that jumps, sent while joint 1 runs at half its axis speed: refused, and the stream brakes from the
+    last target sent at its speed, the targets' deceleration (their second difference) within BRAKE_SHARE of the
+    acceleration limit, to rest, where it stays (before: a target at the measured position, 0.87 rad/s gone in one
+    4 ms cycle)."""
+    from services.common.braking import BRAKE_SHARE, brake_steps
+
+    seq, v, targets = _run_up(gw, [0.5, 0, 0, 0, 0, 0])
+    meas = targets[-1]
+    seq += 1
+    gw.commands.put(schemas.JointCommand(stamp=(seq - 1) * 0.004, state_seq=seq - 1, position=(meas + 0.5).tolist(),
+                                         velocity=v.tolist()))
+    meas = np.radians(answer(gw.handle(packet(seq, np.degrees(meas)), CONTROLLER, 0.0)))
+    targets.append(meas)
+    assert gw.stats["refused"] == 1 and not gw.armed
+    n = brake_steps(v, gw.a_max, 0.004) + 20
+    for _ in range(n):
+        seq += 1
+        meas = np.radians(answer(gw.handle(packet(seq, np.degrees(meas)), CONTROLLER, 0.0)))
+        targets.append(meas)
+    speed = np.diff(np.array(targets), axis=0) / 0.004
+    assert np.all(np.abs(np.diff(speed, axis=0)) / 0.004 <= BRAKE_SHARE * gw.a_max * (1 + 1e-6) + 1e-9)
+    assert np.allclose(speed[-10:], 0.0) and speed[-n, 0] > 0.95 * v[0]  # braking from its speed, not stopped

@@ -14,16 +14,26 @@ armed, a command is forwarded only if it is fresh (at most ``watchdog_cycles`` p
 finite, inside the joint limits, within reach of the measured position (the servo's lag, ``servo_lag_max_s``), and
 within the velocity and acceleration limits relative to the command before it (the stream as sent).
 Anything else trips the stream to holding with a fault event saying why; it stays holding until motion
-re-arms. Holding answers the measured position with zero speed (following the robot while it brakes,
-then keeping where it stopped).
+re-arms. A trip of a moving stream (a refused command, a watchdog during a coast) brakes from the last
+target sent at its speed, every joint by the same share per cycle so the robot stops on the line it was moving along, at a
+constant deceleration within its acceleration limits, and keeps where the brake ended. Other holds
+(a controller that stopped or restarted) answer the measured position with zero speed (following the
+robot while it brakes, then keeping where it stopped).
 
 A late answer with nothing newer than what was sent goes on along the last command at the speed it
 carried, for at most ``coast_cycles`` in a row: that is motion's own next target had it kept its speed,
 and what its next command continues from. Standing still for one cycle instead is a speed step of the
 whole motion (at a place, 15 mm/s stopped in 4 ms: the 95 kg load's 356 N on the F/T sensor, on top of
 the 200 N press). Past the coast the stream stands still at the last target sent, and the next states
-say so (``JointState.repeated``): motion restarts from there at rest. The gateway never invents motion
-of its own: a coast is the command's continuation, a stand or a hold none.
+say so (``JointState.repeated``): motion restarts from there at rest. (That stand-still is still a speed
+step one cycle later; braking past the coast instead needs motion to restart from a moving brake, not yet
+done: docs/realtime.md.) The gateway never invents motion of its own: a coast is the command's
+continuation, a brake its stop, a stand or a hold none.
+
+The controller's own state in each packet is obeyed: motors off (an emergency or guard stop), RAPID
+stopped or the EGM motion not running trips the stream to holding with that reason and publishes a
+protective stop (the process faults on it, motion stops commanding); arming is refused until the
+controller runs again, and then starts from the measured position like any arm.
 
 Controller I/O (vacuum, pressures) and controller state go through RWS: an ``io`` query and a
 polled ``controller`` publication.
@@ -49,6 +59,7 @@ import numpy as np
 import schemas
 from schemas import keys
 from services.common import logs
+from services.common.braking import brake_at, brake_steps
 from services.common.bus import Bus
 from services.common.config import CellConfig
 from services.common.loop import RateMeter
@@ -60,6 +71,7 @@ from services.egm_gateway.rws_io import ControllerIo
 log = logging.getLogger("egm_gateway")
 
 HOLD_SETTLED_RAD_S = 0.005  # below this joint speed a held robot counts as still [rad/s]
+BRAKED = ("watchdog", "refused")  # trips that brake along the last command (the controller's own stops brake by itself)
 ACCEL_TOLERANCE = 0.5  # [rad/s^2] added to the acceleration bound (rounding of degrees on the wire)
 
 
@@ -104,6 +116,7 @@ class Gateway:
         config: CellConfig,
         publish_state: Callable[[schemas.JointState], None],
         publish_event: Callable[[schemas.DeviceEvent], None] = lambda _e: None,
+        publish_stop: Callable[[schemas.ProtectiveStop], None] = lambda _s: None,
     ) -> None:
         self.config = config
         egm = config.egm
@@ -112,7 +125,7 @@ class Gateway:
         self.q_lower, self.q_upper, self.v_max = kin.q_lower, kin.q_upper, kin.v_max
         self.a_max = cell.acceleration_limits
         self.dt = config.description.robot.egm_cycle_s
-        self.publish_state, self.publish_event = publish_state, publish_event
+        self.publish_state, self.publish_event, self.publish_stop = publish_state, publish_event, publish_stop
         self.publish_decimated: Callable[[schemas.JointState], None] = lambda _js: None
         self.lead_s = egm.servo_lag_max_s + 4 * self.dt  # [s] of full speed a command may lead the measured position
         # the per-packet bounds, computed once (the checks run at 250 Hz)
@@ -129,6 +142,11 @@ class Gateway:
         self.armed = False
         self.hold_reason = "not armed yet"
         self.hold_q: np.ndarray | None = None
+        # the brake (services/common/braking.py): (robot time of the packet it began at [s], the target it began from
+        # [rad], the speed it began at [rad/s]), and the steps answered on it so far
+        self.brake: tuple[float, np.ndarray, np.ndarray] | None = None
+        self.brake_k = 0
+        self.braked = False  # the hold keeps where a brake of its own ended
         self.forwarded: tuple[float, np.ndarray, np.ndarray] | None = None  # (stamp [s], position, velocity)
         # the last command of motion's own forwarded (``forwarded`` moves on with each coast): the command after a coast
         # is checked against it, over the time since, as motion's own stream (the coast held its speed a cycle while
@@ -150,7 +168,7 @@ class Gateway:
         self.rate = RateMeter()
         self.latencies: deque[float] = deque(maxlen=2500)
         self.stats = {"packets": 0, "answers": 0, "late": 0, "malformed": 0, "foreign": 0,
-                      "watchdog_trips": 0, "refused": 0, "restarts": 0, "arms": 0, "coasts": 0}
+                      "watchdog_trips": 0, "refused": 0, "restarts": 0, "arms": 0, "coasts": 0, "controller_stops": 0}
 
     def _event(self, stamp: float, kind: str, text: str, fault: bool) -> None:
         (log.warning if fault else log.info)("%s", text)
@@ -184,7 +202,10 @@ class Gateway:
             self._event(pkt.robot_time, "session", f"controller EGM state {self.prev.egm_state} -> {pkt.egm_state}", False)
         self.prev, self.prev_velocity = pkt, velocity
         self.last_packet_at = received_at
+        stopped = controller_stop(pkt)
         with self.lock:
+            if stopped:
+                self._stopped_by_controller(pkt, stopped)
             armed, reason = self.armed, self.hold_reason
             repeated, sent = self.repeated, self.sent
         state = schemas.JointState(
@@ -259,14 +280,34 @@ class Gateway:
                 else:
                     q_cmd = np.asarray(cmd.position, dtype=float)
                     self.sent, self.standing, self.sent_packet = (cmd.state_seq, q_cmd), False, pkt.seqno
+                    self.brake = None
                     speed = np.asarray(cmd.velocity, dtype=float) if len(cmd.velocity) == 6 else None
                     self.sent_speed, self.coasted, self.chain, self.unused = speed, 0, cmd.chain, 0
                     return q_cmd, speed
-        if self.hold_q is None or np.abs(velocity).max() > HOLD_SETTLED_RAD_S:
+        if self.brake is not None:
+            q, v = self._brake_step(pkt)
+            if self.brake_k >= brake_steps(self.brake[2], self.a_max, self.dt):
+                self.brake, self.hold_q, self.braked = None, q, True  # stood still: keep where it ended
+            return q, v
+        if self.hold_q is None or (not self.braked and np.abs(velocity).max() > HOLD_SETTLED_RAD_S):
             # While the robot still brakes, follow it (target = where it is, zero speed) so it
-            # stops without being pulled back; once still, keep that position.
+            # stops without being pulled back; once still, keep that position. (After a brake of our
+            # own its end is kept: the lagging robot comes to rest there.)
             self.hold_q = pkt.q.copy()
         return self.hold_q, np.zeros(6)
+
+    def _brake_step(self, pkt: RobotPacket) -> tuple[np.ndarray, np.ndarray]:
+        """The brake's next target and speed (lock held): the stop along the line the robot was commanded on, every
+        joint at the same share of its speed, standing at its end (services/common/braking.py)."""
+        assert self.brake is not None
+        t0, q0, v0 = self.brake
+        # by the robot's clock (a packet lost on the way is a step all the same): step 1 answers the packet at t0
+        self.brake_k = round((pkt.robot_time - t0) / self.dt) + 1
+        q, v = brake_at(q0, v0, self.a_max, self.dt, self.brake_k)
+        q = np.clip(q, self.q_lower, self.q_upper)  # motion's joint barrier brakes within range: a last guard
+        if self.sent is not None:
+            self.sent = (self.sent[0], q)
+        return q, v
 
     def _coast(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The last command's continuation at its speed, standing in for the next state's command (lock held), or
@@ -286,11 +327,29 @@ class Gateway:
         self.forwarded = (self.forwarded[0] + self.dt, q, speed)
         return q, speed
 
+    def _stopped_by_controller(self, pkt: RobotPacket, reason: str) -> None:
+        """The controller cannot follow (lock held): hold, and on the packet that says so first, a protective stop,
+        so motion stops commanding and the process faults with the reason."""
+        if self.armed:
+            self.stats["controller_stops"] += 1
+            self._trip(pkt, reason, "controller")
+            self.publish_stop(schemas.ProtectiveStop(stamp=pkt.robot_time, source="egm_gateway", kind="controller",
+                                                     reason=reason, seq=pkt.seqno))
+        self.hold_reason = reason
+
     def _trip(self, pkt: RobotPacket, reason: str, kind: str) -> None:
         if self.armed:
             self.armed = False
-            self.hold_q = None
-            self._event(pkt.robot_time, kind, reason + ": holding the measured position", True)
+            self.hold_q, self.braked = None, False
+            speed = self.sent_speed
+            self.brake = None
+            if kind in BRAKED and not self.standing and self.sent is not None and speed is not None and speed.any():
+                # the stream tripped while it moved (a command that cannot be sent, or none fresh while coasting):
+                # brake from the last target sent, at its speed, instead of a target at the measured position (a
+                # stop in one cycle from full speed). A stream standing still already (past the coast) has none left
+                self.brake, self.brake_k = (pkt.robot_time, self.sent[1].copy(), speed.copy()), 0
+            how = "braking along the last command" if self.brake is not None else "holding the measured position"
+            self._event(pkt.robot_time, kind, f"{reason}: {how}", True)
         self.hold_reason = reason
 
     def _validate(self, pkt: RobotPacket, cmd: schemas.JointCommand) -> str:
@@ -335,6 +394,9 @@ class Gateway:
             pkt = self.prev
             if pkt is None:
                 return schemas.ArmReply(armed=False, reason="no robot state from the controller")
+            stopped = controller_stop(pkt)
+            if stopped:
+                return schemas.ArmReply(armed=False, reason=f"{stopped}: arm once the controller runs again")
             q = np.asarray(req.position, dtype=float)
             if not np.all(np.isfinite(q)) or np.any(q < self.q_lower) or np.any(q > self.q_upper):
                 return schemas.ArmReply(armed=False, reason="arm position not finite or outside the joint limits")
@@ -350,7 +412,8 @@ class Gateway:
                 )
             if pkt.seqno - req.state_seq > self.config.egm.watchdog_cycles:
                 return schemas.ArmReply(armed=False, reason=f"arm request from packet {req.state_seq} is stale (now {pkt.seqno})")
-            self.armed, self.hold_reason, self.hold_q = True, "", None
+            self.armed, self.hold_reason, self.hold_q, self.brake, self.braked = True, "", None, None, False
+            self.brake_k = 0
             self.forwarded = self.own = (req.stamp, q, np.zeros(6))
             self.sent, self.repeated, self.standing, self.sent_packet = (req.state_seq, q), False, False, -1
             self.sent_speed, self.coasted, self.chain, self.unused = None, 0, None, 0
@@ -408,6 +471,18 @@ class Gateway:
         self.sock.close()
 
 
+def controller_stop(pkt: RobotPacket) -> str:
+    """Why the controller, by its own packet, does not follow commands now ('' when it does): its motors are off
+    (an emergency or guard stop, or switched off), its RAPID program stopped, or the EGM motion not running."""
+    if not pkt.motors_on:
+        return "robot motors off (emergency stop, guard stop or motors switched off on the controller)"
+    if not pkt.rapid_running:
+        return "RAPID program stopped on the controller"
+    if pkt.egm_state != schemas.EgmState.RUNNING:
+        return f"EGM motion not running on the controller (state {pkt.egm_state})"
+    return ""
+
+
 def controller_io(config: CellConfig) -> ControllerIo:
     """The RWS client, with the credentials from the environment variables the configuration names."""
     egm = config.egm
@@ -429,7 +504,8 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         stats_pub = bus.publisher(keys.egm_stats(cid))
         controller_pub = bus.publisher(keys.controller_state(cid))
         decimated_pub = bus.publisher(keys.robot_state_decimated(cid))
-        gw = Gateway(config, state_pub.put, event_pub.put)
+        stop_pub = bus.publisher(keys.protective_stop(cid, "egm_gateway"), express=True, drop=False)
+        gw = Gateway(config, state_pub.put, event_pub.put, stop_pub.put)
         gw.publish_decimated = decimated_pub.put
         gc.collect()
         gc.freeze()  # what is built by now stays: no full collection over it inside a packet's answer
