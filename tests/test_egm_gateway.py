@@ -9,7 +9,7 @@ from abb_robot_client._egm_protobuf import egm_pb2
 import schemas
 from services.common import config
 from services.egm_gateway.egm import MalformedPacket, parse_robot
-from services.egm_gateway.service import Gateway
+from services.egm_gateway.service import REORDER_WINDOW, Gateway
 from services.sim_robot.egm_controller import parse_sensor_message
 from tests import cellkit
 
@@ -28,20 +28,9 @@ def gw():
     g.close()
 
 
-def packet(seq: int, q_deg, t: float | None = None, motors_on: bool = True, rapid_running: bool = True,
-           mci=egm_pb2.EgmMCIState.MCI_RUNNING) -> bytes:
-    """An EgmRobot built from ABB's protobuf directly (not the simulator's encoder): degrees, ms, the states."""
-    t = seq * 0.004 if t is None else t
-    msg = egm_pb2.EgmRobot()
-    msg.header.seqno, msg.header.tm, msg.header.mtype = seq, int(t * 1000), egm_pb2.EgmHeader.MSGTYPE_DATA
-    msg.feedBack.joints.joints.extend(float(v) for v in q_deg)
-    msg.feedBack.time.sec, msg.feedBack.time.usec = int(t), int(round((t - int(t)) * 1e6))
-    msg.planned.joints.joints.extend(float(v) for v in q_deg)
-    msg.motorState.state = egm_pb2.EgmMotorState.MOTORS_ON if motors_on else egm_pb2.EgmMotorState.MOTORS_OFF
-    msg.mciState.state = mci
-    msg.rapidExecState.state = (egm_pb2.EgmRapidCtrlExecState.RAPID_RUNNING if rapid_running
-                                else egm_pb2.EgmRapidCtrlExecState.RAPID_STOPPED)
-    return msg.SerializeToString()
+def packet(seq: int, q_deg, t: float | None = None, **states) -> bytes:
+    """An EgmRobot from ABB's protobuf (tests/cellkit.py), at 4 ms per packet unless ``t`` says when."""
+    return cellkit.egm_robot(seq, seq * 0.004 if t is None else t, q_deg, **states)
 
 
 def command(seq: int, q_deg) -> schemas.JointCommand:
@@ -198,10 +187,25 @@ def test_controller_restart_is_detected_and_trips(gw) -> None:
     assert any(e.kind == "restart" for e in gw.events)
 
 
+def test_a_packet_overtaken_on_the_way_is_dropped_not_a_restart(gw) -> None:
+    """Packets 101, 103, then 102 delayed past it (a network that reorders): 102 is not answered (its answer would be
+    older than one sent), counted, and the stream stays armed; a sequence far back is still a restart. (The real-time
+    fault campaign's 10-30 ms delays once tripped the stream as 'controller restarted: sequence went back to 1255'.)"""
+    armed(gw, 100)
+    for seq in (101, 103):
+        gw.commands.put(command(seq - 1, HOME))
+        assert gw.handle(packet(seq, HOME), CONTROLLER, 0.0) is not None
+    assert gw.handle(packet(102, HOME), CONTROLLER, 0.0) is None
+    assert gw.stats["out_of_order"] == 1 and gw.stats["restarts"] == 0 and gw.armed
+    assert [js.seq for js in gw.published][-2:] == [101, 103]  # nothing published for it either
+    gw.handle(packet(103 - REORDER_WINDOW, HOME), CONTROLLER, 0.0)
+    assert gw.stats["restarts"] == 1 and not gw.armed
+
+
 @pytest.mark.parametrize("stop, words", [
     ({"motors_on": False}, "robot motors off"),
     ({"rapid_running": False}, "RAPID program stopped"),
-    ({"mci": egm_pb2.EgmMCIState.MCI_STOPPED}, "EGM motion not running"),
+    ({"mci": "stopped"}, "EGM motion not running"),
 ])
 def test_a_controller_that_stops_holds_the_stream_stops_the_cell_and_refuses_to_arm(gw, stop, words) -> None:
     """Motors off, RAPID stopped or the EGM motion ended, by the controller's own packet: the stream holds at once

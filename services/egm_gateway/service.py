@@ -71,6 +71,9 @@ from services.egm_gateway.rws_io import ControllerIo
 log = logging.getLogger("egm_gateway")
 
 HOLD_SETTLED_RAD_S = 0.005  # below this joint speed a held robot counts as still [rad/s]
+# a sequence number this little behind the newest is a packet overtaken on the way; further back (or back to the
+# first few) the controller started its EGM motion again
+REORDER_WINDOW = 50
 BRAKED = ("watchdog", "refused")  # trips that brake along the last command (the controller's own stops brake by itself)
 ACCEL_TOLERANCE = 0.5  # [rad/s^2] added to the acceleration bound (rounding of degrees on the wire)
 
@@ -168,7 +171,8 @@ class Gateway:
         self.rate = RateMeter()
         self.latencies: deque[float] = deque(maxlen=2500)
         self.stats = {"packets": 0, "answers": 0, "late": 0, "malformed": 0, "foreign": 0,
-                      "watchdog_trips": 0, "refused": 0, "restarts": 0, "arms": 0, "coasts": 0, "controller_stops": 0}
+                      "watchdog_trips": 0, "refused": 0, "restarts": 0, "arms": 0, "coasts": 0, "controller_stops": 0,
+                      "out_of_order": 0}
 
     def _event(self, stamp: float, kind: str, text: str, fault: bool) -> None:
         (log.warning if fault else log.info)("%s", text)
@@ -188,13 +192,18 @@ class Gateway:
             if self.stats["malformed"] == 1:
                 log.warning("dropping malformed EGM packet: %s (further ones are only counted)", exc)
             return None
-        self.stats["packets"] += 1
-        self.rate.tick()
         if self.prev is not None and pkt.seqno <= self.prev.seqno and self.prev.seqno - pkt.seqno < 2**31:
+            if self.prev.seqno - pkt.seqno < REORDER_WINDOW and pkt.seqno > REORDER_WINDOW:
+                # a packet overtaken on the way (the fault campaign's delays reorder them): older than one answered
+                # already, so its answer would take the robot back; dropped and counted, not a restart
+                self.stats["out_of_order"] += 1
+                return None
             self.stats["restarts"] += 1
             self.prev = None
             with self.lock:
                 self._trip(pkt, f"controller restarted: sequence went back to {pkt.seqno}", "restart")
+        self.stats["packets"] += 1
+        self.rate.tick()
         velocity = np.zeros(6)
         if self.prev is not None and pkt.robot_time > self.prev.robot_time:
             velocity = (pkt.q - self.prev.q) / (pkt.robot_time - self.prev.robot_time)
