@@ -37,7 +37,7 @@ Modes
   reason. Each scenario has a ``goals`` section: each of the issue's targets, its value, met or not.
 
 - ``--scenario job [--runs 10]``: the two-panel assembly job on the simulator in real time, as
-  ``make run-realtime``: ``cell up --identify --run-job --job assembly --exit-when-done`` (no
+  ``make run``: ``cell up --identify --run-job --job assembly --exit-when-done`` (no
   ``--lockstep``), each run on a fresh private cell (free ports, fresh state directories, so ft identifies
   the gripper's load first). Per run: completed or faulted (the process state's reason), wall time, the
   gateway's watchdog trips, late answers and refused commands (its last health before the cell stopped,

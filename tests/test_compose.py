@@ -226,10 +226,12 @@ def test_real_robot_addresses_come_from_the_shell() -> None:
 
 
 def test_lockstep_settings_pass_through() -> None:
-    """The lock-step settings `make run` uses (`cell up --lockstep`: localcell.LOCKSTEP) reach the services that read
-    them when the shell (or .env) sets them, and leave the configuration's own values when it does not (no second
+    """The lock-step settings `make run-lockstep` uses (`cell up --lockstep`: localcell.LOCKSTEP) reach the services that
+    read them when the shell (or .env) sets them, and leave the configuration's own values when it does not (no second
     copy of the defaults in compose.yaml); docs/containers.md lists every one of them."""
-    assert "--lockstep" in re.search(r"^run:.*?\n((?:\t.*\n)+)", (ROOT / "Makefile").read_text(), re.M)[1]
+    makefile = (ROOT / "Makefile").read_text()
+    assert "--lockstep" in re.search(r"^run-lockstep:.*?\n((?:\t.*\n)+)", makefile, re.M)[1]
+    assert "--lockstep" not in re.search(r"^run:.*?\n((?:\t.*\n)+)", makefile, re.M)[1]  # `make run` is real time
     shell = dict(LOCKSTEP)
     assert "CELL__SIM__MODE" in shell
     guide = (ROOT / "docs" / "containers.md").read_text()

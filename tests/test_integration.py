@@ -134,7 +134,19 @@ def test_gateway_survives_garbage_datagrams(tmp_path) -> None:
 
 
 def test_lost_gateway_ends_egm_session(tmp_path) -> None:
-    """With no EGM answers for the comm timeout, the simulated controller ends the session and holds."""
+    """With no EGM answers for the comm timeout, the simulated controller ends the session and holds: the gateway
+    killed while the robot moves, the robot comes to rest and stays there."""
     with Cell(tmp_path, CELL__SIM__MODE="realtime", CELL__SIM__COMM_TIMEOUT_S="0.3") as cell:
+        cell.goal([40, 0, 0, 0, 90, 0])
+
+        def speed() -> float:  # [rad/s] of joint 1 over the last two truths
+            a, b = cell.truth[-2], cell.truth[-1]
+            return abs(b.q[0] - a.q[0]) / max(b.stamp - a.stamp, 1e-6)
+
+        cellkit.wait_until(lambda: len(cell.truth) > 2 and speed() > 0.05, 10, what="the robot moving")
         os.kill(cell.procs["egm_gateway"].pid, signal.SIGKILL)
         cellkit.wait_until(lambda: not cell.truth[-1].egm_session, 3, what="EGM session ended")
+        cellkit.wait_until(lambda: speed() < 1e-6, 5, what="the robot at rest")
+        q = list(cell.truth[-1].q)
+        time.sleep(0.5)
+        assert np.allclose(cell.truth[-1].q, q, atol=1e-9)  # it holds there

@@ -15,7 +15,7 @@ import schemas
 from services.common import config
 from services.egm_gateway.service import Gateway
 from services.motion.service import MotionController
-from services.sim_robot.egm_controller import build_robot_message
+from tests import cellkit
 
 DT = 0.004
 CONTROLLER = ("127.0.0.1", 40000)
@@ -70,7 +70,7 @@ class Loop:
     def tick(self) -> None:
         self.seq += 1
         q = self.delay[0]
-        out = self.gw.handle(build_robot_message(self.seq, self.seq * DT, q, q, True, True, True, True), CONTROLLER, 0.0)
+        out = self.gw.handle(cellkit.egm_robot(self.seq, self.seq * DT, np.degrees(q)), CONTROLLER, 0.0)
         assert out is not None
         self.gw.flush_decimated()
         while self.stash:
