@@ -27,6 +27,7 @@ from __future__ import annotations
 import collections
 import logging
 import math
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -565,6 +566,9 @@ def make_backend(config: CellConfig) -> FtBackend:
 
 
 def main(config: CellConfig, stop: threading.Event, backend: FtBackend | None = None) -> None:
+    # the sample loop must not wait out a 5 ms GIL slice behind the robot-state subscriber, the mode fit or a
+    # query, several in a row: a real-time fault campaign's stale stop (21 ms) came with the api restarting
+    sys.setswitchinterval(5e-4)
     cid = config.cell_id
     core = FtCore(config)
     backend = backend or make_backend(config)
