@@ -11,18 +11,40 @@ from services.common import loop
 from services.common.loop import Rate, RateMeter
 
 
+class Clock:
+    """A clock the test moves: waiting on its stop event advances it by the wait."""
+
+    def __init__(self) -> None:
+        self.t = 0.0
+        stop = self.stop = threading.Event()
+        clock = self
+
+        class Stop(threading.Event):
+            def wait(self, timeout: float | None = None) -> bool:
+                clock.t += timeout or 0.0
+                return stop.is_set()
+
+        self.event = Stop()
+
+    def __call__(self) -> float:
+        return self.t
+
+
 def test_rate_paces_and_counts_misses() -> None:
-    """Cycles are spaced by the period; a cycle that overruns is counted as a miss and does not cause a burst."""
-    rate = Rate(0.01)
+    """Cycles are spaced by the period; a cycle that overruns is counted as a miss and does not cause a burst:
+    the schedule starts again from the late wake-up, every cycle after it a period apart (on the test's clock)."""
+    clock = Clock()
+    rate = Rate(0.01, clock.event, clock=clock)
     stamps = []
     for i in range(20):
         if i == 10:
-            time.sleep(0.05)  # one long cycle
+            clock.t += 0.05  # one long cycle
         rate.sleep()
-        stamps.append(time.perf_counter())
-    assert rate.misses == 1
-    gaps = [b - a for a, b in zip(stamps[11:], stamps[12:], strict=False)]
-    assert min(gaps) > 0.005  # no catch-up burst after the miss
+        stamps.append(clock.t)
+    assert rate.misses == 1 and rate.cycles == 20
+    assert stamps[:10] == pytest.approx([0.01 * (k + 1) for k in range(10)])
+    assert stamps[10] == pytest.approx(0.15)  # the late cycle is not waited for
+    assert [b - a for a, b in zip(stamps[10:], stamps[11:], strict=False)] == pytest.approx([0.01] * 9)  # no burst
 
 
 def test_rate_stops_on_event() -> None:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 
 
 class Rate:
@@ -17,19 +18,21 @@ class Rate:
     catch-up cycles.
     """
 
-    def __init__(self, period: float, stop: threading.Event | None = None) -> None:
+    def __init__(self, period: float, stop: threading.Event | None = None,
+                 clock: Callable[[], float] = time.perf_counter) -> None:
         if period <= 0:
             raise ValueError(f"period must be > 0 s, got {period}")
         self.period = period
         self.stop = stop or threading.Event()
+        self.clock = clock  # (a test's own clock, with a ``stop`` whose wait advances it)
         self.misses = 0
         self.cycles = 0
-        self._next = time.perf_counter() + period
-        self._t_start = time.perf_counter()
+        self._next = clock() + period
+        self._t_start = clock()
 
     def sleep(self) -> bool:
         """Wait for the next tick; False when the stop event is set."""
-        now = time.perf_counter()
+        now = self.clock()
         delay = self._next - now
         if delay < 0:
             self.misses += 1
@@ -44,7 +47,7 @@ class Rate:
     @property
     def rate_hz(self) -> float:
         """Mean rate since the loop started [Hz]."""
-        elapsed = time.perf_counter() - self._t_start
+        elapsed = self.clock() - self._t_start
         return self.cycles / elapsed if elapsed > 0 else 0.0
 
 
