@@ -133,6 +133,22 @@ def test_watch_trips_again_on_a_resume_of_a_panel_that_still_leaks(rig) -> None:
     assert len(io.stops()) == 2
 
 
+def test_watch_trips_once_per_episode_after_a_panel_before_was_set_down(rig) -> None:
+    """A trip, the panel set down and the next one carried: its own trip is one stop too, not one per look."""
+    io, clock, carried, watch = rig
+    io.kpa = [20.0] * 3
+    watch.tick()
+    carried[0] = ("transport", "fault")
+    watch.tick()
+    carried[0] = None  # set down, the job went on without it
+    watch.tick()
+    carried[0] = ("transport", "transport")  # the next panel, leaking too
+    for _ in range(5):
+        clock.t += 0.1
+        watch.tick()
+    assert len(io.stops()) == 2
+
+
 def test_watch_in_teleop_caps_but_lets_the_operator_set_the_panel_down(rig) -> None:
     io, _clock, carried, watch = rig
     carried[0] = ("transport", "teleop")

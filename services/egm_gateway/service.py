@@ -15,10 +15,10 @@ finite, inside the joint limits, within reach of the measured position (the serv
 within the velocity and acceleration limits relative to the command before it (the stream as sent).
 Anything else trips the stream to holding with a fault event saying why; it stays holding until motion
 re-arms. A trip of a moving stream (a refused command, a watchdog during a coast) brakes from the last
-target sent at its speed, every joint by the same share per cycle so the robot stops on the line it was moving along, at a
-constant deceleration within its acceleration limits, and keeps where the brake ended. Other holds
-(a controller that stopped or restarted) answer the measured position with zero speed (following the
-robot while it brakes, then keeping where it stopped).
+target sent at its speed, every joint by the same share per cycle so the robot stops on the line it was
+moving along, at a constant deceleration within its acceleration limits, and keeps where the brake
+ended. Other holds (a controller that stopped or restarted, a stream standing still already) answer the
+measured position with zero speed (following the robot while it brakes, then keeping where it stopped).
 
 A late answer with nothing newer than what was sent goes on along the last command at the speed it
 carried, for at most ``coast_cycles`` in a row: that is motion's own next target had it kept its speed,
@@ -27,7 +27,7 @@ whole motion (at a place, 15 mm/s stopped in 4 ms: the 95 kg load's 356 N on the
 the 200 N press). Past the coast the stream stands still at the last target sent, and the next states
 say so (``JointState.repeated``): motion restarts from there at rest. (That stand-still is still a speed
 step one cycle later; braking past the coast instead needs motion to restart from a moving brake, not yet
-done: docs/realtime.md.) The gateway never invents motion of its own: a coast is the command's
+done: docs/design.md, EGM loop.) The gateway never invents motion of its own: a coast is the command's
 continuation, a brake its stop, a stand or a hold none.
 
 The controller's own state in each packet is obeyed: motors off (an emergency or guard stop), RAPID

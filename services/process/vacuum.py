@@ -118,7 +118,7 @@ class VacuumWatch:
         carried = self.carried()
         if carried is None:
             self.rule = VacuumRule(self.pc, self.inputs)
-            self.tripped = False
+            self.tripped = self.stopped_since_trip = False
             self._set_cap(1.0, "no panel carried", now)
             self.last = Verdict("ok")
             return self.last
@@ -133,7 +133,7 @@ class VacuumWatch:
             v = Verdict("slow", f"{v.reason} (teleop: capped, not stopped, so the operator can set it down)", v.pair, v.kpa)
         self._set_cap(1.0 if v.level == "ok" else self.pc.vacuum_slow_scale, v.reason, now)
         if v.level == "trip" and not self.tripped:
-            self.tripped, self.trips = True, self.trips + 1
+            self.tripped, self.stopped_since_trip, self.trips = True, False, self.trips + 1
             log.error("vacuum watch: %s (step %s): stopping the robot", v.reason, step)
             self.stop_pub.put(schemas.ProtectiveStop(stamp=now, source="vacuum", kind="vacuum", reason=f"{v.reason} in {step}",
                                                      value=v.kpa, limit=self.pc.vacuum_trip_kpa))
