@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # The simulated controller never waits, as a real IRC5: a packet every 4 ms on the wall clock
-# (bench/realtime.py --scenario job: 10 of 10 two-panel jobs on 2 cores, 0 watchdog trips).
+# (bench/realtime.py --scenario job: 19 of 20 two-panel jobs on 2 cores, 0 watchdog trips).
 # `make run-lockstep` has it wait for each answer instead: reproducible robot time, what the
 # tests and the cycle-time benches use. The gripper's load is identified first if ft has none
 # saved (the robot visits six poses).
