@@ -199,18 +199,24 @@ class ContactModel:
         panel.u_dot += u_ddot * dt
         panel.u += panel.u_dot * dt
 
+    def leak_problem(self, leak: list[float], lost: list[int]) -> str:
+        """Why these vacuum faults (see :class:`schemas.SimFault`) cannot be injected; '' when they can."""
+        n = len(self.pairs)
+        if leak and (len(leak) != n or not all(np.isfinite(v) and v >= 0 for v in leak)):
+            return f"vacuum_leak takes {n} finite leaks >= 0 [kPa/s], one per cup pair"
+        bad = [j for j in lost if not 0 <= j < n]
+        return f"vacuum_lost: no cup pair {bad[0]}; cup pairs are 0..{n - 1}" if bad else ""
+
     def set_leak(self, leak: list[float], lost: list[int]) -> None:
-        """Inject vacuum faults (see :class:`schemas.SimFault`): a leak of 0 mends its pair, lost pairs lose it all."""
+        """Inject vacuum faults: a leak of 0 mends its pair, lost pairs lose it all (ValueError: see leak_problem)."""
+        problem = self.leak_problem(leak, lost)
+        if problem:
+            raise ValueError(problem)
         if leak:
-            if len(leak) != len(self.pairs) or not all(np.isfinite(v) and v >= 0 for v in leak):
-                raise ValueError(f"vacuum_leak takes {len(self.pairs)} finite leaks >= 0 [kPa/s], one per cup pair")
             self.leak = np.asarray(leak, dtype=float)
             mended = self.leak == 0
             self.leaked[mended], self.lost[mended] = 0.0, False
-        for j in lost:
-            if not 0 <= j < len(self.pairs):
-                raise ValueError(f"vacuum_lost: no cup pair {j}; pairs 0..{len(self.pairs) - 1}")
-            self.lost[j] = True
+        self.lost[list(lost)] = True
 
     def faults(self) -> list[float]:
         return [-1.0 if lost else float(v) for v, lost in zip(self.leak, self.lost, strict=True)]

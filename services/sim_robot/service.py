@@ -197,12 +197,9 @@ class SimController:
             unknown = [n for n in req.remove if n not in self.injected | {o.name for o in req.add}]
             if unknown:
                 return self._fault_reply(f"no injected obstacle {unknown[0]!r}; injected: {sorted(self.injected)}")
-            pairs = len(self.contact.pairs)
-            leak = req.vacuum_leak
-            if leak and (len(leak) != pairs or not all(math.isfinite(v) and v >= 0 for v in leak)):
-                return self._fault_reply(f"vacuum_leak takes {pairs} finite leaks >= 0 [kPa/s], one per cup pair")
-            if any(not 0 <= j < pairs for j in req.vacuum_lost):
-                return self._fault_reply(f"vacuum_lost: cup pairs are 0..{pairs - 1}, not {req.vacuum_lost}")
+            problem = self.contact.leak_problem(req.vacuum_leak, req.vacuum_lost)
+            if problem:
+                return self._fault_reply(problem)
             if req.camera:
                 lost = set(self.cameras_lost)
                 (lost.add if req.camera_lost else lost.discard)(req.camera)
