@@ -25,8 +25,8 @@ import numpy as np
 import schemas
 from bench._cell import emit
 from schemas import keys
+from services.common import sim_placement
 from services.common.bus import Bus, BusError
-from services.common.frames import pose_to_matrix
 from services.common.localcell import LOCKSTEP, cell_env, load, router, services
 
 SERVICES = ["egm_gateway", "motion", "sim_robot", "ft", "vision", "process"]
@@ -217,26 +217,23 @@ def modal_amplitude(t: np.ndarray, u: np.ndarray, i: int, mode_hz: float = 2.23)
 
 
 def placement_errors(cfg: Any, truth: schemas.SimTruth | None, records: dict[int, schemas.PanelRecord], i: int) -> dict[str, Any]:
-    """Panel ``i``'s placement error in one truth sample: in its nest's true frame, and, placed against the panel
-    before it, relative to that panel as it lies then, minus the nominal relative pose."""
+    """Panel ``i``'s placement error in one truth sample (:func:`services.common.sim_placement.placement`): in its
+    nest's true frame, and, placed against the panel before it, relative to that panel as it lies then, minus the
+    nominal relative pose."""
     rec = records[i]
     out: dict[str, Any] = {"placement_error_xy_mm": None, "placement_error_yaw_deg": None}
-    T_true = _placed_panel(truth, rec) if rec.status == "placed" else None
-    if T_true is None:
+    if truth is None or rec.status != "placed" or set(records) != set(range(len(records))):
         return out
-    T_np = np.linalg.inv(_true_nest(truth, rec.nest)) @ T_true
-    out["placement_error_xy_mm"] = [round(float(x) * 1000, 2) for x in T_np[:2, 3]]
-    out["placement_error_yaw_deg"] = round(float(np.degrees(np.arctan2(T_np[1, 0], T_np[0, 0]))), 4)
-    prev = _carrier_of(cfg, records, i)
-    T_prev = _placed_panel(truth, records[prev]) if prev is not None and records[prev].status == "placed" else None
-    if T_prev is not None:
-        assert prev is not None
-        cell = cfg.cell()
-        T_prev_nest, T_nest = (cell.nest(n).T_world_nest.matrix() for n in (records[prev].nest, rec.nest))
-        E = np.linalg.inv(np.linalg.inv(T_prev_nest) @ T_nest) @ np.linalg.inv(T_prev) @ T_true
-        out["relative_to_panel"] = prev
-        out["relative_error_xy_mm"] = [round(float(x) * 1000, 2) for x in E[:2, 3]]
-        out["relative_error_yaw_deg"] = round(float(np.degrees(np.arctan2(E[1, 0], E[0, 0]))), 4)
+    panels = [schemas.JobPanel(panel=r.panel, nest=r.nest, reference=r.reference) for _, r in sorted(records.items())]
+    got = sim_placement.placement(cfg.cell(), truth, panels, i)
+    if got is None:
+        return out
+    out["placement_error_xy_mm"] = [round(x * 1000, 2) for x in got.error_xy]
+    out["placement_error_yaw_deg"] = round(float(np.degrees(got.error_yaw)), 4)
+    if got.relative_to >= 0 and records[got.relative_to].status == "placed":
+        out["relative_to_panel"] = got.relative_to
+        out["relative_error_xy_mm"] = [round(x * 1000, 2) for x in got.relative_error_xy]
+        out["relative_error_yaw_deg"] = round(float(np.degrees(got.relative_error_yaw)), 4)
     return out
 
 
@@ -244,29 +241,6 @@ def _nth(plan: list[str], name: str, k: int) -> int | None:
     """The plan index of the k-th step called ``name``."""
     hits = [j for j, n in enumerate(plan) if n == name]
     return hits[k] if k < len(hits) else None
-
-
-def _true_nest(t: schemas.SimTruth | None, nest: str) -> np.ndarray:
-    assert t is not None
-    return next(pose_to_matrix(p.p, p.q) for p in t.nests if p.child == nest)
-
-
-def _placed_panel(t: schemas.SimTruth | None, rec: schemas.PanelRecord) -> np.ndarray | None:
-    """The true pose of the panel nearest the centre of the record's nest (the one placed there)."""
-    if t is None or not any(p.child == rec.nest for p in t.nests) or not t.panels:
-        return None
-    T_nest = _true_nest(t, rec.nest)
-    poses = [pose_to_matrix(p.p, p.q) for p in t.panels]
-    return min(poses, key=lambda T: float(np.linalg.norm((np.linalg.inv(T_nest) @ T)[:2, 3])))
-
-
-def _carrier_of(cfg: Any, records: dict[int, schemas.PanelRecord], i: int) -> int | None:
-    """The index of the panel placed before ``i`` that carries ``i``'s reference board, if it is a panel's."""
-    cell = cfg.cell()
-    for j in range(i - 1, -1, -1):
-        if j in records and any(b.name == records[i].reference for b in cell.panel(records[j].panel).boards):
-            return j
-    return None
 
 
 def main() -> None:

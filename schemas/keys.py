@@ -138,6 +138,11 @@ def process_panels(cell_id: str) -> str:
     return key(cell_id, "process", "panels")
 
 
+def process_jobs(cell_id: str) -> str:
+    """Query to process: :data:`schemas.JobRequest` -> :class:`schemas.JobReply` (create, list, get, cancel)."""
+    return key(cell_id, "process", "jobs")
+
+
 def process_command(cell_id: str) -> str:
     """Query to process: :class:`schemas.ProcessCommand` -> :class:`schemas.CommandReply`."""
     return key(cell_id, "process", "command")

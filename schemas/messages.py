@@ -708,6 +708,8 @@ class ProcessCommand(Message):
     panels: Annotated[
         list[JobPanel], _d("start/step: the panels of a new job (job 'assembly' when empty: the configured ones)")
     ] = []
+    job_id: Annotated[str, _d("start/step: the id of a job created on ``process/jobs`` (state 'created'), run as it was "
+                              "created; ``job`` and ``panels`` must then be empty")] = ""
 
 
 class CommandReply(Message):
@@ -736,6 +738,30 @@ class ProcessState(Message):
     mode: Annotated[str, _d("'auto' (runs the job), 'step' (one step, then held), 'teleop'; empty when idle")] = ""
 
 
+class PanelEvent(Message):
+    """A fault or an operator's intervention while one panel of a job was worked on."""
+
+    stamp: Stamp
+    wall: Annotated[float, _d("UTC time [s since the epoch]")]
+    kind: Annotated[str, _d("'fault', 'restarted', or the command: 'pause', 'resume', 'step', 'rewind', 'teleop', "
+                            "'clear', 'abort'")]
+    step: Annotated[str, _d("the step it happened in")]
+    text: Annotated[str, _d("what happened, for people")] = ""
+    user: Annotated[str, _d("who commanded it; empty for the process itself")] = ""
+
+
+class SimPlacement(Message):
+    """SIMULATION TRUTH (sim/truth), never a measurement: where the simulated panel really lies after its release."""
+
+    stamp: Stamp
+    error_xy: Annotated[list[float], _d("true position of the panel in its nest's true frame, in the plane [m]")]
+    error_yaw: Annotated[float, _d("true rotation of the panel in its nest's frame about the normal [rad]")]
+    relative_to: Annotated[int, _d("panel index it was aligned to; -1 when aligned to the nest's board")] = -1
+    relative_error_xy: Annotated[list[float], _d("true pose relative to that panel minus the nominal one, "
+                                                 "in the plane [m]; empty when aligned to the nest")] = []
+    relative_error_yaw: Annotated[float, _d("the same about the normal [rad]")] = 0.0
+
+
 class PanelRecord(Message):
     """What happened to one panel of a job, published on ``process/panels`` after each of its steps."""
 
@@ -755,6 +781,80 @@ class PanelRecord(Message):
     grip_kpa: Annotated[list[float], _d("vacuum of each cup pair when the grip was checked [kPa]")] = []
     grip_attempts: Annotated[int, _d("vacuum attempts the grip took")] = 0
     note: Annotated[str, _d("what degraded it (no PBVS, payload not identified, ...)")] = ""
+    step_start: Annotated[dict[str, float], _d("robot time each step first started [s]")] = {}
+    step_end: Annotated[dict[str, float], _d("robot time each step last ended, done or interrupted [s]")] = {}
+    settled_force: Annotated[dict[str, float], _d("the push the compliance law settled at in each step that presses "
+                                                  "(contact and grip: pick-up; place: placement; release) [N]")] = {}
+    carry_min_kpa: Annotated[list[float], _d("lowest vacuum of each cup pair the watch read while the panel was "
+                                             "carried (lift to place) [kPa]")] = []
+    release_kpa: Annotated[list[float], _d("vacuum of each cup pair once the release let the panel go [kPa]")] = []
+    events: Annotated[list[PanelEvent], _d("faults and operator interventions while the panel was worked on, in "
+                                           "order (the last 100)")] = []
+    sim_truth: Annotated[SimPlacement | None, _d("SIMULATION TRUTH, not a measurement: the placed panel's true "
+                                                 "placement error from sim/truth (a simulated cell only)")] = None
+
+
+JobState = Literal["created", "active", "complete", "aborted", "cancelled"]
+
+
+class JobInfo(Message):
+    """A job as the process keeps it: what it builds, where it is, and one record per panel."""
+
+    id: Annotated[str, _d("job id")]
+    kind: Annotated[str, _d("'assembly' or 'skeleton'")]
+    state: Annotated[JobState, _d("'created' (not started), 'active' (the process's current job, whatever its machine "
+                                  "state), 'complete', 'aborted' (stopped, or replaced before complete), 'cancelled'")]
+    created: Annotated[float, _d("UTC time of creation [s since the epoch]")]
+    order: Annotated[str, _d("the plant's work order (or any label) given at creation")] = ""
+    machine_state: Annotated[str, _d("the process state while active; empty otherwise")] = ""
+    started: Annotated[float | None, _d("UTC time it started [s]; null if never")] = None
+    ended: Annotated[float | None, _d("UTC time it completed, was aborted or cancelled [s]; null if not")] = None
+    created_by: Annotated[str, _d("who created it")] = ""
+    panels: Annotated[list[JobPanel], _d("its panels, in order")] = []
+    step_index: Annotated[int, _d("steps done (while active: the current step)")] = 0
+    step_count: Annotated[int, _d("steps of its plan")] = 0
+    records: Annotated[list[PanelRecord], _d("one record per panel, in order")] = []
+
+
+class JobCreate(Message, tag="create"):
+    """Create a job (not started): validated against the cell at once, refused with the reason if it cannot run."""
+
+    panels: Annotated[list[JobPanel], Meta(min_length=1, max_length=64, description="panels, in placing order")]
+    order: Annotated[str, Meta(max_length=200, description="the plant's work order or label")] = ""
+    user: Annotated[str, _d("who creates it")] = ""
+
+
+class JobList(Message, tag="list"):
+    """The jobs, newest first."""
+
+    limit: Annotated[int, Meta(ge=1, le=1000, description="at most this many")] = 100
+    state: Annotated[str, _d("only jobs in this state; empty for all")] = ""
+
+
+class JobGet(Message, tag="get"):
+    """One job with its panel records."""
+
+    id: Annotated[str, _d("job id")]
+
+
+class JobCancel(Message, tag="cancel"):
+    """Cancel a job that has not started (a running job is aborted with the process command instead)."""
+
+    id: Annotated[str, _d("job id")]
+    user: Annotated[str, _d("who cancels it")] = ""
+
+
+JobRequest = JobCreate | JobList | JobGet | JobCancel
+
+
+class JobReply(Message):
+    """Answer to a :data:`JobRequest`."""
+
+    ok: Annotated[bool, _d("done as asked")]
+    reason: Annotated[str, _d("why not, for people")] = ""
+    error: Annotated[Literal["", "invalid", "not_found", "conflict"], _d("what kind of refusal")] = ""
+    job: Annotated[JobInfo | None, _d("the job created, fetched or cancelled")] = None
+    jobs: Annotated[list[JobInfo], _d("list: the jobs (their records left out)")] = []
 
 
 class ProcessEvent(Message):
@@ -843,6 +943,7 @@ ALL_MESSAGES: tuple[type[Message], ...] = (
     PanelPose, MoveJoints, SpeedLimit, Halt, Jog, TeleopInput, Servo, ServoTwist, MoveTool, FollowPath, SpeedOverride,
     SceneObject, SceneUpdate, SceneReply, PlanRequest, WaypointReport, PlanReply, GoalReply, MotionStatus, IoRequest, IoReply,
     JobPanel, ProcessCommand,
-    CommandReply, ProcessState, PanelRecord, ProcessEvent, ServiceHealth, SimTruth, SimFault,
+    CommandReply, ProcessState, PanelEvent, SimPlacement, PanelRecord, JobInfo, JobCreate, JobList, JobGet, JobCancel,
+    JobReply, ProcessEvent, ServiceHealth, SimTruth, SimFault,
     SimFaultReply,
 )

@@ -86,6 +86,18 @@ SAMPLES: list[msgspec.Struct] = [
                         status="placed", step_times={"grip": 1.2}, peak_force={"contact": 251.0},
                         placement_error=[0.0004, -0.0002, 0.0], rotation_error=[0.0, 0.0, 0.001], grip_kpa=[60.0] * 3,
                         grip_attempts=1, note=""),
+    schemas.PanelEvent(stamp=2.0, wall=1.8e9, kind="pause", step="transport", user="op"),
+    schemas.SimPlacement(stamp=3.0, error_xy=[1e-4, -2e-4], error_yaw=1e-4, relative_to=0, relative_error_xy=[0.0, 1e-4]),
+    schemas.JobCreate(panels=[schemas.JobPanel(panel="tip", nest="assembly_a")], order="WO-17", user="mes"),
+    schemas.JobList(limit=5, state="created"),
+    schemas.JobGet(id="assembly-1234abcd"),
+    schemas.JobCancel(id="assembly-1234abcd", user="op"),
+    schemas.JobInfo(id="assembly-1234abcd", kind="assembly", state="active", created=1.8e9, started=1.8e9 + 5,
+                    panels=[schemas.JobPanel(panel="tip", nest="assembly_a")], step_count=12,
+                    records=[schemas.PanelRecord(stamp=1.0, job="assembly-1234abcd", panel_index=0, panel="tip",
+                                                 nest="assembly_a", events=[schemas.PanelEvent(
+                                                     stamp=2.0, wall=1.8e9, kind="fault", step="grip", text="x")])]),
+    schemas.JobReply(ok=False, error="conflict", reason="job x is active"),
     schemas.ServiceHealth(stamp=1.0, service="motion", ok=True, loop_hz=250.0, counters={"x": 1.0}),
     schemas.SimTruth(stamp=1.0, q=[0.0] * 6, T_world_tool=POSE, panels=[POSE], nests=[POSE], egm_session=True),
     schemas.SimFault(camera="overhead", camera_lost=True, add=[schemas.SceneObject(name="box", size=[0.5] * 3, pose=POSE)],
@@ -109,6 +121,13 @@ def test_motion_goal_union_is_tagged() -> None:
     """MoveJoints and Halt share the goal channel and decode to their own type by tag."""
     for goal in (schemas.MoveJoints(target=[0.0] * 6), schemas.Halt()):
         assert type(schemas.decode(schemas.encode(goal), schemas.MotionGoal)) is type(goal)
+
+
+def test_job_request_union_is_tagged() -> None:
+    """The four job requests share process/jobs and decode to their own type by tag."""
+    for req in (schemas.JobCreate(panels=[schemas.JobPanel(panel="tip", nest="assembly_a")]), schemas.JobList(),
+                schemas.JobGet(id="a"), schemas.JobCancel(id="a")):
+        assert type(schemas.decode(schemas.encode(req), schemas.JobRequest)) is type(req)
 
 
 def test_unknown_fields_are_ignored() -> None:

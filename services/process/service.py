@@ -26,6 +26,7 @@ import numpy as np
 import schemas
 from schemas import ProcessCommandKind as Cmd
 from schemas import keys
+from services.common import sim_placement
 from services.common.bus import Bus, BusError
 from services.common.config import CellConfig
 from services.common.frames import matrix_to_pose
@@ -44,6 +45,8 @@ COMMANDS: dict[tuple[str, Cmd], str] = {(s, Cmd(t)): d for (s, t), d in machine.
 PACKML = machine.PACKML
 
 MAX_STATUSES = 64
+TRUTH_FRESH_S = 0.5  # sim/truth further than this from the robot's time does not judge a placement [s]
+MAX_PANEL_EVENTS = 100  # a panel's record keeps its last this many faults and interventions
 AT_POSE_RAD = 0.01  # rewind: the robot is at a recorded pose when every joint is this close [rad]
 VACUUM_STEPS = ("grip", "release")  # rewinding back across these would change what the gripper holds
 HOLDING = ("transport", "pre_place", "place", "release")  # steps that begin with the panel held (and attached)
@@ -88,6 +91,7 @@ class Process:
         self.changed = threading.Event()
         self.events: list[schemas.ProcessEvent] = []
         self.panel_updates: list[schemas.PanelRecord] = []
+        self.truth: schemas.SimTruth | None = None  # the latest sim/truth, on a simulated cell
         self.restarted_mid_job = False
         self.ft_restarted = False  # ft was lost since the last step set its payload: see _sync_services
         self._restore()
@@ -111,8 +115,8 @@ class Process:
                 self.records[i] = rec
         with self.lock:
             if (self.state_name, machine.RESTARTED) in machine.TABLE:
-                was = self.state_name
-                self._commit(machine.RESTARTED, HELD, reason=f"the process service restarted during {was}", mode="")
+                why = f"the process service restarted during {self.state_name}"
+                self._commit(machine.RESTARTED, HELD, reason=why, mode="", extra=self._panel_event("restarted", why))
                 self.restarted_mid_job = True
             self._event("info", f"restored job {snap.job} in {self.state_name} at step {self.step_index}")
 
@@ -178,9 +182,10 @@ class Process:
         after = Snapshot(state=target, job=job.id if job else "",
                          step_index=self.step_index if step_index is None else step_index,
                          mode=self.mode if mode is None else mode, reason=reason)
+        job_state = {machine.COMPLETE: "complete", machine.STOPPED: "aborted"}.get(target, "") if job else ""
         self.store.commit(Change(source=self.state_name, trigger=trigger, after=after, user=user,
                                  new_job=(new_job.id, new_job.name, new_job.spec()) if new_job is not None else None,
-                                 forget_starts_after=forget_starts_after, extra=extra or []))
+                                 job_state=job_state, forget_starts_after=forget_starts_after, extra=extra or []))
         old = self.state_name
         if new_job is not None:
             self.job, self.records = new_job, {}
@@ -218,7 +223,7 @@ class Process:
         target = machine.target(self.state_name, c.value)
         self._event("command", c.value + (f" by {by}" if by else ""))
         if c in (Cmd.START, Cmd.STEP) and target != machine.RESUMED:
-            job = jobs.build(cmd.job, list(cmd.panels), self.pc, self.cell)
+            job = self._created_job(cmd) if cmd.job_id else jobs.build(cmd.job, list(cmd.panels), self.pc, self.cell)
             self.generation += 1
             self._commit(c.value, target, user=by, mode="auto" if c == Cmd.START else "step", step_index=0, new_job=job,
                          extra=[panel_statement(job.id, i, self._new_record(job, i)) for i in range(len(job.panels))])
@@ -226,20 +231,25 @@ class Process:
             self._event("info", f"job {job.id}: {len(job.panels)} panels, {len(job.plan)} steps")
             self._start_worker()
             return None
+        if c in (Cmd.START, Cmd.STEP) and (cmd.job_id or cmd.job or cmd.panels):
+            raise Refused(f"{c.value} resumes the held job {self.job.id if self.job else ''} here: a job to start "
+                          "cannot be given (abort this one first)")
         if target == machine.RESUMED:
             step = self.current_step
             self.generation += 1
             if step is None:  # the last step was done when it stopped
                 self._commit(c.value, machine.COMPLETE, user=by, mode="")
                 return None
-            self._commit(c.value, step.name, user=by, mode="step" if c == Cmd.STEP else "auto")
+            self._commit(c.value, step.name, user=by, mode="step" if c == Cmd.STEP else "auto",
+                         extra=self._panel_event(c.value, "", by))
             self._start_worker()
             return None
         if c == Cmd.REWIND:
             index, q = self._rewind_target()
             self.generation += 1
-            self._commit(c.value, target, user=by, step_index=index, forget_starts_after=index,
-                         reason=f"to the start of step {index} ({self.plan[index].name})")
+            why = f"to the start of step {index} ({self.plan[index].name})"
+            self._commit(c.value, target, user=by, step_index=index, forget_starts_after=index, reason=why,
+                         extra=self._panel_event(c.value, why, by))
             self._start_worker(rewind_to=q)
             return None
         self.generation += 1  # any running worker stops at its next look
@@ -249,12 +259,78 @@ class Process:
             self.job, self.records = None, {}
             return None
         mode = {Cmd.TELEOP: "teleop", Cmd.ABORT: ""}.get(c, self.mode)
-        self._commit(c.value, target, user=by, reason=reason, mode=mode)
+        self._commit(c.value, target, user=by, reason=reason, mode=mode, extra=self._panel_event(c.value, reason, by))
         if target == TELEOP:
             return self._jog
         if target in (HELD, machine.STOPPED):
             return self._halt
         return None
+
+    def _created_job(self, cmd: schemas.ProcessCommand) -> Job:
+        if cmd.job or cmd.panels:
+            raise JobError("give a created job's id or a job to build (name, panels), not both")
+        row = self.store.job_row(cmd.job_id)
+        if row is None:
+            raise JobError(f"no job {cmd.job_id!r}")
+        if row.state != "created":
+            raise JobError(f"job {cmd.job_id} is {row.state}: only a created job can start")
+        return Job.from_spec(row.id, row.spec)
+
+    # ---- jobs (process/jobs) -------------------------------------------------------------------------
+
+    def jobs_request(self, req: schemas.JobCreate | schemas.JobList | schemas.JobGet | schemas.JobCancel
+                     ) -> schemas.JobReply:
+        """Create (validated against the cell), list, get or cancel jobs; every refusal says why."""
+        with self.lock:
+            if isinstance(req, schemas.JobCreate):
+                try:
+                    job = jobs.build("assembly", list(req.panels), self.pc, self.cell)
+                except JobError as exc:
+                    return schemas.JobReply(ok=False, error="invalid", reason=str(exc))
+                self.store.create_job(job.id, job.name, job.spec(), [self._new_record(job, i) for i in range(len(job.panels))],
+                                      order=req.order, user=req.user)
+                self._event("info", f"job {job.id} created" + (f" by {req.user}" if req.user else "")
+                            + (f" for order {req.order}" if req.order else "") + f": {len(job.panels)} panels")
+                return schemas.JobReply(ok=True, job=self._job_info(job.id))
+            if isinstance(req, schemas.JobList):
+                return schemas.JobReply(ok=True, jobs=[self._job_info(r.id, records=False)
+                                                       for r in self.store.jobs(req.limit, req.state)])
+            info = self._job_info(req.id)
+            if info is None:
+                return schemas.JobReply(ok=False, error="not_found", reason=f"no job {req.id!r}")
+            if isinstance(req, schemas.JobGet):
+                return schemas.JobReply(ok=True, job=info)
+            if not self.store.cancel_job(req.id):
+                how = " (abort it with the process command)" if info.state == "active" else ""
+                return schemas.JobReply(ok=False, error="conflict", job=info,
+                                        reason=f"job {req.id} is {info.state}: only a created job can be cancelled{how}")
+            self._event("info", f"job {req.id} cancelled" + (f" by {req.user}" if req.user else ""))
+            return schemas.JobReply(ok=True, job=self._job_info(req.id))
+
+    def _job_info(self, job_id: str, records: bool = True) -> schemas.JobInfo | None:
+        row = self.store.job_row(job_id)
+        if row is None:
+            return None
+        job = Job.from_spec(row.id, row.spec)
+        active = self.job is not None and self.job.id == job_id and row.state == "active"
+        saved = self.store.panels(job_id) if records else {}
+        if active:
+            saved |= {i: r for i, r in self.records.items() if records}  # the current job's: as it is now
+        recs = [self._as_message(job_id, i, saved[i]) for i in sorted(saved)]
+        done = (self.step_index if active else len(job.plan) if row.state == "complete" else
+                self._steps_done(job_id))
+        return schemas.JobInfo(id=row.id, kind=row.name, order=row.order, state=row.state,  # type: ignore[arg-type]
+                               machine_state=self.state_name if active else "", created=row.created, started=row.started,
+                               ended=row.ended, created_by=row.created_by, panels=list(job.panels), step_index=done,
+                               step_count=len(job.plan), records=recs)
+
+    def _steps_done(self, job_id: str) -> int:
+        trail = self.store.transitions(job_id)
+        return int(trail[-1]["step_index"]) if trail else 0
+
+    def _as_message(self, job_id: str, i: int, rec: dict[str, Any]) -> schemas.PanelRecord:
+        fields = {k: v for k, v in rec.items() if k != "context"}
+        return msgspec.convert({"stamp": self.robot_time(), "job": job_id, "panel_index": i, **fields}, schemas.PanelRecord)
 
     def _rewind_target(self) -> tuple[int, list[float]]:
         """The step whose recorded start pose rewind goes to: this one's, or the previous one's when there already."""
@@ -503,6 +579,7 @@ class Process:
         nxt = index + 1
         if step.panel >= 0 and step.name == "release":
             self.records.setdefault(step.panel, {})["status"] = "placed"
+            self._judge_by_truth(step.panel)
         extra = [panel_statement(self.job.id, step.panel, self.records[step.panel])] if step.panel in self.records else []
         self._publish_record(step.panel)
         if nxt >= len(self.plan):
@@ -566,7 +643,8 @@ class Process:
         jp = job.panels[i]
         return {"panel": jp.panel, "nest": jp.nest, "reference": jp.reference, "status": "pending", "step_times": {},
                 "peak_force": {}, "placement_error": [], "rotation_error": [], "grip_kpa": [], "grip_attempts": 0,
-                "note": "", "context": {}}
+                "note": "", "step_start": {}, "step_end": {}, "settled_force": {}, "carry_min_kpa": [], "release_kpa": [],
+                "events": [], "sim_truth": None, "context": {}}
 
     def record(self, panel: int) -> dict[str, Any]:
         if self.job is None or panel < 0:
@@ -579,7 +657,10 @@ class Process:
         rec = self.record(step.panel)
         if rec.get("status") == "pending":
             rec["status"] = "in progress"
-        rec["step_times"][step.name] = round(rec["step_times"].get(step.name, 0.0) + self.robot_time() - t0, 4)
+        now = self.robot_time()
+        rec["step_times"][step.name] = round(rec["step_times"].get(step.name, 0.0) + now - t0, 4)
+        rec.setdefault("step_start", {}).setdefault(step.name, round(t0, 4))
+        rec.setdefault("step_end", {})[step.name] = round(now, 4)
         rec["peak_force"][step.name] = round(max(rec["peak_force"].get(step.name, 0.0), self.peak_force), 1)
 
     def _save_record_of_current(self, status: str = "", note: str = "") -> None:
@@ -591,15 +672,50 @@ class Process:
             rec["status"] = status  # a fault after release (retreat, home) leaves the panel placed
         if note:
             rec["note"] = (rec["note"] + "; " if rec["note"] else "") + note
+        if status == "failed":
+            self._panel_event("fault", note)
         self.store.save_panel(self.job.id, step.panel, rec)
         self._publish_record(step.panel)
+
+    def _panel_event(self, kind: str, text: str, user: str = "") -> list[tuple[str, tuple[Any, ...]]]:
+        """A fault or an intervention, kept in the record of the panel the current step works on (the lock is held);
+        the statement that stores the record, for the transition's own commit."""
+        step = self.current_step
+        if step is None or step.panel < 0 or self.job is None or self.state_name in (IDLE, machine.COMPLETE):
+            return []
+        rec = self.record(step.panel)
+        events = rec.setdefault("events", [])
+        events.append({"stamp": round(self.robot_time(), 4), "wall": round(time.time(), 3), "kind": kind,
+                       "step": step.name, "text": text, "user": user})
+        del events[:-MAX_PANEL_EVENTS]
+        return [panel_statement(self.job.id, step.panel, rec)]
+
+    def note_vacuum(self, kpa: list[float]) -> None:
+        """The watch's reading while a panel is carried: the record keeps each pair's lowest."""
+        with self.lock:
+            step = self.current_step
+            if step is None or step.panel < 0 or self.job is None:
+                return
+            rec = self.record(step.panel)
+            low = rec.get("carry_min_kpa") or []
+            rec["carry_min_kpa"] = ([round(min(a, b), 1) for a, b in zip(low, kpa, strict=True)] if len(low) == len(kpa)
+                                    else [round(v, 1) for v in kpa])
+
+    def _judge_by_truth(self, panel: int) -> None:
+        """On a simulated cell, the placed panel's true error beside vision's estimate (marked as truth)."""
+        truth, job = self.truth, self.job
+        if truth is None or job is None or abs(truth.stamp - self.robot_time()) > TRUTH_FRESH_S:
+            return
+        got = sim_placement.placement(self.cell, truth, job.panels, panel)
+        self.records[panel]["sim_truth"] = msgspec.to_builtins(got) if got is not None else None
+
+    def on_truth(self, truth: schemas.SimTruth) -> None:
+        self.truth = truth  # a simulated cell only: one reference swap
 
     def _publish_record(self, panel: int) -> None:
         if self.job is None or panel not in self.records:
             return
-        rec = self.records[panel]
-        fields = {k: v for k, v in rec.items() if k != "context"}
-        self.panel_updates.append(schemas.PanelRecord(stamp=self.robot_time(), job=self.job.id, panel_index=panel, **fields))
+        self.panel_updates.append(self._as_message(self.job.id, panel, self.records[panel]))
         self.changed.set()
 
 
@@ -625,8 +741,11 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         # commands one at a time, off Zenoh's threads: pausing waits on a query to motion; raw, so a
         # malformed command gets a refusal with its reason rather than an error reply
         bus.queryable(keys.process_command(cid), msgspec.Raw, proc.command_bytes, executor=commands)
+        bus.queryable(keys.process_jobs(cid), schemas.JobRequest, proc.jobs_request, executor=commands)
+        bus.subscribe(keys.sim_truth(cid), schemas.SimTruth, proc.on_truth)  # only a simulated cell publishes it
         bus.watch_alive(proc.on_alive)
-        watch = VacuumWatch(bus, cid, proc.pc, list(proc.cell.description.tool.pressure_inputs), proc.carried)
+        watch = VacuumWatch(bus, cid, proc.pc, list(proc.cell.description.tool.pressure_inputs), proc.carried,
+                            on_reading=proc.note_vacuum)
         counters = lambda: {"step_index": float(proc.step_index), "vacuum_trips": float(watch.trips),  # noqa: E731
                             "vacuum_cap": watch.cap}
         with Health(bus, lambda: {"detail": proc.reason, "counters": counters()}):

@@ -356,6 +356,8 @@ def press(ctx: Context, force: float, sources: list[str], ignore: list[str], unt
         raise
     cs = ctx.proc.compliance
     ctx.context[f"{ctx.step.name}_force"] = cs.force if cs is not None else 0.0
+    if ctx.record:
+        ctx.record.setdefault("settled_force", {})[ctx.step.name] = round(cs.force, 1) if cs is not None else 0.0
 
 
 def contact(ctx: Context) -> None:
@@ -562,6 +564,7 @@ def release(ctx: Context) -> None:
         ctx.guard(False)  # the compensation is off by the panel's weight once the cups let go
         ctx.io(ctx.cell.description.tool.vacuum_output, write=0.0)
         ok, kpa = ctx.wait_vacuum(lambda v: max(v, default=0.0) < ctx.pc.release_kpa, ctx.pc.vacuum_wait_s)
+        ctx.record["release_kpa"] = [round(v, 1) for v in kpa]
         if not ok:
             ctx.compliance_off_quietly()
             raise ctx.StepFailed(f"release failed: vacuum {kpa} kPa still above {ctx.pc.release_kpa:.0f} kPa")

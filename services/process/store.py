@@ -1,7 +1,8 @@
 """The process's memory: SQLite in WAL mode, one transaction per change, committed before acting.
 
 Tables: ``current`` (one row: the machine's state, job, step, mode, reason), ``transitions``
-(every one, append-only), ``jobs`` (the job's spec as JSON), ``step_starts`` (each step's start
+(every one, append-only), ``jobs`` (each job's spec as JSON, its state and times; created by
+``process/jobs`` or by a start), ``step_starts`` (each step's start
 pose, for rewind), ``panels`` (the per-panel records). ``synchronous=FULL``: a commit is on disk
 when it returns, so a process killed at any instant comes back with every change it acted on.
 """
@@ -37,6 +38,11 @@ CREATE TABLE IF NOT EXISTS panels (
     job TEXT NOT NULL, panel_index INTEGER NOT NULL, record TEXT NOT NULL, PRIMARY KEY (job, panel_index)
 );
 """
+# columns the jobs table gained after its first release: added to an older database when it is opened
+JOB_COLUMNS = (("state", "TEXT NOT NULL DEFAULT ''"), ("order_ref", "TEXT NOT NULL DEFAULT ''"),
+               ("created_by", "TEXT NOT NULL DEFAULT ''"), ("started", "REAL"), ("ended", "REAL"))
+JOB_STATES = ("created", "active", "complete", "aborted", "cancelled")
+ENDED = ("complete", "aborted", "cancelled")
 
 
 @dataclass
@@ -58,7 +64,8 @@ class Change:
     trigger: str
     after: Snapshot
     user: str = ""
-    new_job: tuple[str, str, dict[str, Any]] | None = None  # (id, name, spec)
+    new_job: tuple[str, str, dict[str, Any]] | None = None  # (id, name, spec): the job this change starts
+    job_state: str = ""  # the state the job of ``after`` is in from this change ('' : unchanged)
     forget_starts_after: int | None = None  # rewind: start poses of later steps no longer hold
     extra: list[tuple[str, tuple[Any, ...]]] = field(default_factory=list)
 
@@ -76,6 +83,23 @@ class Store:
         self.db.execute("PRAGMA journal_mode=WAL")
         self.db.execute("PRAGMA synchronous=FULL")
         self.db.executescript(SCHEMA)
+        self._migrate()
+
+    def _migrate(self) -> None:
+        have = {row[1] for row in self.db.execute("PRAGMA table_info(jobs)")}
+        missing = [(name, decl) for name, decl in JOB_COLUMNS if name not in have]
+        if not missing:
+            return
+        self.db.execute("BEGIN IMMEDIATE")
+        for name, decl in missing:
+            self.db.execute(f"ALTER TABLE jobs ADD COLUMN {name} {decl}")
+        # an older job's state is what its last transition left: complete, stopped (or reset after it), or running
+        self.db.execute("UPDATE jobs SET state = CASE (SELECT target FROM transitions t WHERE t.job = jobs.id "
+                        "ORDER BY seq DESC LIMIT 1) WHEN 'complete' THEN 'complete' WHEN 'stopped' THEN 'aborted' "
+                        "WHEN 'idle' THEN 'aborted' ELSE 'active' END, started = created WHERE state = ''")
+        self.db.execute("UPDATE jobs SET state = 'aborted' WHERE state = 'active' AND id != "
+                        "COALESCE((SELECT job FROM current WHERE id = 1), '')")
+        self.db.execute("COMMIT")
 
     def close(self) -> None:
         with self.lock:
@@ -100,8 +124,15 @@ class Store:
         stmts: list[tuple[str, tuple[Any, ...]]] = []
         if change.new_job is not None:
             job_id, name, spec = change.new_job
-            stmts.append(("INSERT INTO jobs (id, name, spec, created) VALUES (?, ?, ?, ?)",
-                          (job_id, name, json.dumps(spec), now)))
+            # a job created before (process/jobs) starts as it was; one given with the start is created now
+            stmts.append(("INSERT INTO jobs (id, name, spec, created, state, started) VALUES (?, ?, ?, ?, 'active', ?) "
+                          "ON CONFLICT(id) DO UPDATE SET state = 'active', started = excluded.started",
+                          (job_id, name, json.dumps(spec), now, now)))
+            stmts.append(("UPDATE jobs SET state = 'aborted', ended = ? WHERE state = 'active' AND id != ?", (now, job_id)))
+        if change.job_state:
+            assert change.job_state in JOB_STATES, change.job_state
+            stmts.append(("UPDATE jobs SET state = ?, ended = ? WHERE id = ?",
+                          (change.job_state, now if change.job_state in ENDED else None, a.job)))
         if change.forget_starts_after is not None:
             stmts.append(("DELETE FROM step_starts WHERE job = ? AND step_index > ?", (a.job, change.forget_starts_after)))
         stmts.append(("INSERT INTO current (id, state, job, step_index, mode, reason, updated) VALUES (1, ?, ?, ?, ?, ?, ?) "
@@ -122,6 +153,20 @@ class Store:
     def save_panel(self, job: str, panel_index: int, record: dict[str, Any]) -> None:
         self._tx([panel_statement(job, panel_index, record)])
 
+    def create_job(self, job_id: str, name: str, spec: dict[str, Any], records: list[dict[str, Any]], order: str = "",
+                   user: str = "") -> None:
+        """A job that has not started, with its panels' empty records."""
+        self._tx([("INSERT INTO jobs (id, name, spec, created, state, order_ref, created_by) "
+                   "VALUES (?, ?, ?, ?, 'created', ?, ?)", (job_id, name, json.dumps(spec), time.time(), order, user)),
+                  *(panel_statement(job_id, i, r) for i, r in enumerate(records))])
+
+    def cancel_job(self, job_id: str) -> bool:
+        """Cancel a job that has not started; False if it is not in 'created'."""
+        with self.lock:
+            cur = self.db.execute("UPDATE jobs SET state = 'cancelled', ended = ? WHERE id = ? AND state = 'created'",
+                                  (time.time(), job_id))
+            return cur.rowcount == 1
+
     # ---- reads ----------------------------------------------------------------------------------
 
     def _one(self, sql: str, args: tuple[Any, ...]) -> tuple[Any, ...] | None:
@@ -136,6 +181,23 @@ class Store:
     def job(self, job_id: str) -> tuple[str, dict[str, Any]] | None:
         row = self._one("SELECT name, spec FROM jobs WHERE id = ?", (job_id,))
         return None if row is None else (row[0], json.loads(row[1]))
+
+    def job_row(self, job_id: str) -> JobRow | None:
+        with self.lock:
+            row = self.db.execute(JOB_SELECT + " WHERE id = ?", (job_id,)).fetchone()
+        return None if row is None else JobRow.of(row)
+
+    def jobs(self, limit: int = 100, state: str = "") -> list[JobRow]:
+        """The jobs, newest first (``state``: only those in it)."""
+        where, args = (" WHERE state = ?", (state,)) if state else ("", ())
+        with self.lock:
+            rows = self.db.execute(JOB_SELECT + where + " ORDER BY created DESC, rowid DESC LIMIT ?", (*args, limit)).fetchall()
+        return [JobRow.of(r) for r in rows]
+
+    def panels(self, job: str) -> dict[int, dict[str, Any]]:
+        with self.lock:
+            rows = self.db.execute("SELECT panel_index, record FROM panels WHERE job = ?", (job,)).fetchall()
+        return {int(i): dict(json.loads(r)) for i, r in rows}
 
     def start_pose(self, job: str, step_index: int) -> list[float] | None:
         row = self._one("SELECT q FROM step_starts WHERE job = ? AND step_index = ?", (job, step_index))
@@ -152,6 +214,26 @@ class Store:
                     else self.db.execute(sql + " ORDER BY seq")).fetchall()
         names = ("seq", "stamp", "job", "source", "trigger", "target", "step_index", "reason", "user")
         return [dict(zip(names, r, strict=True)) for r in rows]
+
+
+JOB_SELECT = "SELECT id, name, spec, created, state, order_ref, created_by, started, ended FROM jobs"
+
+
+@dataclass(frozen=True)
+class JobRow:
+    id: str
+    name: str
+    spec: dict[str, Any]
+    created: float
+    state: str
+    order: str
+    created_by: str
+    started: float | None
+    ended: float | None
+
+    @classmethod
+    def of(cls, row: tuple[Any, ...]) -> JobRow:
+        return cls(row[0], row[1], json.loads(row[2]), *row[3:])
 
 
 def panel_statement(job: str, panel_index: int, record: dict[str, Any]) -> tuple[str, tuple[Any, ...]]:

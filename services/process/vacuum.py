@@ -85,8 +85,10 @@ class VacuumWatch:
     """The watch's thread: read, judge, cap or stop. ``carried()`` says whether a panel is on the cups now."""
 
     def __init__(self, bus, cell_id: str, pc: ProcessConfig, inputs: list[str], carried: Callable[[], Carried | None],
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic,
+                 on_reading: Callable[[list[float]], None] | None = None) -> None:
         self.bus, self.cid, self.pc, self.inputs = bus, cell_id, pc, inputs
+        self.on_reading = on_reading  # every reading taken while carried (the panel's record keeps the lowest)
         self.carried, self.clock = carried, clock
         self.rule = VacuumRule(pc, inputs)
         self.limit_pub = bus.publisher(keys.motion_limit(cell_id, "vacuum"), express=True, drop=False)
@@ -128,6 +130,8 @@ class VacuumWatch:
         elif self.tripped and self.stopped_since_trip:
             self.tripped = self.stopped_since_trip = False
         kpa, why = self.read()
+        if kpa is not None and self.on_reading is not None:
+            self.on_reading(kpa)
         v = self.rule.judge(kpa, now, why)
         if v.level == "trip" and state == TELEOP:
             v = Verdict("slow", f"{v.reason} (teleop: capped, not stopped, so the operator can set it down)", v.pair, v.kpa)
