@@ -29,6 +29,7 @@ from starlette.testclient import WebSocketTestSession
 
 from schemas import (
     CommandReply,
+    JobRequest,
     JointState,
     ProcessCommand,
     ProcessCommandKind,
@@ -43,6 +44,9 @@ from services.api.settings import EXPECTED_SERVICES, Settings
 from services.common.bus import Bus, zenoh_config
 from services.common.config import CellConfig, load
 from services.common.service import Health
+from services.process.service import Process
+from services.process.store import Store
+from tests.test_process_fakes import FakeCell
 
 PROBLEM_JSON = "application/problem+json"
 T = TypeVar("T")
@@ -138,6 +142,9 @@ class FakeProcess:
         self._pub = self.bus.publisher(keys.process_state(cfg.cell_id), drop=False)
         self._events = self.bus.publisher(keys.process_events(cfg.cell_id), drop=False)
         self.bus.queryable(keys.process_command(cfg.cell_id), ProcessCommand, self._on_command)
+        # jobs are the real process's, on a cell of fakes and a store in memory (it runs no job here)
+        self.jobs = Process(cfg, FakeCell(cfg), store=Store(":memory:"))
+        self.bus.queryable(keys.process_jobs(cfg.cell_id), JobRequest, self.jobs.jobs_request)
         self.bus.declare_alive()
 
     def _on_command(self, cmd: ProcessCommand) -> CommandReply:
@@ -395,6 +402,12 @@ OPERATIONS = {
     "get_process_steps": ("/api/v1/process/steps", "get"),
     "get_process_events": ("/api/v1/process/events", "get"),
     "post_process_command": ("/api/v1/process/commands", "post"),
+    "post_job": ("/api/v1/jobs", "post"),
+    "get_jobs": ("/api/v1/jobs", "get"),
+    "get_job": ("/api/v1/jobs/{job_id}", "get"),
+    "get_job_records": ("/api/v1/jobs/{job_id}/records", "get"),
+    "post_job_start": ("/api/v1/jobs/{job_id}/start", "post"),
+    "post_job_cancel": ("/api/v1/jobs/{job_id}/cancel", "post"),
     "post_teleop": ("/api/v1/motion/teleop", "post"),
     "post_teleop_input": ("/api/v1/motion/teleop/input", "post"),
     "post_speed_override": ("/api/v1/motion/speed", "post"),
@@ -443,7 +456,8 @@ def test_openapi_has_examples(client: TestClient) -> None:
     """Request bodies and the main response schemas carry examples."""
     doc = client.get("/api/v1/openapi.json").json()
     schemas_ = doc["components"]["schemas"]
-    names = ("ProcessCommandRequest", "TeleopRequest", "TeleopInputRequest", "WaypointPose", "WaypointHere", "ProcessState",
+    names = ("ProcessCommandRequest", "JobCreateIn",
+             "TeleopRequest", "TeleopInputRequest", "WaypointPose", "WaypointHere", "ProcessState",
              "Wrench", "PlanReply", "Problem", "BoardDetections")
     for name in names:
         assert schemas_[name].get("examples"), name

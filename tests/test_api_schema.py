@@ -32,8 +32,9 @@ from tests.test_api_routes import FakeCamera, FakeFt, FakeMotion
 
 MAX_EXAMPLES = 12
 TOKEN = "schemathesis-admin-token"
-# a quaternion of length zero is schema-valid but no rotation (422): the one rejection the document cannot express
-EXCLUDED: dict[str, list[Any]] = {"post_waypoint": [positive_data_acceptance]}
+# rejections the document cannot express (422): a quaternion of length zero is schema-valid but no rotation; a job's
+# panel types, nests and references are checked against the cell description
+EXCLUDED: dict[str, list[Any]] = {"post_waypoint": [positive_data_acceptance], "post_job": [positive_data_acceptance]}
 
 
 @pytest.fixture(scope="module")

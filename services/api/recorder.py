@@ -12,9 +12,7 @@ When the queue is full the message is dropped and counted: the recorder never sl
 from __future__ import annotations
 
 import collections
-import csv
 import datetime
-import io
 import json
 import logging
 import queue
@@ -267,29 +265,3 @@ def job_of(path: Path) -> str:
     except Exception:  # noqa: BLE001 - a truncated file (killed while writing) still lists
         pass
     return ""
-
-
-def panels_csv(path: Path) -> str | None:
-    """The per-panel records of a recording as CSV (one row per record, nested fields dotted); None if it has none."""
-    rows = [_flat(msg) for topic, _schema, msg in messages(path) if topic == PANELS_TOPIC]
-    if not rows:
-        return None
-    columns: list[str] = []
-    for row in rows:
-        columns += [k for k in row if k not in columns]
-    out = io.StringIO()
-    writer = csv.DictWriter(out, columns, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    return out.getvalue()
-
-
-def _flat(value: Any, prefix: str = "") -> dict[str, Any]:
-    if isinstance(value, dict):
-        out: dict[str, Any] = {}
-        for k, v in value.items():
-            out |= _flat(v, f"{prefix}{k}.")
-        return out
-    if isinstance(value, list):
-        return {prefix[:-1]: " ".join(str(v) for v in value)}
-    return {prefix[:-1]: value}

@@ -2,8 +2,8 @@
 
 from fastapi import APIRouter
 
-from services.api.routes import auth, cell, ft, health, motion, process, recordings, vision, ws
+from services.api.routes import auth, cell, ft, health, jobs, motion, process, recordings, vision, ws
 
 api_router = APIRouter()
-for _module in (health, process, motion, vision, ft, cell, recordings, auth, ws):
+for _module in (health, process, jobs, motion, vision, ft, cell, recordings, auth, ws):
     api_router.include_router(_module.router)

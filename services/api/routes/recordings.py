@@ -13,7 +13,8 @@ from fastapi.responses import FileResponse, Response
 from services.api import problems
 from services.api.deps import RecorderDep, SettingsDep, ViewerDep
 from services.api.models import Recording, Recordings
-from services.api.recorder import PANELS_TOPIC, job_of, panels_csv
+from services.api.recorder import PANELS_TOPIC, job_of
+from services.api.records import panels_csv
 from services.api.settings import Settings
 
 router = APIRouter(prefix="/recordings", tags=["recordings"])
