@@ -181,7 +181,9 @@ def test_a_record_holds_times_forces_vacuum_and_interventions(env) -> None:
     assert rec.events[0].wall <= rec.events[1].wall and rec.sim_truth is None  # the fake cell has no truth
     stored = proc.store.panel(job.id, 0)
     assert {k: v for k, v in stored.items() if k != "context"} == {
-        k: v for k, v in msgspec.to_builtins(rec).items() if k not in ("stamp", "job", "panel_index")}
+        k: v for k, v in msgspec.to_builtins(rec).items() if k not in ("job", "panel_index")}
+    published = [p for p in proc.panel_updates if p.panel_index == 0][-1]
+    assert published == rec
 
 
 def test_a_fault_is_in_the_record_and_kept_with_it(env) -> None:

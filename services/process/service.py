@@ -329,8 +329,10 @@ class Process:
         return int(trail[-1]["step_index"]) if trail else 0
 
     def _as_message(self, job_id: str, i: int, rec: dict[str, Any]) -> schemas.PanelRecord:
-        fields = {k: v for k, v in rec.items() if k != "context"}
-        return msgspec.convert({"stamp": self.robot_time(), "job": job_id, "panel_index": i, **fields}, schemas.PanelRecord)
+        fields = {k: v for k, v in rec.items() if k not in ("context", "stamp")}
+        # stamped with its last change: the store's, the published and the fetched record are one
+        return msgspec.convert({"stamp": rec.get("stamp", 0.0), "job": job_id, "panel_index": i, **fields},
+                               schemas.PanelRecord)
 
     def _rewind_target(self) -> tuple[int, list[float]]:
         """The step whose recorded start pose rewind goes to: this one's, or the previous one's when there already."""
@@ -580,6 +582,8 @@ class Process:
         if step.panel >= 0 and step.name == "release":
             self.records.setdefault(step.panel, {})["status"] = "placed"
             self._judge_by_truth(step.panel)
+        if step.panel in self.records:
+            self.records[step.panel]["stamp"] = round(self.robot_time(), 4)
         extra = [panel_statement(self.job.id, step.panel, self.records[step.panel])] if step.panel in self.records else []
         self._publish_record(step.panel)
         if nxt >= len(self.plan):
@@ -674,6 +678,7 @@ class Process:
             rec["note"] = (rec["note"] + "; " if rec["note"] else "") + note
         if status == "failed":
             self._panel_event("fault", note)
+        rec["stamp"] = round(self.robot_time(), 4)
         self.store.save_panel(self.job.id, step.panel, rec)
         self._publish_record(step.panel)
 
@@ -685,8 +690,9 @@ class Process:
             return []
         rec = self.record(step.panel)
         events = rec.setdefault("events", [])
-        events.append({"stamp": round(self.robot_time(), 4), "wall": round(time.time(), 3), "kind": kind,
-                       "step": step.name, "text": text, "user": user})
+        rec["stamp"] = round(self.robot_time(), 4)
+        events.append({"stamp": rec["stamp"], "wall": round(time.time(), 3), "kind": kind, "step": step.name,
+                       "text": text, "user": user})
         del events[:-MAX_PANEL_EVENTS]
         return [panel_statement(self.job.id, step.panel, rec)]
 
