@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import httpx
 import numpy as np
 
 import schemas
@@ -50,8 +51,16 @@ def lockstep_env(work: Path, realtime: bool = False, **extra: str) -> dict[str, 
     return env
 
 
-def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: bool = False, **extra: str) -> dict[str, Any]:
-    """Run the configured assembly job; returns figures (and ``final`` state) when it completes, faults or times out."""
+def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: bool = False, api: bool = False,
+        **extra: str) -> dict[str, Any]:
+    """Run the configured assembly job; returns figures (and ``final`` state) when it completes, faults or times out.
+
+    With ``api`` the api service runs too, and the job is created and started through ``/api/v1/jobs`` as a plant
+    would; ``out["api"]`` then holds what the API and its recording say of it at the end (the job, its records as
+    JSON and CSV, the last record of each panel in the job's MCAP)."""
+    if api:
+        extra = {"CELL__API__RECORDINGS_DIR": str(work / "recordings"), "CELL__API__AUDIT_LOG": str(work / "audit.jsonl"),
+                 "CELL__API__AUTH": "dev", **extra}
     env = lockstep_env(work, **extra)
     cfg = load(env)
     cid = cfg.cell_id
@@ -102,7 +111,9 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
                 states.append((time.monotonic(), s))
             where["step"] = s.step_index if s.state == s.step and s.steps else -1  # -1: held, fault, idle, ...
 
-    with router(cfg), Bus(cfg, "bench") as bus, services(SERVICES, env, work):
+    names = SERVICES + (["api"] if api else [])
+    base = f"http://127.0.0.1:{cfg.api.port}/api/v1"
+    with router(cfg), Bus(cfg, "bench") as bus, services(names, env, work):
         bus.subscribe(keys.sim_truth(cid), schemas.SimTruth, on_truth)
         bus.subscribe(keys.process_state(cid), schemas.ProcessState, on_state)
         if trace_on:
@@ -116,7 +127,7 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
         health: dict[str, schemas.ServiceHealth] = {}
         bus.subscribe(keys.health_all(cid), schemas.ServiceHealth, lambda h: health.__setitem__(h.service, h))
         end = time.monotonic() + 120
-        while not (set(SERVICES) <= bus.alive_services() and all(s in health and health[s].ok for s in ("motion", "ft"))):
+        while not (set(names) <= bus.alive_services() and all(s in health and health[s].ok for s in ("motion", "ft"))):
             if time.monotonic() > end:
                 raise RuntimeError(f"cell not up: alive {bus.alive_services()}, health {sorted(health)}")
             time.sleep(0.5)
@@ -132,11 +143,7 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
                     raise
                 time.sleep(0.5)
         t0 = time.monotonic()
-        reply = bus.query(keys.process_command(cid), schemas.ProcessCommand(command=schemas.ProcessCommandKind.START,
-                                                                           job="assembly", user="bench"),
-                          schemas.CommandReply, 10.0)
-        if not reply.accepted:
-            raise RuntimeError(f"start refused: {reply.reason}")
+        job_id = _start_by_api(base, cfg) if api else _start_by_bus(bus, cid)
         final = ""
         while time.monotonic() < t0 + timeout:
             with lock:
@@ -146,6 +153,7 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
                 break
             time.sleep(0.5)
         wall = time.monotonic() - t0
+        seen_by_api = _api_view(base, work / "recordings", job_id) if api else None
         with lock:
             last_truth = truth["last"]
             trail = [(round(t - t0, 1), s.state, s.step_index, s.reason) for t, s in states]
@@ -182,7 +190,63 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
                                       if (s := _nth(plan, name, i)) is not None and s in step_last}
         panels.append(entry)
     out["panels"] = panels
+    if seen_by_api is not None:
+        out["api"] = seen_by_api
     return out
+
+
+def _start_by_bus(bus: Bus, cid: str) -> str:
+    reply = bus.query(keys.process_command(cid), schemas.ProcessCommand(command=schemas.ProcessCommandKind.START,
+                                                                       job="assembly", user="bench"),
+                      schemas.CommandReply, 10.0)
+    if not reply.accepted:
+        raise RuntimeError(f"start refused: {reply.reason}")
+    return ""
+
+
+def _start_by_api(base: str, cfg: Any) -> str:
+    """The configured panels as a job created and started through the API (the api may still be coming up)."""
+    body = {"order": "bench", "panels": [{"panel": p[0], "nest": p[1], "reference": p[2] if len(p) > 2 else ""}
+                                         for p in cfg.process.panels]}
+    end = time.monotonic() + 60
+    while True:
+        try:
+            r = httpx.post(f"{base}/jobs", json=body, timeout=10.0)
+            break
+        except httpx.TransportError:
+            if time.monotonic() > end:
+                raise
+            time.sleep(0.5)
+    if r.status_code != 201:
+        raise RuntimeError(f"job refused: {r.status_code} {r.text}")
+    job_id = str(r.json()["id"])
+    r = httpx.post(f"{base}/jobs/{job_id}/start", timeout=10.0)
+    if r.status_code != 200:
+        raise RuntimeError(f"start refused: {r.status_code} {r.text}")
+    return job_id
+
+
+def _api_view(base: str, recordings: Path, job_id: str) -> dict[str, Any]:
+    """The job as the API has it once its recording is closed, and the last record of each panel in that MCAP."""
+    from services.api.recorder import PANELS_TOPIC, messages
+
+    end = time.monotonic() + 30
+    job: dict[str, Any] = {}
+    while time.monotonic() < end:  # the recorder closes the file on the Complete state it hears after the job's end
+        job = httpx.get(f"{base}/jobs/{job_id}", timeout=10.0).json()
+        names = set(job.get("recordings", []))
+        listed = httpx.get(f"{base}/recordings", timeout=10.0).json()["data"]
+        if names and not any(r["active"] for r in listed if r["name"] in names):
+            break
+        time.sleep(0.5)
+    mcap: dict[int, Any] = {}
+    for name in job.get("recordings", []):
+        for topic, _schema, msg in messages(recordings / name):
+            if topic == PANELS_TOPIC and msg["job"] == job_id:
+                mcap[int(msg["panel_index"])] = msg
+    return {"job": job, "records": httpx.get(f"{base}/jobs/{job_id}/records", timeout=10.0).json(),
+            "csv": httpx.get(f"{base}/jobs/{job_id}/records", params={"format": "csv"}, timeout=10.0).text,
+            "mcap_last": [mcap[i] for i in sorted(mcap)]}
 
 
 def step_figures(series: np.ndarray, closest: dict[int, tuple[float, str]], plan: list[str]) -> list[dict[str, Any]]:
