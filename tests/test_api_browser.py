@@ -24,6 +24,7 @@ from services.api.app import create_app
 from services.api.link import CellLink
 from services.api.settings import Settings
 from services.common.bus import Bus
+from tests import cellkit
 from tests.test_api import FakeProcess, cell_config, endpoint, free_port, wait_until  # noqa: F401
 from tests.test_api_routes import FakeFt, FakeMotion
 
@@ -142,3 +143,59 @@ def test_operator_page_runs_a_job_and_jogs(endpoint: str, chromium: str) -> None
                 process.bus.close()
                 motion.bus.close()
                 ft.bus.close()
+
+
+def test_operator_page_creates_starts_and_shows_a_jobs_records(endpoint: str, chromium: str, tmp_path) -> None:  # noqa: F811
+    """New job on the page (panels as JSON, a work order): created, listed; Start runs it on the real process logic (a
+    cell of fakes); the panel table shows both panels placed with their PBVS residual, and the plot a point per panel
+    inside the tolerance circle. A job the cell cannot run is refused on the page with the process's reason."""
+    from playwright import sync_api
+
+    from tests.test_api_jobs import ProcessOnBus
+
+    cfg = cell_config(endpoint, "apibrowserjobs")
+    settings = dataclasses.replace(Settings.from_config(cfg, environ={}), port=free_port(),
+                                   audit_log=tmp_path / "audit.jsonl", record=False)  # fmt: skip
+    with served(cfg, settings) as (url, link):
+        process = ProcessOnBus(cfg, str(tmp_path / "p.db"))
+        try:
+            wait_until(lambda: "process" in link.alive, "the process's token")
+            with sync_api.sync_playwright() as pw:
+                browser = pw.chromium.launch(executable_path=chromium, headless=True, args=["--no-sandbox"])
+                try:
+                    page = browser.new_page(viewport={"width": 1280, "height": 1600})
+                    errors: list[str] = []
+                    page.on("pageerror", lambda exc: errors.append(str(exc)))
+                    page.goto(url)
+                    expect = sync_api.expect
+                    expect(page.locator("#link")).to_have_text("live", timeout=10_000)
+                    page.click("#job-new summary")
+                    page.fill("#job-panels", '[{"panel": "tip", "nest": "assembly_q"}]')
+                    page.click("#job-create")
+                    expect(page.locator("#reply")).to_contain_text("assembly_q", timeout=10_000)
+                    page.fill("#job-order", "WO-page")
+                    page.fill("#job-panels", '[{"panel": "tip", "nest": "assembly_a", "reference": "nest_a_ref"}, '
+                                             '{"panel": "mid", "nest": "assembly_b", "reference": "tip_3x8"}]')
+                    page.click("#job-create")
+                    expect(page.locator("#jobs")).to_contain_text("WO-page", timeout=10_000)
+                    expect(page.locator("#jobs")).to_contain_text("created")
+                    page.locator("#jobs button", has_text="Start").first.click()
+                    cellkit.wait_until(lambda: process.proc.state_name == "complete", 30, what="the job complete")
+                    page.evaluate("loadJobs()")  # the fake cell publishes no process state: the page is told
+                    rows = page.locator("#records tr")
+                    expect(rows).to_have_count(2, timeout=10_000)
+                    for i in range(2):
+                        expect(rows.nth(i)).to_contain_text("placed")
+                        expect(rows.nth(i).locator(".pbvs")).to_contain_text("mm")
+                    expect(page.locator("#job-title")).to_contain_text("WO-page · complete")
+                    expect(page.locator("#placement-plot circle.estimate")).to_have_count(2)
+                    box = page.locator("#placement-plot circle.tolerance").bounding_box()
+                    for i in range(2):  # the fake's residual is 0.12, -0.08 mm: inside the 0.2 mm circle
+                        dot = page.locator("#placement-plot circle.estimate").nth(i).bounding_box()
+                        assert box["x"] < dot["x"] < box["x"] + box["width"] and box["y"] < dot["y"] < box["y"] + box["height"]
+                    page.locator("#jobs-section").screenshot(path=str(tmp_path / "jobs.png"))
+                    assert errors == []
+                finally:
+                    browser.close()
+        finally:
+            process.bus.close()

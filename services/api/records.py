@@ -35,6 +35,7 @@ class JobOut(schemas.JobInfo):
 
     records: Annotated[list[RecordOut], Meta(description="one record per panel, in order")] = []
     recordings: Annotated[list[str], Meta(description="the job's recordings, oldest first")] = []
+    tolerance_mm: Annotated[float, Meta(description="the in-plane PBVS tolerance a placement is held to [mm]")] = 0.0
 
 
 class JobsOut(msgspec.Struct, kw_only=True):
@@ -55,7 +56,7 @@ def panels_recorded(path: Path) -> set[int]:
         return set()
 
 
-def job_out(info: schemas.JobInfo, directory: Path, active: str | None) -> JobOut:
+def job_out(info: schemas.JobInfo, directory: Path, active: str | None, tolerance_m: float = 0.0) -> JobOut:
     files = recordings_of(directory, info.id)
     where: dict[int, str] = {}
     for path in files:
@@ -69,7 +70,7 @@ def job_out(info: schemas.JobInfo, directory: Path, active: str | None) -> JobOu
                                  rotation_error_deg=[round(math.degrees(x), 5) for x in rec.rotation_error],
                                  recording=recording or ""))
     base = {k: v for k, v in msgspec.structs.asdict(info).items() if k != "records"}
-    return JobOut(**base, records=records, recordings=[p.name for p in files])
+    return JobOut(**base, records=records, recordings=[p.name for p in files], tolerance_mm=round(tolerance_m * 1000, 4))
 
 
 def row(record: Any) -> dict[str, Any]:

@@ -17,7 +17,7 @@ from starlette.concurrency import run_in_threadpool
 import schemas
 from schemas import keys
 from services.api import problems
-from services.api.deps import AuditDep, LinkDep, OperatorDep, RecorderDep, SettingsDep, ViewerDep
+from services.api.deps import AuditDep, ConfigDep, LinkDep, OperatorDep, RecorderDep, SettingsDep, ViewerDep
 from services.api.link import CellLink
 from services.api.models import CommandReply, bus_model, respond
 from services.api.records import JobOut, JobsOut, RecordOut, job_out, to_csv
@@ -101,11 +101,13 @@ async def get_jobs(link: LinkDep, settings: SettingsDep, _user: ViewerDep,
 
 
 @router.get("/{job_id}", response_model=bus_model(JobOut), responses=problems.responses(401, 403, 404, 503, 504))
-async def get_job(job_id: JobId, link: LinkDep, settings: SettingsDep, recorder: RecorderDep, _user: ViewerDep) -> Response:
+async def get_job(job_id: JobId, link: LinkDep, settings: SettingsDep, config: ConfigDep, recorder: RecorderDep,
+                  _user: ViewerDep) -> Response:
     """One job: its state, panels, one record per panel (times, forces, PBVS residual, vacuum, interventions, on a
-    simulator the truth beside it) and its recordings."""
+    simulator the truth beside it), its recordings and the placement tolerance."""
     info = await _get(link, settings, job_id)
-    return respond(await run_in_threadpool(job_out, info, settings.recordings_dir, recorder.active if recorder else None))
+    return respond(await run_in_threadpool(job_out, info, settings.recordings_dir, recorder.active if recorder else None,
+                                           config.process.pbvs_tolerance_m))
 
 
 @router.get("/{job_id}/records", response_model=list[bus_model(RecordOut)],  # type: ignore[misc]
