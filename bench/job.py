@@ -244,7 +244,9 @@ def _api_view(base: str, recordings: Path, job_id: str) -> dict[str, Any]:
         for topic, _schema, msg in messages(recordings / name):
             if topic == PANELS_TOPIC and msg["job"] == job_id:
                 mcap[int(msg["panel_index"])] = msg
+    per_step = {name: httpx.get(f"{base}/recordings/{name}/panels.csv", timeout=10.0) for name in job.get("recordings", [])}
     return {"job": job, "records": httpx.get(f"{base}/jobs/{job_id}/records", timeout=10.0).json(),
+            "recording_csv": {name: (r.status_code, r.text) for name, r in per_step.items()},
             "csv": httpx.get(f"{base}/jobs/{job_id}/records", params={"format": "csv"}, timeout=10.0).text,
             "mcap_last": [mcap[i] for i in sorted(mcap)]}
 
