@@ -470,7 +470,8 @@ def test_operator_page(client: TestClient) -> None:
     assert response.headers["content-type"].startswith("text/html")
     page = response.text
     for route in ("/ws", "/process/commands", "/process/events", "/process/steps", "/motion/teleop", "/motion/home",
-                  "/vision/cameras/", "/ft/tare", "/recordings", "/motion/waypoints", "getGamepads", "<canvas"):
+                  "/vision/cameras/", "/ft/tare", "/recordings", "/motion/waypoints", "getGamepads", "<canvas",
+                  "/jobs", "placement-plot"):
         assert route in page, route
     for command in ProcessCommandKind:
         assert f'data-command="{command.value}"' in page

@@ -442,6 +442,11 @@ def test_sigkill_loses_nothing(env, step, tmp_path) -> None:
     trail = [t["target"] for t in proc.store.transitions(st.job)]
     i = m.CYCLE.index(step)
     assert trail == list(m.CYCLE[: i + 1]) + [m.HELD]
+    rec = proc.store.panel(st.job, 0)  # the panel's record as its last finished step left it, and the restart in it
+    assert rec["status"] == "in progress" and set(rec["step_times"]) == set(m.CYCLE[:i])
+    assert [e["kind"] for e in rec["events"]] == ["restarted"]
+    if step == "transport":
+        assert rec["grip_kpa"] and rec["settled_force"]["grip"] > 0
 
 
 def test_home_between_panels_is_skipped_when_out_of_the_overhead_view(env, monkeypatch) -> None:
