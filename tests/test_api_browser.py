@@ -140,7 +140,7 @@ def test_operator_page_runs_a_job_and_jogs(endpoint: str, chromium: str) -> None
                     finally:
                         browser.close()
             finally:
-                process.bus.close()
+                process.close()
                 motion.bus.close()
                 ft.bus.close()
 
@@ -198,4 +198,4 @@ def test_operator_page_creates_starts_and_shows_a_jobs_records(endpoint: str, ch
                 finally:
                     browser.close()
         finally:
-            process.bus.close()
+            process.close()

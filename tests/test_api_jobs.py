@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import threading
 from collections.abc import Iterator
 from typing import Any
 
@@ -22,7 +23,7 @@ from services.api.settings import User
 from services.common import config
 from services.common.bus import Bus
 from services.process import machine as m
-from services.process.service import Process
+from services.process.service import Process, publish
 from tests import cellkit
 from tests.test_api import Api, api_on, assert_problem, cell_config, endpoint, wait_until  # noqa: F401
 from tests.test_process_fakes import FakeCell
@@ -46,7 +47,18 @@ class ProcessOnBus:
         self.bus = Bus(cfg, "process")
         self.bus.queryable(keys.process_jobs(cfg.cell_id), schemas.JobRequest, self.proc.jobs_request)
         self.bus.queryable(keys.process_command(cfg.cell_id), msgspec.Raw, self.proc.command_bytes)
+        self.stop = threading.Event()
+        pubs = [self.bus.publisher(k(cfg.cell_id), drop=False).put
+                for k in (keys.process_state, keys.process_events, keys.process_panels)]
+        self.pump = threading.Thread(target=publish, args=(self.proc, self.stop, *pubs), daemon=True)
+        self.pump.start()
         self.bus.declare_alive()
+
+    def close(self) -> None:
+        self.stop.set()
+        self.proc.changed.set()
+        self.pump.join(timeout=2.0)
+        self.bus.close()
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +70,7 @@ def api(endpoint: str, tmp_path_factory) -> Iterator[tuple[Api, ProcessOnBus]]: 
             wait_until(lambda: "process" in api.link.alive, "the process's liveliness token")
             yield api, process
         finally:
-            process.bus.close()
+            process.close()
 
 
 @pytest.fixture

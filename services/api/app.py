@@ -6,12 +6,12 @@ from fastapi import FastAPI
 from fastapi.routing import APIRoute
 
 from services.api import problems
-from services.api.audit import AuditLog
 from services.api.auth import Tickets
 from services.api.limits import BodyLimit
 from services.api.link import CellLink
 from services.api.routes import api_router, page
 from services.api.settings import API_V1, Settings
+from services.common.audit import AuditLog
 from services.common.config import CellConfig
 
 DESCRIPTION = """\

@@ -8,11 +8,11 @@ from fastapi import Depends
 from starlette.requests import HTTPConnection
 
 from services.api import problems
-from services.api.audit import AuditLog
 from services.api.auth import Tickets, require
 from services.api.link import CellLink
 from services.api.recorder import Recorder
 from services.api.settings import Settings, User
+from services.common.audit import AuditLog
 from services.common.cell import Cell
 from services.common.config import CellConfig
 

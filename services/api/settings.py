@@ -7,26 +7,17 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
 
 from services.common import logs
+from services.common.audit import ROLES, Role, User
 from services.common.cell import CONFIG_DIR
 from services.common.config import CellConfig, ConfigError
 
 API_V1 = "/api/v1"
 EXPECTED_SERVICES = ("egm_gateway", "motion", "vision", "ft", "process", "api", "sim_robot")
 MAX_WS_RATE_HZ = 50.0
-ROLES = ("viewer", "operator", "admin")  # each role may do what the ones before it may
-Role = Literal["viewer", "operator", "admin"]
 REPO = CONFIG_DIR.parent
-
-
-@dataclass(frozen=True)
-class User:
-    """Who a bearer token belongs to."""
-
-    name: str
-    role: Role
+__all__ = ["ROLES", "Role", "User", "Settings", "API_V1", "EXPECTED_SERVICES"]
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -323,6 +323,38 @@ class ApiConfig(_Strict):
     record: bool = True  # record every job
 
 
+class OpcuaConfig(_Strict):
+    """The opcua service: the cell's PackML object (OPC 30050) for the plant's MES and SCADA."""
+
+    class UserSpec(_Strict):
+        """One OPC UA user; the password is read from the environment variable ``env``, never from a file."""
+
+        user: str
+        role: Literal["viewer", "operator", "admin"]
+        env: str  # name of the environment variable holding the password
+
+    host: str = "127.0.0.1"
+    port: int = 4840  # OPC UA's registered port
+    endpoint_path: str = "/panel-cell"  # opc.tcp://host:port/panel-cell
+    # "dev": anonymous sessions and the None policy too (logged loudly); "users": user name and password over
+    # Basic256Sha256 only; "auto": dev when listening on loopback with no users configured, else users
+    auth: Literal["auto", "users", "dev"] = "auto"
+    users: list[OpcuaConfig.UserSpec] = msgspec.field(default_factory=list)
+    data_dir: str = "var/opcua"  # the server's certificate (pki/) and its audit log
+    publish_hz: float = 10.0  # the PackML variables change at most this often
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.publish_hz <= 10.0:
+            raise ValueError(f"opcua.publish_hz must be in (0, 10] Hz, got {self.publish_hz}")
+        if not self.endpoint_path.startswith("/"):
+            raise ValueError(f"opcua.endpoint_path must start with '/', got {self.endpoint_path!r}")
+
+    def path(self, name: str) -> Path:
+        """A directory setting as a path (relative ones are relative to the repository)."""
+        p = Path(getattr(self, name))
+        return p if p.is_absolute() else CONFIG_DIR.parent / p
+
+
 class CellConfig(_Strict):
     """The whole configuration of one cell."""
 
@@ -334,6 +366,7 @@ class CellConfig(_Strict):
     motion: MotionConfig = msgspec.field(default_factory=MotionConfig)
     process: ProcessConfig = msgspec.field(default_factory=ProcessConfig)
     api: ApiConfig = msgspec.field(default_factory=ApiConfig)
+    opcua: OpcuaConfig = msgspec.field(default_factory=OpcuaConfig)
     vision: VisionConfig = msgspec.field(default_factory=VisionConfig)
     ft: FtConfig = msgspec.field(default_factory=FtConfig)
     description: CellDescription = msgspec.field(default_factory=CellDescription)

@@ -731,6 +731,22 @@ def _gid(kind: str) -> str:
     return f"process-{kind}-{uuid.uuid4().hex[:8]}"
 
 
+def publish(proc: Process, stop: threading.Event, state: Callable[[Any], None], event: Callable[[Any], None],
+            panel: Callable[[Any], None]) -> None:
+    """Until ``stop``: the events and panel records as they come, then the state, on each change and at 2 Hz."""
+    while not stop.is_set():
+        proc.changed.wait(0.5)
+        proc.changed.clear()
+        with proc.lock:
+            events, proc.events = proc.events, []
+            panels, proc.panel_updates = proc.panel_updates, []
+        for e in events:
+            event(e)
+        for rec in panels:
+            panel(rec)
+        state(proc.state())
+
+
 def main(config: CellConfig, stop: threading.Event) -> None:
     with Bus(config, "process") as bus, ThreadPoolExecutor(1, thread_name_prefix="command") as commands:
         proc = Process(config, bus)
@@ -757,16 +773,6 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         with Health(bus, lambda: {"detail": proc.reason, "counters": counters()}):
             threading.Thread(target=proc.after_restart, name="restart", daemon=True).start()
             threading.Thread(target=watch.run, args=(stop,), name="vacuum", daemon=True).start()
-            while not stop.is_set():
-                proc.changed.wait(0.5)
-                proc.changed.clear()
-                with proc.lock:
-                    events, proc.events = proc.events, []
-                    panels, proc.panel_updates = proc.panel_updates, []
-                for event in events:
-                    event_pub.put(event)
-                for rec in panels:
-                    panel_pub.put(rec)
-                state_pub.put(proc.state())
+            publish(proc, stop, state_pub.put, event_pub.put, panel_pub.put)
             proc.shutdown()
         proc.store.close()

@@ -32,13 +32,13 @@ from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 
 import schemas
 from services.api import problems
-from services.api.audit import AuditLog
 from services.api.auth import authenticate, authorize
 from services.api.deps import AuditDep, LinkDep, SettingsDep, TicketsDep
 from services.api.limits import WS_MAX_BYTES, WS_RATE_HZ, RateLimit
 from services.api.link import CellLink, Topic, WsClient, ws_message
 from services.api.problems import problem_type
 from services.api.settings import User
+from services.common.audit import AuditLog
 
 router = APIRouter(tags=["live"])
 

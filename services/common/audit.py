@@ -1,4 +1,7 @@
-"""The audit log: one JSON line per command, appended, never rewritten (who, what, when, outcome)."""
+"""The audit log: one JSON line per command, appended, never rewritten (who, what, when, outcome).
+
+Shared by the services that take commands from people and plant systems (the api, opcua): one format, one
+reader for ``GET /api/v1/audit``."""
 
 from __future__ import annotations
 
@@ -8,12 +11,21 @@ import json
 import logging
 import threading
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
-from services.api.settings import User
+log = logging.getLogger("audit")
+ROLES = ("viewer", "operator", "admin")  # each role may do what the ones before it may
+Role = Literal["viewer", "operator", "admin"]
 
-log = logging.getLogger("api.audit")
+
+@dataclass(frozen=True)
+class User:
+    """Who commands: a bearer token's or an OPC UA session's user, with its role."""
+
+    name: str
+    role: Role
 
 
 class Entry:

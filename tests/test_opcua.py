@@ -1,0 +1,221 @@
+"""The opcua service as a plant's client sees it: asyncua's client over Basic256Sha256, the real process logic behind.
+
+The service runs as its own process (``python -m services.opcua``) on a private bus; the process is the real
+:class:`Process` on the process tests' fake cell (``tests.test_api_jobs.ProcessOnBus``), so a job started over OPC
+UA runs to complete in seconds. Users and passwords come from the environment as on a real cell.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from asyncua import ua
+from asyncua.crypto.security_policies import SecurityPolicyBasic256Sha256
+from asyncua.sync import Client
+
+from services.common.localcell import ROOT, free_port
+from services.process import machine as m
+from tests import cellkit
+from tests.test_api import cell_config, endpoint  # noqa: F401
+from tests.test_api_jobs import ProcessOnBus
+
+pytestmark = pytest.mark.slow
+PACKML = "http://opcfoundation.org/UA/PackML/"
+CELL = "urn:panel-cell"
+USERS = [{"user": "olga", "role": "operator", "env": "T_OPCUA_OLGA"}, {"user": "vera", "role": "viewer", "env": "T_OPCUA_VERA"}]
+PASSWORDS = {"olga": "olga-secret-1", "vera": "vera-secret-2"}
+JOB = [{"panel": "tip", "nest": "assembly_a", "reference": "nest_a_ref"},
+       {"panel": "mid", "nest": "assembly_b", "reference": "tip_3x8"}]
+
+
+class Cell:
+    def __init__(self, url: str, data: Path, process: ProcessOnBus, child: subprocess.Popen[bytes], log: Path) -> None:
+        self.url, self.data, self.process, self.child, self.log = url, data, process, child, log
+
+
+def _serve(cfg: Any, env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
+    out = log.open("wb")
+    return subprocess.Popen([sys.executable, "-m", "services.opcua"], cwd=ROOT, stdout=out, stderr=subprocess.STDOUT,
+                            env=dict(os.environ, PYTHONPATH=str(ROOT), PYTHONUNBUFFERED="1", **env))
+
+
+def _wait_endpoint(url: str, child: subprocess.Popen[bytes], log: Path) -> None:
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        assert child.poll() is None, log.read_text()[-3000:]
+        try:
+            with Client(url, timeout=2) as c:  # a discovery session: GetEndpoints needs no user
+                c.disconnect()
+            return
+        except Exception:  # noqa: BLE001 - not up yet
+            pass
+        try:
+            Client(url, timeout=2).connect_and_get_server_endpoints()
+            return
+        except Exception:  # noqa: BLE001 - not up yet
+            time.sleep(0.5)
+    raise AssertionError(f"no OPC UA endpoint at {url}: {log.read_text()[-3000:]}")
+
+
+@pytest.fixture(scope="module")
+def cell(endpoint: str, tmp_path_factory) -> Iterator[Cell]:  # noqa: F811
+    cfg = cell_config(endpoint, "opcuatest")
+    work = tmp_path_factory.mktemp("opcua")
+    port = free_port()
+    env = {"CELL__BUS__ROUTER_LISTEN": endpoint, "CELL__BUS__CONNECT": endpoint, "CELL__CELL_ID": cfg.cell_id,
+           "CELL__OPCUA__PORT": str(port), "CELL__OPCUA__DATA_DIR": str(work / "opcua"), "CELL__OPCUA__AUTH": "users",
+           "CELL__OPCUA__USERS": json.dumps(USERS), "T_OPCUA_OLGA": PASSWORDS["olga"], "T_OPCUA_VERA": PASSWORDS["vera"]}
+    process = ProcessOnBus(cfg, str(work / "p.db"))
+    child = _serve(cfg, env, work / "opcua.log")
+    url = f"opc.tcp://127.0.0.1:{port}/panel-cell"
+    try:
+        _wait_endpoint(url, child, work / "opcua.log")
+        yield Cell(url, work / "opcua", process, child, work / "opcua.log")
+    finally:
+        child.terminate()
+        try:
+            child.wait(10)
+        except subprocess.TimeoutExpired:
+            child.kill()
+        process.close()
+
+
+def client(cell: Cell, user: str | None, password: str | None = None,
+           mode: ua.MessageSecurityMode = ua.MessageSecurityMode.SignAndEncrypt) -> Client:
+    """A session over Basic256Sha256 with a client certificate made for the test, as ``user``."""
+    c = Client(cell.url, timeout=10)
+    certs = cell.data.parent / "client-pki"
+    cert, key = certs / "cert.der", certs / "key.pem"
+    if not cert.exists():
+        from asyncua.crypto.cert_gen import setup_self_signed_certificate
+        from asyncua.sync import syncfunc  # noqa: F401 - the sync wrapper's loop runs the coroutine
+        from cryptography.x509.oid import ExtendedKeyUsageOID
+
+        certs.mkdir(parents=True, exist_ok=True)
+        import asyncio
+
+        asyncio.run(setup_self_signed_certificate(key, cert, "urn:panel-cell:test-client", "localhost",
+                                                  [ExtendedKeyUsageOID.CLIENT_AUTH], {"commonName": "test client"}))
+    c.application_uri = "urn:panel-cell:test-client"
+    c.set_security(SecurityPolicyBasic256Sha256, str(cert), str(key), mode=mode)
+    if user is not None:
+        c.set_user(user)
+        c.set_password(password if password is not None else PASSWORDS[user])
+    return c
+
+
+def nodes(c: Client) -> dict[str, Any]:
+    pns, ns = c.get_namespace_index(PACKML), c.get_namespace_index(CELL)
+    root = c.nodes.objects.get_child([f"{ns}:PanelCell"])
+    base = root.get_child([f"{pns}:BaseStateMachine"])
+    machine = base.get_child([f"{pns}:MachineState"])
+    execute = machine.get_child([f"{pns}:ExecuteState"])
+    admin = root.get_child([f"{pns}:Admin"])
+    return {"root": root, "ns": ns, "pns": pns, "base": base, "machine": machine, "execute": execute, "admin": admin}
+
+
+def test_only_signed_endpoints_with_users(cell: Cell) -> None:
+    """Basic256Sha256 Sign and SignAndEncrypt with user name tokens; no None policy, no anonymous token."""
+    endpoints = Client(cell.url, timeout=10).connect_and_get_server_endpoints()
+    got = {(e.SecurityPolicyUri.rsplit("#", 1)[1], e.SecurityMode.name) for e in endpoints}
+    assert got == {("Basic256Sha256", "Sign"), ("Basic256Sha256", "SignAndEncrypt")}
+    tokens = {t.TokenType.name for e in endpoints for t in e.UserIdentityTokens}
+    assert tokens == {"UserName"}
+
+
+def test_wrong_credentials_and_anonymous_are_refused(cell: Cell) -> None:
+    for c in (client(cell, "olga", "wrong"), client(cell, "mallory", "x"), client(cell, None)):
+        with pytest.raises(Exception):  # noqa: B017 - BadUserAccessDenied / BadIdentityTokenInvalid, by client version
+            c.connect()
+        c.disconnect()
+
+
+def test_the_packml_objects_browse_and_read(cell: Cell) -> None:
+    """PanelCell is a PackMLBaseObjectType with its state machines; at rest it is Cleared / Running / Idle."""
+    with client(cell, "vera") as c:
+        n = nodes(c)
+        assert n["root"].read_type_definition() == ua.NodeId(6, n["pns"])
+        assert n["base"].get_child(["0:CurrentState"]).read_value().Text == "Cleared"
+        assert n["machine"].get_child(["0:CurrentState"]).read_value().Text == "Running"
+        assert n["execute"].get_child(["0:CurrentState"]).read_value().Text in ("Idle", "Complete")
+        number = n["execute"].get_child(["0:CurrentState", "0:Number"]).read_value()
+        assert number in (4, 17)  # PackML's Idle, Complete
+        methods = {x.read_browse_name().Name for x in n["execute"].get_children(refs=ua.ObjectIds.HasComponent,
+                                                                                  nodeclassmask=ua.NodeClass.Method)}
+        assert {"Start", "Hold", "Unhold", "Suspend", "Unsuspend", "Reset"} <= methods
+        vendor = {x.read_browse_name().Name for x in n["root"].get_children()}
+        assert {"Step", "Rewind", "CreateJob", "StartJob", "CancelJob", "CurrentStep", "JobProgress", "PanelRecords"} <= vendor
+
+
+def test_a_viewer_cannot_command(cell: Cell) -> None:
+    with client(cell, "vera") as c:
+        n = nodes(c)
+        with pytest.raises(ua.UaStatusCodeError) as err:
+            n["execute"].call_method(f"{n['pns']}:Hold")
+        assert err.value.code == ua.StatusCodes.BadUserAccessDenied
+        with pytest.raises(ua.UaStatusCodeError):
+            n["root"].get_child([f"{n['ns']}:JobId"]).write_value("forged")
+
+
+class Seen:
+    def __init__(self) -> None:
+        self.values: list[tuple[float, Any]] = []
+
+    def datachange_notification(self, node: Any, val: Any, data: Any) -> None:
+        self.values.append((time.monotonic(), val))
+
+
+def test_an_operator_runs_a_job_and_subscribers_see_it_complete(cell: Cell) -> None:
+    """CreateJob and StartJob over OPC UA run the job on the process; a subscription on ExecuteState's current state
+    sees Execute then Complete, ProdProcessedCount counts both panels, PanelRecords holds both placed; a command the
+    machine refuses is BadInvalidState with its reason in LastCommandResult and the audit log."""
+    with client(cell, "olga") as c:
+        n = nodes(c)
+        seen = Seen()
+        sub = c.create_subscription(100, seen)
+        sub.subscribe_data_change(n["execute"].get_child(["0:CurrentState"]))
+        job_id = n["root"].call_method(f"{n['ns']}:CreateJob", ua.Variant("WO-ua", ua.VariantType.String),
+                                       ua.Variant(json.dumps(JOB), ua.VariantType.String))
+        assert job_id.startswith("assembly-")
+        with pytest.raises(ua.UaStatusCodeError) as err:
+            n["root"].call_method(f"{n['ns']}:StartJob", ua.Variant("assembly-00000000", ua.VariantType.String))
+        assert err.value.code == ua.StatusCodes.BadNotFound
+        n["root"].call_method(f"{n['ns']}:StartJob", ua.Variant(job_id, ua.VariantType.String))
+        cellkit.wait_until(lambda: cell.process.proc.state_name == m.COMPLETE, 30, what="the job complete")
+        cellkit.wait_until(lambda: seen.values and seen.values[-1][1].Text == "Complete", 10, what="Complete at the client")
+        texts = [v.Text for _, v in seen.values]
+        assert "Execute" in texts and texts.index("Execute") < texts.index("Complete")
+        c.load_data_type_definitions()  # PackML's structures, from the server's own type dictionary
+        counted = n["admin"].get_child([f"{n['pns']}:ProdProcessedCount"]).read_value()
+        assert counted[0].Count == 2 and counted[0].Name == "panels placed"
+        records = json.loads(n["root"].get_child([f"{n['ns']}:PanelRecords"]).read_value())
+        assert [r["status"] for r in records] == ["placed", "placed"] and records[0]["job"] == job_id
+        assert n["root"].get_child([f"{n['ns']}:JobId"]).read_value() == job_id
+
+        with pytest.raises(ua.UaStatusCodeError) as err:
+            n["execute"].call_method(f"{n['pns']}:Hold")
+        assert err.value.code == ua.StatusCodes.BadInvalidState
+        result = n["root"].get_child([f"{n['ns']}:LastCommandResult"]).read_value()
+        assert result.startswith("ExecuteState.Hold: refused:") and "complete" in result
+        with pytest.raises(ua.UaStatusCodeError) as err:
+            n["root"].call_method(f"{n['ns']}:CreateJob", "", json.dumps([{"panel": "door", "nest": "assembly_a"}]))
+        assert err.value.code == ua.StatusCodes.BadInvalidArgument
+        sub.delete()
+    audit = [json.loads(line) for line in (cell.data / "audit.jsonl").read_text().splitlines()]
+    actions = [(a["user"], a["action"], a["outcome"].split(":")[0]) for a in audit]
+    assert ("olga", "opcua.StartJob", "accepted") in actions and ("olga", "opcua.ExecuteState.Hold", "refused") in actions
+    assert all(a["user"] == "olga" for a in audit)  # the viewer's call never reached a handler
+
+
+def test_the_certificate_is_kept(cell: Cell) -> None:
+    """The server's certificate was made on first start in the data directory, its key readable by the owner only."""
+    key = cell.data / "pki" / "server_key.pem"
+    assert (cell.data / "pki" / "server_cert.der").is_file() and key.stat().st_mode & 0o077 == 0
