@@ -47,18 +47,21 @@ def _serve(cfg: Any, env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
                             env=dict(os.environ, PYTHONPATH=str(ROOT), PYTHONUNBUFFERED="1", **env))
 
 
+def endpoints(url: str) -> list[Any]:
+    """GetEndpoints (no session, no user), its client's thread stopped after."""
+    c = Client(url, timeout=2)
+    try:
+        return list(c.connect_and_get_server_endpoints())
+    finally:
+        c.tloop.stop()
+
+
 def _wait_endpoint(url: str, child: subprocess.Popen[bytes], log: Path) -> None:
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         assert child.poll() is None, log.read_text()[-3000:]
         try:
-            with Client(url, timeout=2) as c:  # a discovery session: GetEndpoints needs no user
-                c.disconnect()
-            return
-        except Exception:  # noqa: BLE001 - not up yet
-            pass
-        try:
-            Client(url, timeout=2).connect_and_get_server_endpoints()
+            endpoints(url)
             return
         except Exception:  # noqa: BLE001 - not up yet
             time.sleep(0.5)
@@ -124,10 +127,10 @@ def nodes(c: Client) -> dict[str, Any]:
 
 def test_only_signed_endpoints_with_users(cell: Cell) -> None:
     """Basic256Sha256 Sign and SignAndEncrypt with user name tokens; no None policy, no anonymous token."""
-    endpoints = Client(cell.url, timeout=10).connect_and_get_server_endpoints()
-    got = {(e.SecurityPolicyUri.rsplit("#", 1)[1], e.SecurityMode.name) for e in endpoints}
+    found = endpoints(cell.url)
+    got = {(e.SecurityPolicyUri.rsplit("#", 1)[1], e.SecurityMode.name) for e in found}
     assert got == {("Basic256Sha256", "Sign"), ("Basic256Sha256", "SignAndEncrypt")}
-    tokens = {t.TokenType.name for e in endpoints for t in e.UserIdentityTokens}
+    tokens = {t.TokenType.name for e in found for t in e.UserIdentityTokens}
     assert tokens == {"UserName"}
 
 
@@ -219,3 +222,55 @@ def test_the_certificate_is_kept(cell: Cell) -> None:
     """The server's certificate was made on first start in the data directory, its key readable by the owner only."""
     key = cell.data / "pki" / "server_key.pem"
     assert (cell.data / "pki" / "server_cert.der").is_file() and key.stat().st_mode & 0o077 == 0
+
+
+# ---- a second implementation: node-opcua --------------------------------------------------------------------
+
+NODE_OPCUA = "node-opcua-client@2.182.2"
+NODE_DIR = Path.home() / ".cache" / "panel-cell" / "node-opcua-client-2.182.2"
+
+
+@pytest.fixture(scope="module")
+def node_opcua() -> Path:
+    """node-opcua's client from the npm registry (cached); nodejs from Debian when missing."""
+    import shutil
+
+    if not (shutil.which("node") and shutil.which("npm")):
+        if not shutil.which("apt-get") or os.geteuid() != 0:
+            pytest.skip("no node/npm on this machine, and no root apt-get to install them")
+        env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+        for cmd in (["apt-get", "update"], ["apt-get", "install", "-y", "--no-install-recommends", "nodejs", "npm"]):
+            r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
+            if r.returncode != 0:
+                pytest.skip(f"could not install nodejs ({' '.join(cmd)}): {r.stderr.strip()[-300:]}")
+    if not (NODE_DIR / "node_modules" / "node-opcua-client").is_dir():
+        NODE_DIR.mkdir(parents=True, exist_ok=True)
+        r = subprocess.run(["npm", "install", "--prefix", str(NODE_DIR), "--no-audit", "--no-fund", "--loglevel=error",
+                            NODE_OPCUA], capture_output=True, text=True, timeout=900)
+        assert r.returncode == 0, f"npm install {NODE_OPCUA}: {r.stderr[-2000:]}"
+    return NODE_DIR / "node_modules"
+
+
+def node_client(modules: Path, cell: Cell, user: str, password: str, method: str = "") -> dict[str, Any]:
+    script = Path(__file__).resolve().parent / "node" / "opcua_client.js"
+    r = subprocess.run(["node", str(script), cell.url, user, password, method], capture_output=True, text=True, timeout=120,
+                       env=dict(os.environ, NODE_PATH=str(modules)), cwd=modules.parent)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out: dict[str, Any] = json.loads(r.stdout.strip().splitlines()[-1])
+    return out
+
+
+def test_node_opcua_browses_subscribes_and_is_refused_as_it_should(cell: Cell, node_opcua: Path) -> None:
+    """node-opcua over Basic256Sha256 SignAndEncrypt: the operator browses the PackML state machines, reads PackML's
+    state number, gets a first notification from a subscription, and a Hold the machine refuses comes back
+    BadInvalidState with the reason; the viewer's call is BadUserAccessDenied; a wrong password gets no session."""
+    op = node_client(node_opcua, cell, "olga", PASSWORDS["olga"], "Hold")
+    assert op["ok"], json.dumps(op)
+    assert set(op["endpoints"]) == {"Basic256Sha256/Sign", "Basic256Sha256/SignAndEncrypt"}
+    assert (op["base"], op["machine"]) == ("Cleared", "Running") and op["execute"] in ("Idle", "Complete")
+    assert op["number"] == {"Idle": 4, "Complete": 17}[op["execute"]] and op["notified"] == op["execute"]
+    assert op["call"] == "BadInvalidState" and op["result"].startswith("ExecuteState.Hold: refused:")
+    viewer = node_client(node_opcua, cell, "vera", PASSWORDS["vera"], "Step")
+    assert viewer["ok"] and viewer["call"] == "BadUserAccessDenied", json.dumps(viewer)
+    wrong = node_client(node_opcua, cell, "olga", "not-the-password")
+    assert "session_error" in wrong, wrong
