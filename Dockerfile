@@ -24,10 +24,10 @@ RUN python -m compileall -q schemas services  # the unprivileged user cannot wri
 # State lives in var/ (compose mounts a volume on each service's own folder); an unprivileged user owns it,
 # and a named volume created on these folders starts out owned by that user.
 RUN useradd --system --uid 10001 --home-dir /cell --shell /usr/sbin/nologin cell \
-    && mkdir -p var/process var/ft var/vision var/api var/recordings \
+    && mkdir -p var/process var/ft var/vision var/api var/opcua var/recordings \
     && chown -R cell:cell var
 USER cell
 
-# EGM (UDP), the API (HTTP), a Zenoh peer listener; the simulator's RWS (HTTP) and Net F/T RDT (UDP).
-EXPOSE 6510/udp 8080 7448 8880 49152/udp
+# EGM (UDP), the API (HTTP), OPC UA, a Zenoh peer listener; the simulator's RWS (HTTP) and Net F/T RDT (UDP).
+EXPOSE 6510/udp 8080 4840 7448 8880 49152/udp
 CMD ["python", "-m", "services.api"]

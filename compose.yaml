@@ -127,6 +127,23 @@ services:
       <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "api"]
 
+  opcua:
+    <<: *service
+    command: ["python", "-m", "services.opcua"]
+    environment:
+      <<: *env
+      CELL__OPCUA__HOST: "0.0.0.0"
+      # user names and passwords (no default secret): compose refuses to start without them
+      CELL__OPCUA__USERS: '[{"user": "viewer", "role": "viewer", "env": "CELL_OPCUA_VIEWER_PASSWORD"},
+        {"user": "operator", "role": "operator", "env": "CELL_OPCUA_OPERATOR_PASSWORD"}]'
+      CELL_OPCUA_VIEWER_PASSWORD: "${CELL_OPCUA_VIEWER_PASSWORD:?set CELL_OPCUA_VIEWER_PASSWORD (in .env)}"
+      CELL_OPCUA_OPERATOR_PASSWORD: "${CELL_OPCUA_OPERATOR_PASSWORD:?set CELL_OPCUA_OPERATOR_PASSWORD (in .env)}"
+    ports: ["${CELL_OPCUA_PORT:-4840}:4840"]
+    volumes: ["opcua-data:/cell/var/opcua"]  # the server's certificate (made on first start) and its audit log
+    healthcheck:
+      <<: *health
+      test: ["CMD", "python", "-m", "services.healthcheck", "opcua"]
+
   sim_robot:
     <<: *service
     profiles: ["sim"]
@@ -159,4 +176,5 @@ volumes:
   ft-data:
   vision-data:
   api-data:
+  opcua-data:
   recordings:

@@ -26,12 +26,15 @@ from services.launcher import SERVICES, SIM_SERVICES
 
 ROOT = Path(__file__).resolve().parents[1]
 WORKDIR = "/cell"  # the image's working directory: the repository's root inside the container
-TOKENS = {"CELL_API_VIEWER_TOKEN": "v" * 32, "CELL_API_OPERATOR_TOKEN": "o" * 32, "CELL_API_ADMIN_TOKEN": "a" * 32}
+API_TOKENS = {"CELL_API_VIEWER_TOKEN": "v" * 32, "CELL_API_OPERATOR_TOKEN": "o" * 32, "CELL_API_ADMIN_TOKEN": "a" * 32}
+OPCUA_PASSWORDS = {"CELL_OPCUA_VIEWER_PASSWORD": "w" * 24, "CELL_OPCUA_OPERATOR_PASSWORD": "p" * 24}
+TOKENS = API_TOKENS | OPCUA_PASSWORDS
 STATE = {  # the folders each service keeps state in (relative to the repository), from the configuration
     "process": lambda c: [str(Path(c.process.db).parent)],
     "ft": lambda c: [c.ft.data_dir],
     "vision": lambda c: [c.vision.data_dir],
     "api": lambda c: [str(Path(c.api.audit_log).parent), c.api.recordings_dir],
+    "opcua": lambda c: [c.opcua.data_dir],
 }
 
 
@@ -272,7 +275,7 @@ def test_published_ports_match_the_configuration() -> None:
 def test_api_requires_its_tokens() -> None:
     """compose refuses to start without the three token variables; with them the api listens on all interfaces with
     bearer tokens (never development mode), one user per role, each token read from the variable it names."""
-    for missing in TOKENS:
+    for missing in TOKENS:  # the api's and the OPC UA server's
         with pytest.raises(Missing, match=missing):
             _compose({k: v for k, v in TOKENS.items() if k != missing})
     svc = _compose()["services"]["api"]
@@ -281,8 +284,22 @@ def test_api_requires_its_tokens() -> None:
     settings = Settings.from_config(cfg, environ=env)
     assert settings.host == "0.0.0.0" and not settings.dev_mode
     assert sorted(u.role for u in settings.tokens.values()) == ["admin", "operator", "viewer"]
-    assert {t.env for t in cfg.api.tokens} == set(TOKENS)
+    assert {t.env for t in cfg.api.tokens} == set(API_TOKENS)
     assert json.loads(_raw()["services"]["api"]["environment"]["CELL__API__TOKENS"])  # JSON, not a TOML-ish string
+
+
+def test_opcua_requires_its_users() -> None:
+    """The OPC UA server listens on all interfaces with user names and passwords (never development mode: no
+    anonymous session, no None policy), a viewer and an operator, each password read from the variable it names."""
+    from services.opcua.service import users_of
+
+    svc = _compose()["services"]["opcua"]
+    env = _env(svc, {})
+    cfg = config_mod.load(environ=env)
+    users, dev = users_of(cfg.opcua, env)
+    assert cfg.opcua.host == "0.0.0.0" and not dev and cfg.opcua.port == 4840
+    assert sorted(u.role for _, u in users.values()) == ["operator", "viewer"]
+    assert {u.env for u in cfg.opcua.users} == set(OPCUA_PASSWORDS)
 
 
 # ---- state that must survive a container restart -------------------------------------------------------

@@ -22,7 +22,7 @@ from tests import cellkit
 
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[1]
-ALL = {"egm_gateway", "motion", "vision", "ft", "process", "api", "sim_robot"}
+ALL = {"egm_gateway", "motion", "vision", "ft", "process", "api", "opcua", "sim_robot"}
 # Jobs run in lock-step so a loaded test machine cannot make them miss EGM deadlines (the
 # real-time loop has tests of its own in test_integration and test_egm_peer).
 LOCKSTEP = {"CELL__SIM__MODE": "lockstep", "CELL__EGM__ANSWER_DEADLINE_S": "0.1"}
@@ -34,7 +34,7 @@ def _cell_up(env: dict[str, str], *args: str, log: Path) -> subprocess.Popen[byt
     work = log.parent
     state = {"CELL__PROCESS__DB": str(work / "process.db"), "CELL__FT__DATA_DIR": str(work / "ft"),
              "CELL__VISION__DATA_DIR": str(work / "vision"), "CELL__API__RECORDINGS_DIR": str(work / "recordings"),
-             "CELL__API__AUDIT_LOG": str(work / "audit.jsonl")}
+             "CELL__API__AUDIT_LOG": str(work / "audit.jsonl"), "CELL__OPCUA__DATA_DIR": str(work / "opcua")}
     full = dict(os.environ, PYTHONPATH=str(ROOT), **(state | env))
     return subprocess.Popen([sys.executable, "-m", "services.launcher", "up", *args], cwd=ROOT, env=full,
                             stdout=open(log, "wb"), stderr=subprocess.STDOUT, start_new_session=True)  # noqa: SIM115

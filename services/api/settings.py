@@ -14,7 +14,7 @@ from services.common.cell import CONFIG_DIR
 from services.common.config import CellConfig, ConfigError
 
 API_V1 = "/api/v1"
-EXPECTED_SERVICES = ("egm_gateway", "motion", "vision", "ft", "process", "api", "sim_robot")
+EXPECTED_SERVICES = ("egm_gateway", "motion", "vision", "ft", "process", "api", "opcua", "sim_robot")
 MAX_WS_RATE_HZ = 50.0
 REPO = CONFIG_DIR.parent
 __all__ = ["ROLES", "Role", "User", "Settings", "API_V1", "EXPECTED_SERVICES"]

@@ -63,6 +63,7 @@ def cell_env(prefix: str = "t", **overrides: str) -> dict[str, str]:
         "CELL__SIM__RDT_BIND": rdt,
         "CELL__FT__RDT_ADDRESS": rdt,
         "CELL__API__PORT": str(free_port()),
+        "CELL__OPCUA__PORT": str(free_port()),
     }
     return env | overrides
 
