@@ -238,7 +238,7 @@ def _state_env(work: Path) -> dict[str, str]:
     """Every place a service keeps state, under ``work`` (not the checkout's var/)."""
     return {"CELL__PROCESS__DB": str(work / "process.db"), "CELL__FT__DATA_DIR": str(work / "ft"),
             "CELL__VISION__DATA_DIR": str(work / "vision"), "CELL__API__RECORDINGS_DIR": str(work / "recordings"),
-            "CELL__API__AUDIT_LOG": str(work / "audit.jsonl")}
+            "CELL__API__AUDIT_LOG": str(work / "audit.jsonl"), "CELL__OPCUA__DATA_DIR": str(work / "opcua")}
 
 
 def nosim_env(work: Path) -> dict[str, str]:
@@ -252,6 +252,7 @@ def nosim_env(work: Path) -> dict[str, str]:
         "CELL__EGM__RWS_URL": f"http://127.0.0.1:{free_port()}",
         "CELL__FT__RDT_ADDRESS": f"127.0.0.1:{free_port(socket.SOCK_DGRAM)}",
         "CELL__API__PORT": str(free_port()),
+        "CELL__OPCUA__PORT": str(free_port()),
     }
     return env | _state_env(work)
 
@@ -666,7 +667,9 @@ class NoSimBench:
                 time.sleep(args.settle_s)  # the start-up's bursts (imports, first plans of the collision model) pass
                 op = Operator(cfg, self.goals)
                 try:
-                    for name in (["still", "plans", "moving"] if args.scenario == "all" else [args.scenario]):
+                    names = {"all": ["still", "plans", "moving"], "opcua": ["still", "opcua"]}.get(args.scenario,
+                                                                                                 [args.scenario])
+                    for name in names:
                         log.info("scenario %s", name)
                         out[name] = getattr(self, f"_{name}")(op)
                         if cell.proc.poll() is not None:
@@ -788,6 +791,91 @@ class NoSimBench:
         fig["operator"] = summary
         fig["goals"] = scenario_goals("moving", fig, (summary["goals_succeeded"], summary["goals_sent"]))
         return fig
+
+
+    def _opcua(self, op: Operator) -> dict[str, Any]:
+        """``--ua-clients`` OPC UA clients (a process of their own, Basic256Sha256 SignAndEncrypt) subscribed to the
+        PackML state machines and the vendor variables at 100 ms: the cell standing still as in ``still`` (its cost,
+        beside the ``still`` just before), then ``--ua-jobs`` skeleton jobs through the API while they watch (the
+        latency from the process publishing a state to each client's notification of it)."""
+        args, cfg = self.args, self.cfg
+        url = f"opc.tcp://127.0.0.1:{cfg.opcua.port}{cfg.opcua.endpoint_path}"
+        published: list[tuple[float, str]] = []  # (the process's stamp, its state) of each change
+        lock = threading.Lock()
+
+        def on_state(st: schemas.ProcessState) -> None:
+            with lock:
+                if not published or published[-1][1] != st.state:
+                    published.append((st.stamp, st.state))
+
+        with tempfile.TemporaryDirectory(prefix="ua-") as d, Bus(cfg, "bench-ua") as bus:
+            bus.subscribe(keys.process_state(cfg.cell_id), schemas.ProcessState, on_state)
+            out_file = Path(d) / "notified.json"
+            clients = subprocess.Popen([sys.executable, str(ROOT / "bench" / "_uaclients.py"), url, str(args.ua_clients),
+                                        str(out_file)], stdout=subprocess.PIPE, text=True)
+            ready = clients.stdout.readline() if clients.stdout else ""
+            if not ready.startswith("ready"):
+                clients.kill()
+                raise BenchError(f"the OPC UA clients did not connect: {ready.strip()}")
+            time.sleep(2.0)
+            m = Measure(self)
+            m.start()
+            time.sleep(args.still_seconds)
+            fig = m.stop()
+            clients_cpu0 = _proc_cpu_s(clients.pid)
+            jobs = []
+            for _ in range(args.ua_jobs):
+                t0 = time.monotonic()
+                code, body = op._call("POST", "/process/commands", {"command": "start", "job": "skeleton"})
+                final = ""
+                while time.monotonic() - t0 < 120:
+                    time.sleep(0.3)
+                    _c, state = op._call("GET", "/process")
+                    if isinstance(state, dict) and state.get("state") in ("complete", "fault", "stopped"):
+                        final = str(state["state"])
+                        break
+                jobs.append({"start_http": code, "final": final or "timeout", "wall_s": round(time.monotonic() - t0, 1)})
+                time.sleep(1.0)
+            time.sleep(1.0)
+            clients_cpu = _proc_cpu_s(clients.pid) - clients_cpu0
+            clients.terminate()
+            try:
+                clients.wait(20)
+            except subprocess.TimeoutExpired:
+                clients.kill()
+            notified = json.loads(out_file.read_text()) if out_file.exists() else {"clients": [], "errors": ["no output"]}
+        latencies = []
+        for client in notified["clients"]:
+            for t, value in client[1:]:  # the first is the value at subscription, not a change
+                before = [stamp for stamp, state in published if state == value and stamp <= t]
+                if before:
+                    latencies.append((t - before[-1]) * 1000.0)
+        lat = np.asarray(latencies)
+        fig["opcua"] = {
+            "clients": args.ua_clients, "security": "Basic256Sha256 SignAndEncrypt", "publishing_interval_ms": 100,
+            "jobs": jobs, "process_changes": len(published), "notifications_matched": int(lat.size),
+            "errors": notified.get("errors", [])[:5],
+            "latency_ms": {"median": round(float(np.median(lat)), 1) if lat.size else None,
+                           "p99": round(float(np.percentile(lat, 99)), 1) if lat.size else None,
+                           "max": round(float(lat.max()), 1) if lat.size else None},
+            "latency_over": "the process publishing a state (ProcessState.stamp, its monotonic clock) -> a client's "
+                            "data-change notification of the ProcessState variable (the client process's monotonic "
+                            "clock: one machine, one clock); each client's first notification (the value when it "
+                            "subscribed) left out",
+            "clients_cpu_cores_during_jobs": round(clients_cpu / max(sum(j["wall_s"] for j in jobs) + 1.0, 1e-9), 4),
+            "published": [[round(t, 4), v] for t, v in published],
+            "client0_notified": [[round(t, 4), v] for t, v in (notified["clients"] or [[]])[0]],
+        }
+        fig["goals"] = scenario_goals("still", fig)
+        return fig
+
+
+def _proc_cpu_s(pid: int) -> float:
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def _goal_delta(before: dict[str, Any], after: dict[str, Any]) -> dict[str, Any]:
@@ -923,7 +1011,9 @@ def code_state() -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--scenario", choices=["still", "plans", "moving", "all", "job", "churn"], default="all")
+    parser.add_argument("--scenario", choices=["still", "plans", "moving", "all", "job", "churn", "opcua"], default="all")
+    parser.add_argument("--ua-clients", type=int, default=10, help="OPC UA clients subscribed (--scenario opcua)")
+    parser.add_argument("--ua-jobs", type=int, default=5, help="skeleton jobs watched over OPC UA (--scenario opcua)")
     parser.add_argument("--visits", type=int, default=20, help="visitor sessions joining and leaving (--scenario churn)")
     parser.add_argument("--visitor-peer", action="store_true", help="the visitors join as peers, not clients (churn)")
     parser.add_argument("--still-seconds", type=float, default=30.0)
