@@ -140,7 +140,7 @@ def test_operator_page_runs_a_job_and_jogs(endpoint: str, chromium: str) -> None
                     finally:
                         browser.close()
             finally:
-                process.close()
+                process.bus.close()
                 motion.bus.close()
                 ft.bus.close()
 

@@ -32,7 +32,7 @@ def _said_at(log: Path, text: str, timeout: float) -> float:
 @pytest.mark.slow
 def test_without_the_robot_the_launcher_says_who_waits_for_what(tmp_path: Path) -> None:
     """``cell up --no-sim`` with no controller: alive, then which services wait for what (the gateway for EGM packets,
-    motion for robot states); never that all are ready."""
+    motion for robot states); never that they, or all, are ready."""
     log = tmp_path / "cell.log"
     proc = _cell_up(cellkit.cell_env(), "--no-sim", log=log)
     try:
@@ -45,7 +45,9 @@ def test_without_the_robot_the_launcher_says_who_waits_for_what(tmp_path: Path) 
     waiting = next(i for i, s in enumerate(lines) if s.startswith("waiting for:"))
     assert alive < waiting, lines
     assert "egm_gateway: no EGM packets" in lines[waiting] and "motion:" in lines[waiting], lines[waiting]
-    assert not any("ready" in s and "not ready" not in s for s in lines), lines
+    # the loop's services wait for the robot; a service that needs none (opcua) may say it is ready
+    assert not any(s in ("egm_gateway ready", "motion ready") or (s.startswith("all ") and s.endswith(" ready"))
+                   for s in lines), lines
 
 
 @pytest.mark.slow
