@@ -194,7 +194,7 @@ class CellServer:
         self.loop = asyncio.get_running_loop()
         self.period = 1.0 / oc.publish_hz
         self.last_write = -1e9
-        self.pending: asyncio.TimerHandle | None = None
+        self.pending: asyncio.Handle | None = None
         self.writes = 0
         self.refused = 0
         self.events: Any = None
@@ -220,10 +220,13 @@ class CellServer:
         await self.nodes.root.add_method(ua.NodeId(0, ns), ua.QualifiedName("CancelJob", ns), self._cancel_job,
                                          [_arg("JobId", text)], [])
         self.events = await self.server.get_event_generator(ua.ObjectIds.AuditUpdateMethodEventType, self.nodes.root)
-        self.link.wake = lambda: self.loop.call_soon_threadsafe(self.kick)
+        self.link.wake = self._wake
         await self.write()
 
     # ---- values ----------------------------------------------------------------------------------------------
+
+    def _wake(self) -> None:
+        self.loop.call_soon_threadsafe(self.kick)
 
     def kick(self) -> None:
         """A change: written now, or at the end of this period (at most ``publish_hz`` writes a second)."""

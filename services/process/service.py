@@ -293,8 +293,8 @@ class Process:
                             + (f" for order {req.order}" if req.order else "") + f": {len(job.panels)} panels")
                 return schemas.JobReply(ok=True, job=self._job_info(job.id))
             if isinstance(req, schemas.JobList):
-                return schemas.JobReply(ok=True, jobs=[self._job_info(r.id, records=False)
-                                                       for r in self.store.jobs(req.limit, req.state)])
+                listed = (self._job_info(r.id, records=False) for r in self.store.jobs(req.limit, req.state))
+                return schemas.JobReply(ok=True, jobs=[j for j in listed if j is not None])
             info = self._job_info(req.id)
             if info is None:
                 return schemas.JobReply(ok=False, error="not_found", reason=f"no job {req.id!r}")
