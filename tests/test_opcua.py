@@ -155,7 +155,8 @@ def test_the_packml_objects_browse_and_read(cell: Cell) -> None:
                                                                                   nodeclassmask=ua.NodeClass.Method)}
         assert {"Start", "Hold", "Unhold", "Suspend", "Unsuspend", "Reset"} <= methods
         vendor = {x.read_browse_name().Name for x in n["root"].get_children()}
-        assert {"Step", "Rewind", "CreateJob", "StartJob", "CancelJob", "CurrentStep", "JobProgress", "PanelRecords"} <= vendor
+        assert {"Step", "Rewind", "CreateJob", "StartJob", "CancelJob", "ListJobs", "GetJob", "CurrentStep", "JobProgress",
+                "PanelRecords"} <= vendor
 
 
 def test_a_viewer_cannot_command(cell: Cell) -> None:
@@ -215,7 +216,24 @@ def test_an_operator_runs_a_job_and_subscribers_see_it_complete(cell: Cell) -> N
     audit = [json.loads(line) for line in (cell.data / "audit.jsonl").read_text().splitlines()]
     actions = [(a["user"], a["action"], a["outcome"].split(":")[0]) for a in audit]
     assert ("olga", "opcua.StartJob", "accepted") in actions and ("olga", "opcua.ExecuteState.Hold", "refused") in actions
-    assert all(a["user"] == "olga" for a in audit)  # the viewer's call never reached a handler
+    assert ("vera", "opcua.ExecuteState.Hold", "refused") in actions  # the viewer's attempt, refused and audited
+
+
+def test_jobs_read_over_opc_ua(cell: Cell) -> None:
+    """ListJobs and GetJob (for a viewer too): the jobs of the process's store and one with its records, as JSON;
+    an unknown id is BadNotFound."""
+    with client(cell, "olga") as c:
+        n = nodes(c)
+        job_id = n["root"].call_method(f"{n['ns']}:CreateJob", "WO-read", json.dumps(JOB[:1]))
+    with client(cell, "vera") as c:
+        n = nodes(c)
+        listed = json.loads(n["root"].call_method(f"{n['ns']}:ListJobs", "created"))
+        assert job_id in [j["id"] for j in listed] and all(j["state"] == "created" for j in listed)
+        got = json.loads(n["root"].call_method(f"{n['ns']}:GetJob", job_id))
+        assert got["order"] == "WO-read" and [r["status"] for r in got["records"]] == ["pending"]
+        with pytest.raises(ua.UaStatusCodeError) as err:
+            n["root"].call_method(f"{n['ns']}:GetJob", "assembly-00000000")
+        assert err.value.code == ua.StatusCodes.BadNotFound
 
 
 def test_the_certificate_is_kept(cell: Cell) -> None:

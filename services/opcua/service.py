@@ -11,7 +11,7 @@ and every call is appended to the audit log as the api's are.
 
 Security: ``Basic256Sha256`` Sign and SignAndEncrypt with the server's own certificate (made on first start,
 kept in ``opcua.data_dir``); user name and password from the environment variables ``opcua.users`` names, with
-the api's roles (viewer reads and subscribes; operator also calls). Anonymous access and the None policy exist
+the api's roles (viewer reads, subscribes and calls the reads; operator also commands). Anonymous access and the None policy exist
 only in the development mode, on loopback with no users (as the api's).
 """
 
@@ -47,7 +47,6 @@ from services.opcua import packml
 log = logging.getLogger("opcua")
 CALLER: contextvars.ContextVar[User | None] = contextvars.ContextVar("caller", default=None)
 DEV = User("dev", "admin")
-_CALL = ua.NodeId(ua.ObjectIds.CallRequest_Encoding_DefaultBinary)
 _WRITES = (ua.NodeId(ua.ObjectIds.WriteRequest_Encoding_DefaultBinary),
            ua.NodeId(ua.ObjectIds.HistoryUpdateRequest_Encoding_DefaultBinary),
            *(ua.NodeId(t) for t in (ua.ObjectIds.AddNodesRequest_Encoding_DefaultBinary,
@@ -83,8 +82,9 @@ def _same(a: str, b: str) -> bool:
 
 
 class Roles(PermissionRuleset):
-    """Viewers read, browse and subscribe; operators also call the methods; nobody writes or changes the address
-    space. Remembers the caller for the method that runs next in the same task (the audit log's user)."""
+    """Known users read, browse, subscribe and call; nobody writes or changes the address space. Which methods a
+    viewer may call (the reads) is the method's own check (:meth:`CellServer._run`): the caller is remembered here
+    for the method that runs next in the same task."""
 
     def __init__(self, users: dict[str, tuple[str, User]], dev: bool) -> None:
         self.users, self.dev = users, dev
@@ -98,8 +98,6 @@ class Roles(PermissionRuleset):
         CALLER.set(who)
         if action_type_id in _WRITES:
             return False
-        if action_type_id == _CALL:
-            return who.role in ("operator", "admin")
         return True
 
 
@@ -219,6 +217,11 @@ class CellServer:
                                          [_arg("JobId", text)], [])
         await self.nodes.root.add_method(ua.NodeId(0, ns), ua.QualifiedName("CancelJob", ns), self._cancel_job,
                                          [_arg("JobId", text)], [])
+        await self.nodes.root.add_method(ua.NodeId(0, ns), ua.QualifiedName("ListJobs", ns), self._list_jobs,
+                                         [_arg("State", text, "only jobs in this state; empty for all")],
+                                         [_arg("Jobs", text, "JSON: the jobs, newest first, their records left out")])
+        await self.nodes.root.add_method(ua.NodeId(0, ns), ua.QualifiedName("GetJob", ns), self._get_job,
+                                         [_arg("JobId", text)], [_arg("Job", text, "JSON: the job with its panel records")])
         self.events = await self.server.get_event_generator(ua.ObjectIds.AuditUpdateMethodEventType, self.nodes.root)
         self.link.wake = self._wake
         await self.write()
@@ -330,6 +333,27 @@ class CellServer:
             return []
         return await self._run("CancelJob", {"job": job_id.Value}, cancel)
 
+    async def _list_jobs(self, parent: ua.NodeId, state: ua.Variant) -> Any:
+        def list_(user: User) -> list[ua.Variant]:
+            reply = self._jobs(schemas.JobList(state=str(state.Value or "")))
+            return [ua.Variant(msgspec.json.encode(reply.jobs).decode(), ua.VariantType.String)]
+        return await self._read("ListJobs", list_)
+
+    async def _get_job(self, parent: ua.NodeId, job_id: ua.Variant) -> Any:
+        def get(user: User) -> list[ua.Variant]:
+            reply = self._jobs(schemas.JobGet(id=str(job_id.Value or "")))
+            return [ua.Variant(msgspec.json.encode(reply.job).decode(), ua.VariantType.String)]
+        return await self._read("GetJob", get)
+
+    async def _read(self, label: str, act: Callable[[User], list[ua.Variant]]) -> Any:
+        """A read for any user: not audited (as the api audits commands only); a failure is its Bad status."""
+        user = CALLER.get() or DEV
+        try:
+            return await self.loop.run_in_executor(None, act, user)
+        except Refusal as exc:
+            await self._outcome(user, label, {}, False, f"refused: {exc.reason}", audited=False)
+            return ua.StatusCode(exc.code)
+
     def _command(self, command: schemas.ProcessCommand) -> list[ua.Variant]:
         reply = self._ask(lambda: self.link.command(command, self.timeout_s))
         if not reply.accepted:
@@ -354,8 +378,15 @@ class CellServer:
         except BusError as exc:
             raise Refusal(ua.StatusCodes.BadCommunicationError, f"the process could not be asked: {exc}") from None
 
-    async def _run(self, label: str, request: dict[str, Any], act: Callable[[User], list[ua.Variant]]) -> Any:
+    async def _run(self, label: str, request: dict[str, Any], act: Callable[[User], list[ua.Variant]],
+                   command: bool = True) -> Any:
+        """``act`` for the caller, audited; a command needs an operator (or admin)."""
         user = CALLER.get() or DEV
+        if command and user.role not in ("operator", "admin"):
+            self.refused += 1
+            await self._outcome(user, label, request, False, f"refused: {user.name} is a {user.role}; commands need an "
+                                                             "operator")
+            return ua.StatusCode(ua.StatusCodes.BadUserAccessDenied)
         try:
             out = await self.loop.run_in_executor(None, act, user)  # a bus query blocks: off the server's loop
         except Refusal as exc:
@@ -365,8 +396,10 @@ class CellServer:
         await self._outcome(user, label, request, True, "accepted")
         return out
 
-    async def _outcome(self, user: User, label: str, request: dict[str, Any], ok: bool, text: str) -> None:
-        self.audit.write(user, f"opcua.{label}", request, text)
+    async def _outcome(self, user: User, label: str, request: dict[str, Any], ok: bool, text: str,
+                       audited: bool = True) -> None:
+        if audited:
+            self.audit.write(user, f"opcua.{label}", request, text)
         await self.nodes.vendor["LastCommandResult"].write_value(f"{label}: {text}")
         if self.events is not None:
             self.events.event.Message = ua.LocalizedText(f"{label} by {user.name}: {text}")
