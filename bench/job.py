@@ -55,12 +55,14 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
         **extra: str) -> dict[str, Any]:
     """Run the configured assembly job; returns figures (and ``final`` state) when it completes, faults or times out.
 
-    With ``api`` the api service runs too, and the job is created and started through ``/api/v1/jobs`` as a plant
-    would; ``out["api"]`` then holds what the API and its recording say of it at the end (the job, its records as
-    JSON and CSV, the last record of each panel in the job's MCAP)."""
+    With ``api`` the api and opcua services run too: the job is created through ``/api/v1/jobs`` and started with
+    the OPC UA server's ``StartJob``, as a plant would; ``out["api"]`` then holds what the API and its recording say
+    of it at the end (the job, its records as JSON and CSV, the last record of each panel in the job's MCAP) and
+    what an OPC UA client subscribed to the PackML state saw (``out["api"]["opcua"]``)."""
     if api:
         extra = {"CELL__API__RECORDINGS_DIR": str(work / "recordings"), "CELL__API__AUDIT_LOG": str(work / "audit.jsonl"),
-                 "CELL__API__AUTH": "dev", **extra}
+                 "CELL__API__AUTH": "dev", "CELL__OPCUA__DATA_DIR": str(work / "opcua"), "CELL__OPCUA__AUTH": "dev",
+                 **extra}
     env = lockstep_env(work, **extra)
     cfg = load(env)
     cid = cfg.cell_id
@@ -111,7 +113,7 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
                 states.append((time.monotonic(), s))
             where["step"] = s.step_index if s.state == s.step and s.steps else -1  # -1: held, fault, idle, ...
 
-    names = SERVICES + (["api"] if api else [])
+    names = SERVICES + (["api", "opcua"] if api else [])
     base = f"http://127.0.0.1:{cfg.api.port}/api/v1"
     with router(cfg), Bus(cfg, "bench") as bus, services(names, env, work):
         bus.subscribe(keys.sim_truth(cid), schemas.SimTruth, on_truth)
@@ -143,7 +145,10 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
                     raise
                 time.sleep(0.5)
         t0 = time.monotonic()
-        job_id = _start_by_api(base, cfg) if api else _start_by_bus(bus, cid)
+        watcher = PackmlWatcher(f"opc.tcp://127.0.0.1:{cfg.opcua.port}{cfg.opcua.endpoint_path}") if api else None
+        job_id = _create_by_api(base, cfg) if api else _start_by_bus(bus, cid)
+        if watcher is not None:
+            watcher.start(job_id)
         final = ""
         while time.monotonic() < t0 + timeout:
             with lock:
@@ -154,6 +159,8 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
             time.sleep(0.5)
         wall = time.monotonic() - t0
         seen_by_api = _api_view(base, work / "recordings", job_id) if api else None
+        if watcher is not None and seen_by_api is not None:
+            seen_by_api["opcua"] = watcher.close()
         with lock:
             last_truth = truth["last"]
             trail = [(round(t - t0, 1), s.state, s.step_index, s.reason) for t, s in states]
@@ -204,8 +211,54 @@ def _start_by_bus(bus: Bus, cid: str) -> str:
     return ""
 
 
-def _start_by_api(base: str, cfg: Any) -> str:
-    """The configured panels as a job created and started through the API (the api may still be coming up)."""
+class PackmlWatcher:
+    """An OPC UA client of the cell's PackML object (asyncua; the development mode's None policy on loopback): starts
+    the job with ``StartJob`` and keeps every notification of ExecuteState's current state."""
+
+    def __init__(self, url: str) -> None:
+        from asyncua.sync import Client
+
+        self.client = Client(url, timeout=10)
+        end = time.monotonic() + 60
+        while True:  # the server comes up after its liveliness token (the nodeset import takes a second)
+            try:
+                self.client.connect()
+                break
+            except Exception:  # noqa: BLE001 - not serving yet
+                if time.monotonic() > end:
+                    raise
+                time.sleep(0.5)
+        self.states: list[str] = []
+        pns = self.client.get_namespace_index("http://opcfoundation.org/UA/PackML/")
+        self.ns = self.client.get_namespace_index("urn:panel-cell")
+        self.root = self.client.nodes.objects.get_child([f"{self.ns}:PanelCell"])
+        self.admin = self.root.get_child([f"{pns}:Admin"])
+        self.pns = pns
+        self.execute = self.root.get_child([f"{pns}:BaseStateMachine", f"{pns}:MachineState", f"{pns}:ExecuteState",
+                                            "0:CurrentState"])
+        self.sub = self.client.create_subscription(100, self)
+        self.sub.subscribe_data_change(self.execute)
+
+    def datachange_notification(self, node: Any, val: Any, data: Any) -> None:
+        self.states.append(val.Text)
+
+    def start(self, job_id: str) -> None:
+        from asyncua import ua
+
+        self.root.call_method(f"{self.ns}:StartJob", ua.Variant(job_id, ua.VariantType.String))
+
+    def close(self) -> dict[str, Any]:
+        self.client.load_data_type_definitions()
+        counted = self.admin.get_child([f"{self.pns}:ProdProcessedCount"]).read_value()
+        out = {"execute_states": self.states, "placed_count": counted[0].Count,
+               "job": self.root.get_child([f"{self.ns}:JobId"]).read_value()}
+        self.sub.delete()
+        self.client.disconnect()
+        return out
+
+
+def _create_by_api(base: str, cfg: Any) -> str:
+    """The configured panels as a job created through the API (the api may still be coming up)."""
     body = {"order": "bench", "panels": [{"panel": p[0], "nest": p[1], "reference": p[2] if len(p) > 2 else ""}
                                          for p in cfg.process.panels]}
     end = time.monotonic() + 60
@@ -219,11 +272,7 @@ def _start_by_api(base: str, cfg: Any) -> str:
             time.sleep(0.5)
     if r.status_code != 201:
         raise RuntimeError(f"job refused: {r.status_code} {r.text}")
-    job_id = str(r.json()["id"])
-    r = httpx.post(f"{base}/jobs/{job_id}/start", timeout=10.0)
-    if r.status_code != 200:
-        raise RuntimeError(f"start refused: {r.status_code} {r.text}")
-    return job_id
+    return str(r.json()["id"])
 
 
 def _api_view(base: str, recordings: Path, job_id: str) -> dict[str, Any]:

@@ -500,6 +500,29 @@ def test_recorder_drops_and_counts_when_full(tmp_path: Path, monkeypatch: pytest
     assert len(topics) + r.dropped == 1000 + 2  # every offer either written or counted
 
 
+def test_a_record_just_after_the_end_state_is_in_the_recording(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The last panel record is published just before Complete on another key and may arrive just after it: the
+    recording stays open for the post-roll and takes it; a message after the post-roll is not in it."""
+    from services.api import recorder as rec
+
+    monkeypatch.setattr(rec, "POSTROLL_S", 0.3)
+    r = rec.Recorder(tmp_path)
+    try:
+        r.on_state(schemas.ProcessState(stamp=0.0, state="home", packml="Execute", job="j2"))
+        r.on_state(schemas.ProcessState(stamp=1.0, state="complete", packml="Complete", job="j2"))
+        assert r.active is not None  # still open
+        r.offer(rec.PANELS_TOPIC, schemas.PanelRecord(stamp=1.0, job="j2", panel_index=1, panel="mid", nest="assembly_b",
+                                                      status="placed"))
+        wait_until(lambda: r.active is None, "the recording to close after the post-roll")
+        r.offer(rec.PANELS_TOPIC, schemas.PanelRecord(stamp=2.0, job="j2", panel_index=9, panel="mid", nest="assembly_b"))
+        assert r.flush()
+    finally:
+        r.close()
+    (path,) = tmp_path.glob("j2_*.mcap")
+    panels = [m["panel_index"] for t, _s, m in rec.messages(path) if t == rec.PANELS_TOPIC]
+    assert panels == [1]
+
+
 def test_json_schema_is_self_contained() -> None:
     """The recorder's schemas have no references left (Foxglove reads them as they are)."""
     doc = json.loads(json_schema(schemas.BoardDetections))

@@ -18,7 +18,8 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(600)]
 
 def test_two_panel_job_on_the_simulator(tmp_path) -> None:
     """The configured job (tip onto assembly_a against its board, mid onto assembly_b against the first panel), created
-    and started through /api/v1/jobs, runs to complete; both panel records say placed; the true contact force stays
+    through /api/v1/jobs and started over OPC UA (StartJob), runs to complete, and an OPC UA client sees PackML's
+    Execute then Complete and both panels counted; both panel records say placed; the true contact force stays
     below the guard; PBVS placed the first panel within its 1 mm tolerance of the nest and the second within it of the
     first (errors against sim/truth). The two records are complete and one and the same in the process's store, in
     GET /jobs/{id}, in the job's MCAP recording and in its CSV; each carries the truth the benchmark computes."""
@@ -32,6 +33,9 @@ def test_two_panel_job_on_the_simulator(tmp_path) -> None:
 
     seen = result["api"]
     got = seen["job"]
+    ua = seen["opcua"]  # started with StartJob over OPC UA; the subscription saw it run and complete
+    assert ua["job"] == got["id"] and ua["placed_count"] == 2
+    assert "Execute" in ua["execute_states"] and ua["execute_states"][-1] == "Complete", ua
     assert got["state"] == "complete" and got["order"] == "bench" and len(got["recordings"]) == 1
     store = Store(tmp_path / "process.db")
     try:

@@ -2,8 +2,8 @@
 
 Messages are JSON with a JSON schema generated from their msgspec struct (``msgspec.json.schema``,
 references inlined), so Foxglove shows them field by field. A job's recording opens when the
-process state leaves Idle and closes at Complete, Stopped or Aborted (or when another job starts);
-the events just before the opening (the start command) are kept in a short pre-roll.
+process state leaves Idle and closes POSTROLL_S after Complete, Stopped or Aborted (at once when another job
+starts); the events just before the opening (the start command) are kept in a short pre-roll.
 
 Bus callbacks only ``put_nowait`` onto a bounded queue; one writer thread encodes and writes.
 When the queue is full the message is dropped and counted: the recorder never slows the bus.
@@ -34,6 +34,9 @@ log = logging.getLogger("api.recorder")
 END_PACKML = frozenset({"Complete", "Stopped", "Aborted"})
 PANELS_TOPIC = "/process/panels"  # the process's per-panel records (PanelRecord), after each step of a panel
 PREROLL_S = 2.0
+# a job's recording stays open this long after its end state [s]: the last panel record and events are published
+# just before it, on other keys, and may be delivered just after it
+POSTROLL_S = 1.0
 _SAFE = re.compile(r"[^A-Za-z0-9_\-]+")
 _json = msgspec.json.Encoder()
 
@@ -97,6 +100,7 @@ class Recorder:
         self._lock = threading.Lock()
         self._job = ""
         self.active: str | None = None  # file name of the recording being written
+        self._ending: str | None = None  # the recording whose job has ended, closing after POSTROLL_S
         self._last: dict[str, int] = {}
         self._preroll: collections.deque[_Msg] = collections.deque(maxlen=64)
         self.dropped = 0
@@ -113,7 +117,7 @@ class Recorder:
         with self._lock:
             if self.active is not None and (state.job != self._job or state.packml == "Idle"):
                 self._put(_Close())  # another job started (or we missed its end)
-                self.active = None
+                self.active = self._ending = None
             if self.active is None and state.job and state.packml not in END_PACKML | {"Idle"}:
                 stamp = datetime.datetime.now(datetime.UTC).strftime("%Y%m%dT%H%M%S%fZ")
                 self._job, self.active = state.job, f"{_SAFE.sub('_', state.job)}_{stamp}.mcap"
@@ -124,9 +128,19 @@ class Recorder:
                         self._put(m)
                 self._preroll.clear()
             self._record("/process/state", state, now, decimate=False)
-            if self.active is not None and state.packml in END_PACKML:
+            if self.active is not None and state.packml in END_PACKML and self._ending is None:
+                ending = self._ending = self.active
+                timer = threading.Timer(POSTROLL_S, self._end, args=(ending,))
+                timer.daemon = True
+                timer.start()
+            elif state.packml not in END_PACKML:
+                self._ending = None  # resumed within the post-roll (clear after a fault): the same recording goes on
+
+    def _end(self, name: str) -> None:
+        with self._lock:
+            if self.active == name and self._ending == name:
                 self._put(_Close())
-                self.active = None
+                self.active = self._ending = None
 
     def offer(self, topic: str, msg: Any) -> None:
         """Record ``msg`` on ``topic`` if a job is being recorded (decimated per ``periods``)."""
@@ -161,7 +175,7 @@ class Recorder:
         with self._lock:
             if self.active is not None:
                 self._put(_Close())
-                self.active = None
+                self.active = self._ending = None
         self._queue.put(None)
         self._thread.join(timeout)
 
