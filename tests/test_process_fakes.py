@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import threading
 import time
+import weakref
 from typing import Any
 
 import numpy as np
@@ -61,22 +62,7 @@ class FakeCell:
     def attach(self, proc: Any) -> None:
         self.proc = proc
         self._joints()
-        threading.Thread(target=self._tick, daemon=True).start()
-
-    def _tick(self) -> None:
-        """The robot's 'state' every 20 ms, and compliance's while it runs (the process waits on both clocks)."""
-        tick = 0
-        while True:
-            time.sleep(0.02)
-            tick += 1
-            if self.hang.is_set():
-                continue
-            self._joints()
-            if self.tracking is not None and tick % 5 == 0:
-                self.tracking()
-            cs = self.compliance
-            if cs is not None:
-                self.proc.on_compliance(cs)
+        threading.Thread(target=_tick, args=(weakref.ref(self),), daemon=True).start()
 
     def _joints(self) -> None:
         if self.proc is not None:
@@ -195,3 +181,23 @@ class FakeCell:
             self._later(error, 0.03)
             return schemas.PbvsReply(accepted=True, T_ref_moving=self.taught[(request.moving, request.reference)])
         raise QueryTimeout(f"fake cell does not serve {key}")
+
+
+def _tick(ref: weakref.ref[FakeCell]) -> None:
+    """The robot's 'state' every 20 ms, and compliance's while it runs (the process waits on both clocks); ends once
+    its cell is gone (a suite of fake cells must not keep hundreds of threads ticking)."""
+    tick = 0
+    while True:
+        time.sleep(0.02)
+        tick += 1
+        cell = ref()
+        if cell is None:
+            return
+        if not cell.hang.is_set():
+            cell._joints()
+            if cell.tracking is not None and tick % 5 == 0:
+                cell.tracking()
+            cs = cell.compliance
+            if cs is not None:
+                cell.proc.on_compliance(cs)
+        del cell
