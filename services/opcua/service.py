@@ -22,6 +22,7 @@ import contextvars
 import datetime
 import json
 import logging
+import socket
 import threading
 import time
 from collections.abc import Callable
@@ -453,7 +454,9 @@ async def serve(config: CellConfig, link: Link, stop: threading.Event, ready: Ca
         policies.insert(0, ua.SecurityPolicyType.NoSecurity)
     server.set_security_policy(policies, permission_ruleset=Roles(users, dev))
     server.set_security_IDs(["Anonymous", "Username"] if dev else ["Username"])
-    cert, key = await certificate(Path(oc.path("data_dir")) / "pki", "localhost" if dev else oc.host)
+    # the name clients reach the server by goes in the certificate: this host's, when it listens on every address
+    name = "localhost" if dev else (socket.gethostname() if oc.host in ("0.0.0.0", "::") else oc.host)
+    cert, key = await certificate(Path(oc.path("data_dir")) / "pki", name)
     await server.load_certificate(str(cert))
     await server.load_private_key(str(key))
     nodes = await packml.build(server)
