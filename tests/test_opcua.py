@@ -242,6 +242,54 @@ def test_the_certificate_is_kept(cell: Cell) -> None:
     assert (cell.data / "pki" / "server_cert.der").is_file() and key.stat().st_mode & 0o077 == 0
 
 
+def test_pinned_client_certificates(endpoint: str, tmp_path: Path) -> None:  # noqa: F811
+    """With certificates in ``pki/trusted``, only those clients open a secure channel: the pinned one connects, one
+    with another certificate (the same user and password) is refused."""
+    import asyncio
+
+    from asyncua.crypto.cert_gen import setup_self_signed_certificate
+    from cryptography.x509.oid import ExtendedKeyUsageOID
+
+    data, port = tmp_path / "opcua", free_port()
+    certs = {}
+    for name in ("pinned", "stranger"):
+        d = tmp_path / name
+        d.mkdir()
+        asyncio.run(setup_self_signed_certificate(d / "key.pem", d / "cert.der", f"urn:panel-cell:{name}", "localhost",
+                                                  [ExtendedKeyUsageOID.CLIENT_AUTH], {"commonName": name}))
+        certs[name] = d
+    (data / "pki" / "trusted").mkdir(parents=True)
+    (data / "pki" / "trusted" / "pinned.der").write_bytes((certs["pinned"] / "cert.der").read_bytes())
+    cfg = cell_config(endpoint, "opcuapin")
+    env = {"CELL__BUS__ROUTER_LISTEN": endpoint, "CELL__BUS__CONNECT": endpoint, "CELL__CELL_ID": cfg.cell_id,
+           "CELL__OPCUA__PORT": str(port), "CELL__OPCUA__DATA_DIR": str(data), "CELL__OPCUA__AUTH": "users",
+           "CELL__OPCUA__USERS": json.dumps(USERS), "T_OPCUA_OLGA": PASSWORDS["olga"], "T_OPCUA_VERA": PASSWORDS["vera"]}
+    child = _serve(cfg, env, tmp_path / "opcua.log")
+    url = f"opc.tcp://127.0.0.1:{port}/panel-cell"
+    try:
+        _wait_endpoint(url, child, tmp_path / "opcua.log")
+        for name, ok in (("pinned", True), ("stranger", False)):
+            c = Client(url, timeout=10)
+            c.application_uri = f"urn:panel-cell:{name}"
+            c.set_security(SecurityPolicyBasic256Sha256, str(certs[name] / "cert.der"), str(certs[name] / "key.pem"),
+                           mode=ua.MessageSecurityMode.SignAndEncrypt)
+            c.set_user("vera")
+            c.set_password(PASSWORDS["vera"])
+            if ok:
+                with c:
+                    assert nodes(c)["root"].read_browse_name().Name == "PanelCell"
+            else:
+                with pytest.raises(Exception):  # noqa: B017 - BadCertificateUntrusted, as the client reports it
+                    c.connect()
+                c.disconnect()
+    finally:
+        child.terminate()
+        try:
+            child.wait(10)
+        except subprocess.TimeoutExpired:
+            child.kill()
+
+
 # ---- a second implementation: node-opcua --------------------------------------------------------------------
 
 NODE_OPCUA = "node-opcua-client@2.182.2"

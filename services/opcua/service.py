@@ -439,6 +439,21 @@ async def certificate(directory: Path, host: str) -> tuple[Path, Path]:
     return cert, key
 
 
+async def client_validator(directory: Path) -> Callable[..., Any] | None:
+    """The plant's client certificates in ``directory`` pinned (only those open a secure channel); None when it
+    holds none: every well-formed certificate is accepted, and the user's password is what admits a session."""
+    from asyncua.crypto.truststore import TrustStore
+    from asyncua.crypto.validator import CertificateValidator
+    from asyncua.crypto.validator import CertificateValidatorOptions as Check
+
+    found = [p for p in directory.glob("*") if p.suffix in (".der", ".pem", ".crt")] if directory.is_dir() else []
+    if not found:
+        return None
+    store = TrustStore([directory], [])
+    await store.load()
+    return CertificateValidator(Check.TIME_RANGE | Check.URI | Check.TRUSTED | Check.PEER_CLIENT, store).validate
+
+
 async def serve(config: CellConfig, link: Link, stop: threading.Event, ready: Callable[[CellServer], None],
                 environ: dict[str, str]) -> None:
     oc = config.opcua
@@ -459,6 +474,13 @@ async def serve(config: CellConfig, link: Link, stop: threading.Event, ready: Ca
     cert, key = await certificate(Path(oc.path("data_dir")) / "pki", name)
     await server.load_certificate(str(cert))
     await server.load_private_key(str(key))
+    trusted = Path(oc.path("data_dir")) / "pki" / "trusted"
+    validator = await client_validator(trusted)
+    if validator is not None:
+        server.set_certificate_validator(validator)
+        log.info("client certificates pinned: only those in %s", trusted)
+    else:
+        log.warning("client certificates are not pinned: put the plant's clients' certificates in %s", trusted)
     nodes = await packml.build(server)
     audit = AuditLog(Path(oc.path("data_dir")) / "audit.jsonl")
     async with server:
