@@ -41,6 +41,13 @@ class Cell:
         self.url, self.data, self.process, self.child, self.log = url, data, process, child, log
 
 
+def server_env(router: str, cell_id: str, port: int, data: Path) -> dict[str, str]:
+    """The opcua service's environment on the test bus: users mode, the two users' passwords, its own data folder."""
+    return {"CELL__BUS__ROUTER_LISTEN": router, "CELL__BUS__CONNECT": router, "CELL__CELL_ID": cell_id,
+            "CELL__OPCUA__PORT": str(port), "CELL__OPCUA__DATA_DIR": str(data), "CELL__OPCUA__AUTH": "users",
+            "CELL__OPCUA__USERS": json.dumps(USERS), "T_OPCUA_OLGA": PASSWORDS["olga"], "T_OPCUA_VERA": PASSWORDS["vera"]}
+
+
 def _serve(cfg: Any, env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
     out = log.open("wb")
     return subprocess.Popen([sys.executable, "-m", "services.opcua"], cwd=ROOT, stdout=out, stderr=subprocess.STDOUT,
@@ -73,9 +80,7 @@ def cell(endpoint: str, tmp_path_factory) -> Iterator[Cell]:  # noqa: F811
     cfg = cell_config(endpoint, "opcuatest")
     work = tmp_path_factory.mktemp("opcua")
     port = free_port()
-    env = {"CELL__BUS__ROUTER_LISTEN": endpoint, "CELL__BUS__CONNECT": endpoint, "CELL__CELL_ID": cfg.cell_id,
-           "CELL__OPCUA__PORT": str(port), "CELL__OPCUA__DATA_DIR": str(work / "opcua"), "CELL__OPCUA__AUTH": "users",
-           "CELL__OPCUA__USERS": json.dumps(USERS), "T_OPCUA_OLGA": PASSWORDS["olga"], "T_OPCUA_VERA": PASSWORDS["vera"]}
+    env = server_env(endpoint, cfg.cell_id, port, work / "opcua")
     process = ProcessOnBus(cfg, str(work / "p.db"))
     child = _serve(cfg, env, work / "opcua.log")
     url = f"opc.tcp://127.0.0.1:{port}/panel-cell"
@@ -261,9 +266,7 @@ def test_pinned_client_certificates(endpoint: str, tmp_path: Path) -> None:  # n
     (data / "pki" / "trusted").mkdir(parents=True)
     (data / "pki" / "trusted" / "pinned.der").write_bytes((certs["pinned"] / "cert.der").read_bytes())
     cfg = cell_config(endpoint, "opcuapin")
-    env = {"CELL__BUS__ROUTER_LISTEN": endpoint, "CELL__BUS__CONNECT": endpoint, "CELL__CELL_ID": cfg.cell_id,
-           "CELL__OPCUA__PORT": str(port), "CELL__OPCUA__DATA_DIR": str(data), "CELL__OPCUA__AUTH": "users",
-           "CELL__OPCUA__USERS": json.dumps(USERS), "T_OPCUA_OLGA": PASSWORDS["olga"], "T_OPCUA_VERA": PASSWORDS["vera"]}
+    env = server_env(endpoint, cfg.cell_id, port, data)
     child = _serve(cfg, env, tmp_path / "opcua.log")
     url = f"opc.tcp://127.0.0.1:{port}/panel-cell"
     try:

@@ -32,7 +32,19 @@ class ConfigError(ValueError):
 
 
 class _Strict(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
-    pass
+    def path(self, name: str) -> Path:
+        """A file or directory setting as a path (relative ones are relative to the repository)."""
+        p = Path(getattr(self, name))
+        return p if p.is_absolute() else CONFIG_DIR.parent / p
+
+
+class Credential(_Strict):
+    """One user of the api or the OPC UA server; the secret (token, password) is read from the environment variable
+    ``env``, never from a file."""
+
+    user: str
+    role: Literal["viewer", "operator", "admin"]
+    env: str  # name of the environment variable holding the secret
 
 
 class BusConfig(_Strict):
@@ -206,11 +218,6 @@ class FtConfig(_Strict):
     compliance_filter_hz: float = 8.0  # low-pass of the measured push the admittance law sees [Hz]
     compliance_max_acceleration: float = 0.5  # the law's commanded speed changes at most this fast [m/s²]
 
-    def path(self, name: str) -> Path:
-        """A directory setting as a path (relative ones are relative to the repository)."""
-        p = Path(getattr(self, name))
-        return p if p.is_absolute() else CONFIG_DIR.parent / p
-
 
 class ProcessConfig(_Strict):
     job: str = "skeleton"
@@ -268,11 +275,6 @@ class ProcessConfig(_Strict):
                              f"grip_kpa, not {self.release_kpa} < {self.vacuum_trip_kpa} < {self.vacuum_slow_kpa} <= "
                              f"{self.grip_kpa}")
 
-    def path(self, name: str) -> Path:
-        """A file setting as a path (relative ones are relative to the repository)."""
-        p = Path(getattr(self, name))
-        return p if p.is_absolute() else CONFIG_DIR.parent / p
-
 
 class VisionConfig(_Strict):
     """The vision service: where calibrations and taught poses live, and how strict detection is."""
@@ -295,21 +297,9 @@ class VisionConfig(_Strict):
     max_aspect_error: float = 0.005  # a frame whose estimate is further than this from nominal is not used (relative)
     aspect_prior_sigma: float = 0.001  # how well the calibration's own fy/fx is known (1 σ, relative): the prior's weight
 
-    def path(self, name: str) -> Path:
-        """A directory setting as a path (relative ones are relative to the repository)."""
-        p = Path(getattr(self, name))
-        return p if p.is_absolute() else CONFIG_DIR.parent / p
-
 
 class ApiConfig(_Strict):
     """The api service: where it listens, who may use it, where it keeps its audit log and recordings."""
-
-    class Token(_Strict):
-        """One API user; the bearer token itself is read from the environment variable ``env``, never from a file."""
-
-        user: str
-        role: Literal["viewer", "operator", "admin"]
-        env: str  # name of the environment variable holding the token
 
     host: str = "127.0.0.1"
     port: int = 8080
@@ -317,7 +307,7 @@ class ApiConfig(_Strict):
     # "dev": no token needed, every request is admin (logged loudly); "tokens": bearer tokens only;
     # "auto": dev when listening on loopback with no tokens configured, else tokens
     auth: Literal["auto", "tokens", "dev"] = "auto"
-    tokens: list[ApiConfig.Token] = msgspec.field(default_factory=list)
+    tokens: list[Credential] = msgspec.field(default_factory=list)  # bearer tokens
     audit_log: str = "var/api/audit.jsonl"  # append-only JSON lines: who commanded what, when
     recordings_dir: str = "var/recordings"  # one MCAP file per job
     record: bool = True  # record every job
@@ -326,20 +316,13 @@ class ApiConfig(_Strict):
 class OpcuaConfig(_Strict):
     """The opcua service: the cell's PackML object (OPC 30050) for the plant's MES and SCADA."""
 
-    class UserSpec(_Strict):
-        """One OPC UA user; the password is read from the environment variable ``env``, never from a file."""
-
-        user: str
-        role: Literal["viewer", "operator", "admin"]
-        env: str  # name of the environment variable holding the password
-
     host: str = "127.0.0.1"
     port: int = 4840  # OPC UA's registered port
     endpoint_path: str = "/panel-cell"  # opc.tcp://host:port/panel-cell
     # "dev": anonymous sessions and the None policy too (logged loudly); "users": user name and password over
     # Basic256Sha256 only; "auto": dev when listening on loopback with no users configured, else users
     auth: Literal["auto", "users", "dev"] = "auto"
-    users: list[OpcuaConfig.UserSpec] = msgspec.field(default_factory=list)
+    users: list[Credential] = msgspec.field(default_factory=list)  # passwords
     data_dir: str = "var/opcua"  # the server's certificate (pki/) and its audit log
     publish_hz: float = 10.0  # the PackML variables change at most this often
 
@@ -348,11 +331,6 @@ class OpcuaConfig(_Strict):
             raise ValueError(f"opcua.publish_hz must be in (0, 10] Hz, got {self.publish_hz}")
         if not self.endpoint_path.startswith("/"):
             raise ValueError(f"opcua.endpoint_path must start with '/', got {self.endpoint_path!r}")
-
-    def path(self, name: str) -> Path:
-        """A directory setting as a path (relative ones are relative to the repository)."""
-        p = Path(getattr(self, name))
-        return p if p.is_absolute() else CONFIG_DIR.parent / p
 
 
 class CellConfig(_Strict):

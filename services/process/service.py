@@ -34,7 +34,7 @@ from services.common.service import Health
 from services.process import jobs, machine
 from services.process.jobs import Job, JobError, PlanStep
 from services.process.machine import FAULT, HELD, IDLE, REWINDING, STEPS, TELEOP, Refused
-from services.process.store import Change, Snapshot, Store, panel_statement
+from services.process.store import Change, JobRow, Snapshot, Store, panel_statement
 from services.process.vacuum import CARRIED, VacuumWatch
 
 log = logging.getLogger("process")
@@ -293,8 +293,8 @@ class Process:
                             + (f" for order {req.order}" if req.order else "") + f": {len(job.panels)} panels")
                 return schemas.JobReply(ok=True, job=self._job_info(job.id))
             if isinstance(req, schemas.JobList):
-                listed = (self._job_info(r.id, records=False) for r in self.store.jobs(req.limit, req.state))
-                return schemas.JobReply(ok=True, jobs=[j for j in listed if j is not None])
+                return schemas.JobReply(ok=True, jobs=[self._info_of(r, records=False)
+                                                       for r in self.store.jobs(req.limit, req.state)])
             info = self._job_info(req.id)
             if info is None:
                 return schemas.JobReply(ok=False, error="not_found", reason=f"no job {req.id!r}")
@@ -307,10 +307,12 @@ class Process:
             self._event("info", f"job {req.id} cancelled" + (f" by {req.user}" if req.user else ""))
             return schemas.JobReply(ok=True, job=self._job_info(req.id))
 
-    def _job_info(self, job_id: str, records: bool = True) -> schemas.JobInfo | None:
+    def _job_info(self, job_id: str) -> schemas.JobInfo | None:
         row = self.store.job_row(job_id)
-        if row is None:
-            return None
+        return None if row is None else self._info_of(row)
+
+    def _info_of(self, row: JobRow, records: bool = True) -> schemas.JobInfo:
+        job_id = row.id
         job = Job.from_spec(row.id, row.spec)
         active = self.job is not None and self.job.id == job_id and row.state == "active"
         saved = self.store.panels(job_id) if records else {}
