@@ -29,5 +29,5 @@ RUN useradd --system --uid 10001 --home-dir /cell --shell /usr/sbin/nologin cell
 USER cell
 
 # EGM (UDP), the API (HTTP), OPC UA, a Zenoh peer listener; the simulator's RWS (HTTP) and Net F/T RDT (UDP).
-EXPOSE 6510/udp 8080 4840 7448 8880 49152/udp
+EXPOSE 6510/udp 8080 4840 8765 7448 8880 49152/udp
 CMD ["python", "-m", "services.api"]

@@ -144,6 +144,19 @@ services:
       <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "opcua"]
 
+  viz:
+    <<: *service
+    command: ["python", "-m", "services.viz"]
+    environment:
+      <<: *env
+      CELL__VIZ__HOST: "0.0.0.0"
+    # Foxglove's protocol has no authentication (the server takes nothing from its clients, it only shows):
+    # published on the host's loopback, reach it through an SSH tunnel or set CELL_VIZ_BIND on a cell network
+    ports: ["${CELL_VIZ_BIND:-127.0.0.1}:${CELL_VIZ_PORT:-8765}:8765"]
+    healthcheck:
+      <<: *health
+      test: ["CMD", "python", "-m", "services.healthcheck", "viz"]
+
   sim_robot:
     <<: *service
     profiles: ["sim"]

@@ -112,6 +112,11 @@ def camera_image(cell_id: str, camera: str) -> str:
     return key(cell_id, "camera", f"{_part('camera', camera)}/image")
 
 
+def camera_preview(cell_id: str, camera: str) -> str:
+    """A small JPEG :class:`schemas.CameraFrame` of what vision processed, a few per second (for people)."""
+    return key(cell_id, "camera", f"{_part('camera', camera)}/preview")
+
+
 def camera_trigger(cell_id: str, camera: str) -> str:
     """Query to a camera: :class:`schemas.CameraTrigger` -> :class:`schemas.CameraFrame`."""
     return key(cell_id, "camera", f"{_part('camera', camera)}/trigger")
@@ -274,3 +279,13 @@ def motion_plan(cell_id: str) -> str:
 def motion_scene(cell_id: str) -> str:
     """Query to motion: :class:`schemas.SceneUpdate` -> :class:`schemas.SceneReply`."""
     return key(cell_id, "motion", "scene")
+
+
+def motion_scene_state(cell_id: str) -> str:
+    """Motion's :class:`schemas.SceneState`, after every scene change it accepts."""
+    return key(cell_id, "motion", "scene/state")
+
+
+def motion_planned(cell_id: str) -> str:
+    """Every :class:`schemas.PlanReply` motion makes, whoever asked (the 3D views show the path)."""
+    return key(cell_id, "motion", "plan/made")

@@ -618,6 +618,15 @@ class SceneReply(Message):
     attached: Annotated[str, _d("panel type held, '' for none")] = ""
 
 
+class SceneState(Message):
+    """What motion's collision model holds, on ``motion/scene/state`` after every change it accepts (for the 3D views)."""
+
+    stamp: Stamp
+    obstacles: Annotated[list[SceneObject], _d("the obstacles added over the bus (the cell's own walls are not listed)")] = []
+    attached: Annotated[str, _d("panel type held by the gripper, '' for none")] = ""
+    T_tool_panel: Annotated[Pose | None, _d("the held panel's pose in the tool frame")] = None
+
+
 class PlanRequest(Message):
     """Query to motion: make a feasible path through operator waypoints (seed §3.2)."""
 
@@ -936,6 +945,7 @@ class SimFaultReply(Message):
 
 
 ALL_MESSAGES: tuple[type[Message], ...] = (
+    SceneState,
     Pose, JointState, JointCommand, ArmRequest, ArmReply, EgmStats, DeviceEvent, ControllerState,
     Wrench, GuardSet, GuardReply, ProtectiveStop, IdentifyRequest, LoadEstimate, IdentifyReply, PayloadSelect,
     VibrationMode, ComplianceSet, ComplianceReply, ComplianceState, CameraFrame, CameraTrigger, BoardDetection, BoardDetections,

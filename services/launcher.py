@@ -42,12 +42,13 @@ SERVICES: dict[str, list[str]] = {
     "process": ["python", "-m", "services.process"],
     "api": ["python", "-m", "services.api"],
     "opcua": ["python", "-m", "services.opcua"],
+    "viz": ["python", "-m", "services.viz"],
     "sim_robot": ["python", "-m", "services.sim_robot"],
 }
 SIM_SERVICES = {"sim_robot"}
 # Scheduling priority (nice) of each service: the EGM loop's three ahead of the rest on a small machine.
 # Raising priority needs the right (root or CAP_SYS_NICE); without it they run at the default.
-NICE: dict[str, int] = {"egm_gateway": -10, "motion": -10, "sim_robot": -5, "vision": 5, "api": 5, "opcua": 5}
+NICE: dict[str, int] = {"egm_gateway": -10, "motion": -10, "sim_robot": -5, "vision": 5, "api": 5, "opcua": 5, "viz": 10}
 GRACE_S = 5.0
 BACKOFF_S = 0.5  # first restart after this [s]; doubles with each crash in a row
 BACKOFF_MAX_S = 30.0

@@ -24,10 +24,11 @@ from mcap.writer import Writer
 import schemas
 from schemas import keys
 from services.api.app import create_app
-from services.api.recorder import PANELS_TOPIC, json_schema
+from services.api.recorder import PANELS_TOPIC
 from services.api.settings import Settings, User
 from services.common.bus import Bus
 from services.common.config import ConfigError
+from services.common.foxglove_scene import json_schema
 from tests.test_api import Api, FakeProcess, api_on, assert_problem, cell_config, endpoint, wait_until  # noqa: F401
 
 V1 = "/api/v1"

@@ -41,7 +41,7 @@ def test_without_the_robot_the_launcher_says_who_waits_for_what(tmp_path: Path) 
         lines = _lines(log)
     finally:
         _stop(proc)
-    alive = next(i for i, s in enumerate(lines) if s.startswith("all 7 services alive"))
+    alive = next(i for i, s in enumerate(lines) if s.startswith("all 8 services alive"))
     waiting = next(i for i, s in enumerate(lines) if s.startswith("waiting for:"))
     assert alive < waiting, lines
     assert "egm_gateway: no EGM packets" in lines[waiting] and "motion:" in lines[waiting], lines[waiting]

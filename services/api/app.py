@@ -13,6 +13,7 @@ from services.api.routes import api_router, page
 from services.api.settings import API_V1, Settings
 from services.common.audit import AuditLog
 from services.common.config import CellConfig
+from services.common.scene3d import CellScene
 
 DESCRIPTION = """\
 REST and WebSocket API of the panel-assembly cell, for the operator page, MES and HMI.
@@ -47,6 +48,8 @@ def create_app(link: CellLink, settings: Settings, config: CellConfig | None = N
     app.state.settings = settings
     app.state.config = config if config is not None else _default_config(settings)
     app.state.cell = app.state.config.cell()
+    if link.view is None:  # the links' poses (WebSocket) and the 3D scene (/cell/scene) need the cell's 3D view
+        link.view = CellScene(app.state.cell)
     app.state.audit = AuditLog(settings.audit_log)
     app.state.tickets = Tickets()
     problems.install(app)

@@ -20,15 +20,18 @@ import msgspec
 
 from schemas import (
     BoardDetections,
+    CameraFrame,
     CommandReply,
     JointState,
     MotionStatus,
+    PanelPose,
     PanelRecord,
     PlanReply,
     Pose,
     ProcessCommand,
     ProcessEvent,
     ProcessState,
+    SceneState,
     ServiceHealth,
     SpeedOverride,
     TeleopInput,
@@ -38,10 +41,11 @@ from schemas import (
 from services.api.recorder import PANELS_TOPIC, Recorder
 from services.api.settings import Settings
 from services.common.bus import Bus, BusError, QueryTimeout
+from services.common.scene3d import CellScene
 
 R = TypeVar("R")
 
-Topic = Literal["process", "joints", "events", "health", "wrench", "detections", "motion"]
+Topic = Literal["process", "joints", "events", "health", "wrench", "detections", "motion", "links", "scene"]
 TOPICS: frozenset[str] = frozenset(get_args(Topic))
 _json = msgspec.json.Encoder()
 
@@ -122,8 +126,10 @@ class CellLink:
         clock: Callable[[], float] = time.monotonic,
         recorder: Recorder | None = None,
         cameras: Iterable[str] = (),
+        view: CellScene | None = None,
     ) -> None:
         self.bus = bus
+        self.view = view  # the cell's 3D description: the links' poses for the page's 3D view
         self.settings = settings
         self.recorder = recorder
         self._clock = clock
@@ -132,6 +138,8 @@ class CellLink:
         self._joints: JointState | None = None
         self._wrench: Wrench | None = None
         self._motion: MotionStatus | None = None
+        self._scene: SceneState | None = None
+        self._located: PanelPose | None = None
         self._detections: dict[str, tuple[BoardDetections, float]] = {}  # camera -> (latest, received at)
         self._joints_ws = Decimator(settings.ws_period_s)
         self._wrench_ws = Decimator(settings.ws_period_s)
@@ -154,8 +162,13 @@ class CellLink:
         bus.subscribe(keys.wrench(cell), Wrench, self._on_wrench)
         bus.subscribe(keys.motion_status(cell), MotionStatus, self._on_motion)
         bus.subscribe(keys.process_panels(cell), PanelRecord, self._on_panel)
+        bus.subscribe(keys.motion_scene_state(cell), SceneState, self._on_scene)
+        bus.subscribe(keys.panel_pose(cell), PanelPose, self._on_located)
+        bus.subscribe(keys.motion_planned(cell), PlanReply, self._on_planned)
         for camera in cameras:
             bus.subscribe(keys.board_detections(cell, camera), BoardDetections, self._on_detections)
+            if recorder is not None:
+                bus.subscribe(keys.camera_preview(cell, camera), CameraFrame, self._on_preview)
         self._teleop = bus.publisher(keys.motion_teleop(cell), express=True)
         self._speed = bus.publisher(keys.motion_speed(cell), express=True)
         bus.watch_alive(self._on_alive)
@@ -294,8 +307,20 @@ class CellLink:
             counters |= {"recorder_dropped": float(self.recorder.dropped), "recorder_written": float(self.recorder.written)}
         return {"counters": counters}
 
+    def links(self) -> dict[str, Any] | None:
+        """The links' (and cameras') frames at the last joint state: ``{"stamp", "frames": [Transform, ...]}``."""
+        js = self._joints
+        if self.view is None or js is None:
+            return None
+        return {"stamp": js.stamp, "frames": [*self.view.transforms(js.position), *self.view.static_transforms()]}
+
+    def scene(self) -> dict[str, Any]:
+        """What motion's collision model holds and the panel vision located last (the page draws both)."""
+        return {"scene": self._scene, "located": self._located}
+
     def _send_snapshot(self, client: WsClient, topics: frozenset[str]) -> None:
-        latest: dict[str, Any] = {"process": self._state, "joints": self._joints, "wrench": self._wrench, "motion": self._motion}
+        latest: dict[str, Any] = {"process": self._state, "joints": self._joints, "wrench": self._wrench, "motion": self._motion,
+                                  "links": self.links() if "links" in topics else None, "scene": self.scene()}
         if "health" in topics:
             latest["health"] = self.health()
         for topic, data in latest.items():
@@ -337,6 +362,7 @@ class CellLink:
             self.recorder.offer("/robot/state", msg)
         if self._joints_ws(self._clock()):
             self._fan_out("joints", msg)
+            self._fan_out("links", self.links)
 
     def _on_wrench(self, msg: Wrench) -> None:
         self._wrench = msg
@@ -348,6 +374,29 @@ class CellLink:
     def _on_panel(self, msg: PanelRecord) -> None:
         if self.recorder is not None:
             self.recorder.offer(PANELS_TOPIC, msg)  # never decimated: one per step of a panel
+
+    def _on_scene(self, msg: SceneState) -> None:
+        changed = self._scene is None or (msg.obstacles, msg.attached, msg.T_tool_panel) != (
+            self._scene.obstacles, self._scene.attached, self._scene.T_tool_panel)
+        self._scene = msg
+        if changed:  # motion repeats its scene every few seconds; the recording and the page want changes
+            if self.recorder is not None:
+                self.recorder.offer("/motion/scene", msg)
+            self._fan_out("scene", self.scene)
+
+    def _on_located(self, msg: PanelPose) -> None:
+        self._located = msg
+        if self.recorder is not None:
+            self.recorder.offer("/vision/panel_pose", msg)
+        self._fan_out("scene", self.scene)
+
+    def _on_planned(self, msg: PlanReply) -> None:
+        if self.recorder is not None:
+            self.recorder.offer("/motion/plan", msg)
+
+    def _on_preview(self, msg: CameraFrame) -> None:
+        if self.recorder is not None:
+            self.recorder.offer(f"/camera/{msg.camera}/preview", msg)
 
     def _on_motion(self, msg: MotionStatus) -> None:
         self._motion = msg

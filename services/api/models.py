@@ -331,6 +331,48 @@ Pose = bus_model(schemas.Pose)
 Cell = bus_model(CellDescription)
 
 
+class Shape3D(msgspec.Struct, kw_only=True):
+    """A box (size: extents x, y, z [m]) or a cylinder along its z (size: diameter, diameter, length [m]) in a frame."""
+
+    name: str
+    frame: str
+    kind: Literal["box", "cylinder"]
+    size: list[float]
+    p: list[float]  # centre in frame [m]
+    q: list[float]  # orientation in frame (w, x, y, z)
+    rgba: list[float]
+
+
+class Frame3D(msgspec.Struct, kw_only=True):
+    """The pose of frame child in frame parent."""
+
+    parent: str
+    child: str
+    p: list[float]
+    q: list[float]  # (w, x, y, z)
+
+
+class PanelSize(msgspec.Struct, kw_only=True):
+    size: list[float]  # x, y [m]
+    thickness: float  # [m]
+
+
+class Scene3D(msgspec.Struct, kw_only=True):
+    """What the cell looks like: the robot's and the cell's shapes, the fixed frames and the panel types' sizes.
+
+    The links move: their frames come over the WebSocket (topic ``links``), the parts too (topic ``scene``).
+    """
+
+    root: str  # the frame every chain starts from
+    links: list[str]  # frames posed by the robot's joints, parent before child
+    shapes: list[Shape3D]
+    frames: list[Frame3D]  # the frames that do not move with the joints (the cameras')
+    panels: dict[str, PanelSize]
+
+
+Scene3DOut = bus_model(Scene3D)
+
+
 class ProcessEvents(BaseModel):
     data: list[ProcessEvent] = Field(description="oldest first")  # type: ignore[valid-type]
     count: int

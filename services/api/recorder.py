@@ -1,7 +1,10 @@
 """Every job recorded to MCAP: robot state (decimated), wrench, process state and events, detections.
 
-Messages are JSON with a JSON schema generated from their msgspec struct (``msgspec.json.schema``,
-references inlined), so Foxglove shows them field by field. A job's recording opens when the
+The bus's messages are JSON with a JSON schema generated from their msgspec struct (``msgspec.json.schema``,
+references inlined), so Foxglove shows them field by field. Beside them, in Foxglove's own schemas (protobuf), the
+3D scene the live view shows (``services.common.foxglove_scene.Recording``): the links' transforms, the robot,
+cell and parts as scene entities, the planned path, the force arrow and the camera previews (images only there),
+so a recording replays in the live view's layout. A job's recording opens when the
 process state leaves Idle and closes POSTROLL_S after Complete, Stopped or Aborted (at once when another job
 starts); the events just before the opening (the start command) are kept in a short pre-roll.
 
@@ -29,6 +32,7 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 import schemas
+from services.common.foxglove_scene import Recording, json_schema
 
 log = logging.getLogger("api.recorder")
 END_PACKML = frozenset({"Complete", "Stopped", "Aborted"})
@@ -39,27 +43,6 @@ PREROLL_S = 2.0
 POSTROLL_S = 1.0
 _SAFE = re.compile(r"[^A-Za-z0-9_\-]+")
 _json = msgspec.json.Encoder()
-
-
-def json_schema(struct: type) -> bytes:
-    """The JSON schema of ``struct`` with every ``$ref`` inlined (Foxglove reads self-contained schemas)."""
-    doc = msgspec.json.schema(struct)
-    defs = doc.pop("$defs", {})
-
-    def inline(node: Any) -> Any:
-        if isinstance(node, dict):
-            ref = node.get("$ref")
-            if isinstance(ref, str) and ref.startswith("#/$defs/"):
-                rest = {k: v for k, v in node.items() if k != "$ref"}
-                return {**inline(defs[ref.removeprefix("#/$defs/")]), **inline(rest)}
-            return {k: inline(v) for k, v in node.items()}
-        if isinstance(node, list):
-            return [inline(v) for v in node]
-        return node
-
-    out = inline(doc)
-    out["$schema"] = "https://json-schema.org/draft/2020-12/schema"
-    return json.dumps(out).encode()
 
 
 @dataclass(frozen=True)
@@ -89,8 +72,10 @@ class Recorder:
         queue_size: int = 4096,
         periods: dict[str, float] | None = None,
         clock_ns: Callable[[], int] = time.time_ns,
+        foxglove: Recording | None = None,
     ) -> None:
         self.directory = directory
+        self.foxglove = foxglove
         self.periods = dict(periods or {})  # topic -> shortest interval between two recorded messages [s]
         self._clock_ns = clock_ns
         self.queue_size = queue_size
@@ -202,7 +187,7 @@ class Recorder:
                 if isinstance(item, _Open):
                     if writer is not None:
                         writer.finish()
-                    writer = _File(self.directory, item.name, item.job)
+                    writer = _File(self.directory, item.name, item.job, self.foxglove)
                 elif isinstance(item, _Close):
                     if writer is not None:
                         writer.finish()
@@ -224,7 +209,7 @@ class Recorder:
 class _File:
     """One open MCAP file with its schemas and channels registered on first use."""
 
-    def __init__(self, directory: Path, name: str, job: str) -> None:
+    def __init__(self, directory: Path, name: str, job: str, foxglove: Recording | None = None) -> None:
         directory.mkdir(parents=True, exist_ok=True)
         self.path = directory / name
         self._stream = self.path.open("wb")
@@ -234,22 +219,39 @@ class _File:
         self._schemas: dict[type, int] = {}
         self._channels: dict[str, int] = {}
         self._seq = 0
+        self.foxglove = foxglove
         log.info("recording job %s to %s", job, self.path)
+        if foxglove is not None:
+            now = time.time_ns()
+            for topic, msg in foxglove.opening(now):
+                self._write(topic, msg, now)
 
     def add(self, item: _Msg) -> None:
-        kind = type(item.msg)
-        channel = self._channels.get(item.topic)
+        if not isinstance(item.msg, schemas.CameraFrame):  # images only as Foxglove's CompressedImage
+            self._write(item.topic, item.msg, item.log_time_ns)
+        if self.foxglove is not None:
+            for topic, msg in self.foxglove.derive(item.msg, item.log_time_ns):
+                self._write(topic, msg, item.log_time_ns)
+
+    def _write(self, topic: str, msg: Any, log_time_ns: int) -> None:
+        """A msgspec struct as JSON, a Foxglove message as protobuf, each channel and schema registered once."""
+        kind = type(msg)
+        channel = self._channels.get(topic)
+        foxglove_kind = hasattr(kind, "get_schema")
         if channel is None:
             schema = self._schemas.get(kind)
             if schema is None:
-                schema = self._writer.register_schema(kind.__name__, "jsonschema", json_schema(kind))
+                if foxglove_kind:
+                    fs = kind.get_schema()
+                    schema = self._writer.register_schema(fs.name, fs.encoding, fs.data)
+                else:
+                    schema = self._writer.register_schema(kind.__name__, "jsonschema", json_schema(kind))
                 self._schemas[kind] = schema
-            channel = self._writer.register_channel(item.topic, "json", schema)
-            self._channels[item.topic] = channel
+            channel = self._writer.register_channel(topic, "protobuf" if foxglove_kind else "json", schema)
+            self._channels[topic] = channel
         self._seq += 1
-        self._writer.add_message(
-            channel, log_time=item.log_time_ns, data=_json.encode(item.msg), publish_time=item.log_time_ns, sequence=self._seq
-        )
+        data = msg.encode() if foxglove_kind else _json.encode(msg)
+        self._writer.add_message(channel, log_time=log_time_ns, data=data, publish_time=log_time_ns, sequence=self._seq)
 
     def finish(self) -> None:
         try:
@@ -263,10 +265,11 @@ class _File:
 
 
 def messages(path: Path) -> Iterator[tuple[str, str, dict[str, Any]]]:
-    """``(topic, schema name, message)`` of every message of a recording, in log-time order."""
+    """``(topic, schema name, message)`` of every JSON message of a recording, in log-time order."""
     with path.open("rb") as f:
         for schema, channel, message in make_reader(f).iter_messages():
-            yield channel.topic, schema.name if schema else "", json.loads(message.data)
+            if channel.message_encoding == "json":
+                yield channel.topic, schema.name if schema else "", json.loads(message.data)
 
 
 def job_of(path: Path) -> str:

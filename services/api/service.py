@@ -14,16 +14,22 @@ from services.api.recorder import Recorder
 from services.api.settings import Settings
 from services.common.bus import Bus
 from services.common.config import CellConfig
+from services.common.foxglove_scene import Recording
+from services.common.scene3d import CellScene
 from services.common.service import Health
 
 log = logging.getLogger("api")
 
 
-def recorder_of(settings: Settings) -> Recorder | None:
+def recorder_of(settings: Settings, view: CellScene | None = None) -> Recorder | None:
+    """The job recorder as the settings say; with ``view``, recordings carry the 3D scene in Foxglove's schemas."""
     if not settings.record:
         return None
     periods = {"/robot/state": 1.0 / settings.record_joints_hz, "/ft/wrench": 1.0 / settings.record_wrench_hz}
-    return Recorder(settings.recordings_dir, queue_size=settings.record_queue, periods=periods)
+    if view is not None:
+        periods |= {f"/camera/{c.name}/preview": 1.0 / settings.record_images_hz for c in view.cell.description.cameras}
+    return Recorder(settings.recordings_dir, queue_size=settings.record_queue, periods=periods,
+                    foxglove=Recording(view) if view is not None else None)
 
 
 def main(config: CellConfig, stop: threading.Event) -> None:
@@ -37,11 +43,12 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         )
     else:
         log.info("bearer tokens required: %d users configured", len(settings.tokens))
-    recorder = recorder_of(settings)
+    view = CellScene(config.cell())
+    recorder = recorder_of(settings, view)
     cameras = [c.name for c in config.description.cameras]
     try:
         with Bus(config, "api") as bus:
-            link = CellLink(bus, settings, recorder=recorder, cameras=cameras)
+            link = CellLink(bus, settings, recorder=recorder, cameras=cameras, view=view)
             server = uvicorn.Server(
                 uvicorn.Config(
                     create_app(link, settings, config),

@@ -14,7 +14,7 @@ from services.common.cell import CONFIG_DIR
 from services.common.config import CellConfig, ConfigError
 
 API_V1 = "/api/v1"
-EXPECTED_SERVICES = ("egm_gateway", "motion", "vision", "ft", "process", "api", "opcua", "sim_robot")
+EXPECTED_SERVICES = ("egm_gateway", "motion", "vision", "ft", "process", "api", "opcua", "viz", "sim_robot")
 MAX_WS_RATE_HZ = 50.0
 REPO = CONFIG_DIR.parent
 __all__ = ["ROLES", "Role", "User", "Settings", "API_V1", "EXPECTED_SERVICES"]
@@ -43,6 +43,7 @@ class Settings:
     record: bool = True
     record_joints_hz: float = 50.0  # joint state decimation in recordings [Hz]
     record_wrench_hz: float = 100.0  # wrench decimation in recordings [Hz]
+    record_images_hz: float = 1.0  # camera previews (vision's small JPEGs) per camera in recordings [Hz]
     record_queue: int = 4096  # messages waiting for the recording writer before new ones are dropped
     waypoints_max: int = 64  # waypoints kept for the planner
 

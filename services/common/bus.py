@@ -170,18 +170,22 @@ class Bus:
         self._entities.append(pub)
         return Publisher(pub)
 
-    def subscribe(self, key: str, type_: type[T], callback: Callable[[T], None], *, direct: bool = False) -> None:
+    def subscribe(self, key: str, type_: type[T], callback: Callable[[T], None], *, direct: bool = False,
+                  wanted: Callable[[], bool] | None = None) -> None:
         """Call ``callback(msg)`` for every message on ``key`` that decodes as ``type_``.
 
         ``direct`` runs the callback on Zenoh's receiving thread instead of handing it to a Python
         thread of zenoh-python's (one thread switch less on the 4 ms loop): only for callbacks that
-        return quickly, since that thread carries everything else arriving on the link.
+        return quickly, since that thread carries everything else arriving on the link. While
+        ``wanted()`` is False, samples are dropped before they are decoded (a view nobody watches).
         """
 
         failures = 0
 
         def on_sample(sample: zenoh.Sample) -> None:
             nonlocal failures
+            if wanted is not None and not wanted():
+                return
             msg = self._decode(sample.payload.to_bytes(), type_, str(sample.key_expr))
             if msg is None:
                 return

@@ -289,6 +289,8 @@ class VisionConfig(_Strict):
     sigma_floor_px: float = 0.05  # smallest corner noise assumed in the pose covariance [px]
     queue_size: int = 1  # frames waiting per camera; older ones are dropped
     idle_rate_hz: float = 1.0  # frames detected per second of a camera PBVS does not track
+    preview_rate_hz: float = 2.0  # small JPEGs of processed frames per second and camera, for people (preview.py)
+    preview_width_px: int = 960  # their width
     robot_state_max_age_s: float = 0.05  # a tool camera's frame needs robot state this close to its stamp [s]
     # the camera's aspect fy/fx refined from the boards it sees (detector.py): relative board positions across the
     # image scale with fx and fy separately, a 0.1 % difference is 0.3 mm over the 0.32 m between a PBVS pair
@@ -333,6 +335,20 @@ class OpcuaConfig(_Strict):
             raise ValueError(f"opcua.endpoint_path must start with '/', got {self.endpoint_path!r}")
 
 
+class VizConfig(_Strict):
+    """The viz service: the Foxglove WebSocket server (read-only: it takes nothing from its clients)."""
+
+    host: str = "127.0.0.1"  # Foxglove's protocol has no authentication: loopback unless the network is the cell's
+    port: int = 8765  # Foxglove's usual port
+    tf_hz: float = 30.0  # the links' transforms and joint states at most this often
+    wrench_hz: float = 30.0  # the wrench (plot and arrow) at most this often
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.tf_hz <= 250.0 or not 0.0 < self.wrench_hz <= 500.0:
+            raise ValueError(f"viz rates must be positive and at most the streams' (got tf {self.tf_hz}, "
+                             f"wrench {self.wrench_hz} Hz)")
+
+
 class CellConfig(_Strict):
     """The whole configuration of one cell."""
 
@@ -345,6 +361,7 @@ class CellConfig(_Strict):
     process: ProcessConfig = msgspec.field(default_factory=ProcessConfig)
     api: ApiConfig = msgspec.field(default_factory=ApiConfig)
     opcua: OpcuaConfig = msgspec.field(default_factory=OpcuaConfig)
+    viz: VizConfig = msgspec.field(default_factory=VizConfig)
     vision: VisionConfig = msgspec.field(default_factory=VisionConfig)
     ft: FtConfig = msgspec.field(default_factory=FtConfig)
     description: CellDescription = msgspec.field(default_factory=CellDescription)

@@ -64,6 +64,7 @@ def cell_env(prefix: str = "t", **overrides: str) -> dict[str, str]:
         "CELL__FT__RDT_ADDRESS": rdt,
         "CELL__API__PORT": str(free_port()),
         "CELL__OPCUA__PORT": str(free_port()),
+        "CELL__VIZ__PORT": str(free_port()),
     }
     return env | overrides
 

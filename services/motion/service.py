@@ -48,6 +48,7 @@ log = logging.getLogger("motion")
 ARM_RETRY_S = 0.2  # at most this often an arm request [s]
 ARM_TIMEOUT_S = 0.5
 PATHS_KEPT = 16  # planned paths remembered for FollowPath
+SCENE_REPEAT_S = 2.0  # the scene state is published again this often, changed or not [s]
 TIMING_MARGIN = 0.95  # trajectories are timed within this fraction of the limits the QP enforces
 MODE_DAMPING_MAX = 0.2  # an identified mode more damped than this is not a panel's (a few %)
 MODE_BAND = (0.67, 1.5)  # an identified mode this far from the held panel's configured one at most (ratio)
@@ -97,6 +98,10 @@ class MotionController:
         self.cap: tuple[float, str] = (1.0, "")  # the smallest cap and its source
         self.qp_failures = 0
         self.paths: OrderedDict[str, tuple[PathTiming, frozenset[str]]] = OrderedDict()
+        # what the bus added to the collision model, published for the 3D views (SceneState)
+        self.scene_objects: dict[str, schemas.SceneObject] = {}
+        self.T_tool_panel: schemas.Pose | None = None
+        self.scene_now = schemas.SceneState(stamp=0.0)
         self.cycle_s = 0.0  # compute time of the last cycle [s]
         self.cycles: deque[float] = deque(maxlen=CYCLES_KEPT)
         self.coast_cycles = config.egm.coast_cycles  # the gateway goes on along a command for this many missed states
@@ -260,6 +265,15 @@ class MotionController:
             except (CollisionError, ValueError, PlanningError) as exc:
                 return schemas.SceneReply(accepted=False, reason=str(exc), obstacles=sorted(self.safe.collision.obstacles),
                                           attached=self.safe.collision.attached_panel)
+            for name in update.remove:
+                self.scene_objects.pop(name, None)
+            self.scene_objects.update((obj.name, obj) for obj in update.add)
+            if update.attach == "-":
+                self.T_tool_panel = None
+            elif update.attach:
+                self.T_tool_panel = update.T_tool_panel
+            self.scene_now = schemas.SceneState(stamp=time.monotonic(), obstacles=list(self.scene_objects.values()),
+                                                attached=self.safe.collision.attached_panel, T_tool_panel=self.T_tool_panel)
             return schemas.SceneReply(accepted=True, obstacles=sorted(self.safe.collision.obstacles),
                                       attached=self.safe.collision.attached_panel)
 
@@ -426,8 +440,22 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         # goals may plan (a straight tool line): off zenoh's threads, which carry the robot state
         # (two workers: a Halt never waits behind a goal that is planning its line)
         bus.queryable(keys.motion_goal(cid), schemas.MotionGoal, ctl.accept, executor=goals)
-        bus.queryable(keys.motion_plan(cid), schemas.PlanRequest, ctl.plan, executor=plans)
-        bus.queryable(keys.motion_scene(cid), schemas.SceneUpdate, ctl.scene, executor=plans)
+        planned_pub = bus.publisher(keys.motion_planned(cid))
+        scene_pub = bus.publisher(keys.motion_scene_state(cid))
+
+        def plan(request: schemas.PlanRequest) -> schemas.PlanReply:
+            reply = ctl.plan(request)
+            planned_pub.put(reply)
+            return reply
+
+        def scene(update: schemas.SceneUpdate) -> schemas.SceneReply:
+            reply = ctl.scene(update)
+            if reply.accepted:
+                scene_pub.put(ctl.scene_now)
+            return reply
+
+        bus.queryable(keys.motion_plan(cid), schemas.PlanRequest, plan, executor=plans)
+        bus.queryable(keys.motion_scene(cid), schemas.SceneUpdate, scene, executor=plans)
 
         def probe() -> dict[str, object]:
             policy = realtime.apply()  # Zenoh starts threads as links come up
@@ -447,9 +475,12 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         realtime.apply()
         with Health(bus, probe):
             period = 1.0 / config.motion.status_rate_hz
-            last_arm = 0.0
+            last_arm = last_scene = 0.0
             while not stop.is_set():
                 ctl.status_changed.wait(period)
+                if time.monotonic() - last_scene > SCENE_REPEAT_S:  # a view that starts late learns the scene
+                    last_scene = time.monotonic()
+                    scene_pub.put(ctl.scene_now)
                 ctl.status_changed.clear()
                 ctl.check_state_lost()
                 with ctl.lock:

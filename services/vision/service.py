@@ -37,6 +37,7 @@ from services.vision.decode import RawFrame, to_frame, to_image
 from services.vision.detector import FRAME, BoardDetector, Detections
 from services.vision.errors import VisionError
 from services.vision.pose import from_msg, mean_pose, pose_msg, spread
+from services.vision.preview import Preview
 
 log = logging.getLogger("vision")
 ASPECT_NOTE = 0.002  # the health detail names a camera whose refined fy/fx is this far from its calibration's
@@ -97,6 +98,8 @@ class Vision:
         self.pub_pbvs = bus.publisher(keys.pbvs_error(cid))
         self.pub_twist = bus.publisher(keys.motion_servo(cid, "pbvs"), express=True)
         self.pub_panel = bus.publisher(keys.panel_pose(cid))
+        self.previews = {n: Preview(bus.publisher(keys.camera_preview(cid, n)), n, settings.preview_rate_hz,
+                                    settings.preview_width_px) for n in self.cameras}
         self.counts: dict[str, float] = dict.fromkeys(
             ["localise", "localise_found", "teach", "pbvs_published", "pbvs_valid", "pbvs_twists", "pbvs_twist_unplaced"], 0.0
         )
@@ -119,6 +122,8 @@ class Vision:
             cam.backend.close()
         for thread in self._threads:
             thread.join(timeout=2.0)
+        for preview in self.previews.values():
+            preview.close()
 
     # ---- the stream ---------------------------------------------------------------------------
 
@@ -166,6 +171,7 @@ class Vision:
         try:
             frame = to_frame(raw)
             image = to_image(frame, cam.calib)
+            self.previews[cam.spec.name].offer(frame.stamp, frame.seq, image)
         except VisionError as exc:
             cam.counters["bad_frames"] += 1
             detections = Detections({}, {FRAME: str(exc)}, 0)

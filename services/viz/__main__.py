@@ -1,0 +1,4 @@
+from services.common.service import cli
+from services.viz.service import main
+
+cli("viz", main)

@@ -1,0 +1,222 @@
+"""The cell in Foxglove while it runs: robot, gripper, panels, nests, walls, the planned path, cameras, wrench, state.
+
+A Foxglove WebSocket server (the ``foxglove-sdk``; port 8765 by default) fed from the bus. It accepts nothing from
+its clients (no client publishing, no services, no parameters): a view, never a control. A bus message is turned
+into Foxglove's schemas only while some client subscribes to the channel it feeds, so an unwatched cell pays only
+for the bus delivery. The shapes come from ``services.common.scene3d``, the schemas from
+``services.common.foxglove_scene`` (the recordings use the same), the layout is ``docs/foxglove/panel-cell.json``.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+import foxglove
+import foxglove.channels as fc
+import msgspec
+from foxglove.websocket import ChannelView, Client, ServerListener
+
+import schemas
+from schemas import keys
+from services.common import foxglove_scene as fx
+from services.common.bus import Bus
+from services.common.config import CellConfig
+from services.common.scene3d import CellScene
+from services.common.service import Health
+
+log = logging.getLogger("viz")
+STATIC_REPEAT_S = 5.0  # the cell's fixed shapes and transforms are sent again this often (late or seeking clients)
+_json = msgspec.json.Encoder()
+
+
+class Throttle:
+    """True at most once per ``period`` [s]."""
+
+    def __init__(self, rate_hz: float) -> None:
+        self.period = 1.0 / rate_hz
+        self._last = -float("inf")
+
+    def __call__(self) -> bool:
+        now = time.monotonic()
+        if now - self._last < self.period:
+            return False
+        self._last = now
+        return True
+
+
+class Viz:
+    """Bus messages in (the ``on_*`` methods), Foxglove channels out."""
+
+    def __init__(self, config: CellConfig, context: foxglove.Context | None = None) -> None:
+        self.config = config
+        self.view = CellScene(config.cell())
+        ctx = context
+        self.tf = fc.FrameTransformsChannel(fx.TF_TOPIC, context=ctx)
+        self.robot = fc.SceneUpdateChannel(fx.ROBOT_TOPIC, context=ctx)
+        self.cell = fc.SceneUpdateChannel(fx.CELL_TOPIC, context=ctx)
+        self.parts = fc.SceneUpdateChannel(fx.PARTS_TOPIC, context=ctx)
+        self.path = fc.SceneUpdateChannel(fx.PATH_TOPIC, context=ctx)
+        self.force = fc.SceneUpdateChannel(fx.WRENCH_SCENE_TOPIC, context=ctx)
+        self.joints = fc.JointStatesChannel(fx.JOINTS_TOPIC, context=ctx)
+        self.images = {c.name: fc.CompressedImageChannel(fx.image_topic(c.name), context=ctx)
+                       for c in config.description.cameras}
+        self.calibrations = {c.name: fc.CameraCalibrationChannel(fx.calibration_topic(c.name), context=ctx)
+                             for c in config.description.cameras}
+        self.json = {topic: foxglove.Channel(topic, schema=msgspec.json.decode(fx.json_schema(kind)), context=ctx)
+                     for topic, kind in fx.JSON_TOPICS.items()}
+        settings = config.viz
+        self._tf_due, self._wrench_due = Throttle(settings.tf_hz), Throttle(settings.wrench_hz)
+        self._lock = threading.Lock()
+        self._scene = schemas.SceneState(stamp=0.0)
+        self._located: schemas.PanelPose | None = None
+        self._plan: schemas.PlanReply | None = None
+        self._static_transforms = self.view.static_transforms()
+        self.logged = 0
+        self.subscriptions = 0
+
+    # ---- bus in ------------------------------------------------------------------------------
+
+    def watching_joints(self) -> bool:
+        return self.tf.has_sinks() or self.joints.has_sinks()
+
+    def watching_wrench(self) -> bool:
+        return self.json["/ft/wrench"].has_sinks() or self.force.has_sinks()
+
+    def on_joints(self, js: schemas.JointState) -> None:
+        if not self.watching_joints() or not self._tf_due():
+            return
+        now = time.time_ns()
+        self.tf.log(fx.transforms([*self.view.transforms(js.position), *self._static_transforms], now), log_time=now)
+        self.joints.log(fx.joints(self.view.joint_names, js, now), log_time=now)
+        self.logged += 2
+
+    def on_wrench(self, wrench: schemas.Wrench) -> None:
+        channel = self.json["/ft/wrench"]
+        if not self.watching_wrench() or not self._wrench_due():
+            return
+        now = time.time_ns()
+        channel.log(_json.encode(wrench), log_time=now)
+        self.force.log(fx.wrench_arrow(wrench, now), log_time=now)
+        self.logged += 2
+
+    def on_scene(self, state: schemas.SceneState) -> None:
+        with self._lock:
+            changed = state.obstacles != self._scene.obstacles or state.attached != self._scene.attached \
+                or state.T_tool_panel != self._scene.T_tool_panel
+            self._scene = state
+        if changed:
+            self.log_parts()
+
+    def on_panel(self, panel: schemas.PanelPose) -> None:
+        with self._lock:
+            self._located = panel
+        self.log_parts()
+
+    def on_plan(self, plan: schemas.PlanReply) -> None:
+        with self._lock:
+            self._plan = plan
+        if self.path.has_sinks():
+            now = time.time_ns()
+            self.path.log(fx.path(plan, now), log_time=now)
+            self.logged += 1
+
+    def on_preview(self, frame: schemas.CameraFrame) -> None:
+        image = self.images.get(frame.camera)
+        if image is None or not image.has_sinks():
+            return
+        now = time.time_ns()
+        image.log(fx.image(frame, now), log_time=now)
+        spec = self.view.cell.camera(frame.camera)
+        self.calibrations[frame.camera].log(fx.calibration(spec, frame.width, frame.height, now), log_time=now)
+        self.logged += 2
+
+    def json_logger(self, topic: str) -> Callable[[Any], None]:
+        channel = self.json[topic]
+
+        def log_json(msg: Any) -> None:
+            if channel.has_sinks():
+                channel.log(_json.encode(msg), log_time=time.time_ns())
+                self.logged += 1
+
+        return log_json
+
+    # ---- what does not change often --------------------------------------------------------
+
+    def log_parts(self) -> None:
+        if not self.parts.has_sinks():
+            return
+        with self._lock:
+            state, located = self._scene, self._located
+        now = time.time_ns()
+        self.parts.log(fx.parts(self.view, state, located, now), log_time=now)
+        self.logged += 1
+
+    def log_static(self) -> None:
+        """The fixed shapes, the robot's shapes (they ride on its link frames), the parts and the last path."""
+        now = time.time_ns()
+        if self.robot.has_sinks():
+            self.robot.log(fx.scene(self.view.robot_shapes(), now), log_time=now)
+            self.logged += 1
+        if self.cell.has_sinks():
+            self.cell.log(fx.scene(self.view.cell_shapes(), now), log_time=now)
+            self.logged += 1
+        self.log_parts()
+        with self._lock:
+            plan = self._plan
+        if plan is not None and self.path.has_sinks():
+            self.path.log(fx.path(plan, now), log_time=now)
+            self.logged += 1
+
+
+class Listener(ServerListener):
+    """Sends the fixed scene to a client as soon as it subscribes to a channel that carries it."""
+
+    def __init__(self, viz: Viz) -> None:
+        self.viz = viz
+        self._static = {fx.ROBOT_TOPIC, fx.CELL_TOPIC, fx.PARTS_TOPIC, fx.PATH_TOPIC}
+
+    def on_subscribe(self, client: Client, channel: ChannelView) -> None:
+        self.viz.subscriptions += 1
+        if channel.topic in self._static:
+            # on the SDK's thread, after the subscription took: the next log reaches this client
+            threading.Timer(0.05, self.viz.log_static).start()
+
+    def on_unsubscribe(self, client: Client, channel: ChannelView) -> None:
+        self.viz.subscriptions -= 1
+
+
+def main(config: CellConfig, stop: threading.Event) -> None:
+    settings = config.viz
+    cid = config.cell_id
+    context = foxglove.Context()
+    viz = Viz(config, context)
+    server = foxglove.start_server(name=f"panel-cell {cid}", host=settings.host, port=settings.port, context=context,
+                                   server_listener=Listener(viz))
+    log.info("viz: Foxglove WebSocket server on ws://%s:%d", settings.host, server.port)
+    try:
+        with Bus(config, "viz") as bus:
+            # the streams are decoded only while a client watches what they feed; the parts' state is always kept
+            bus.subscribe(keys.robot_state_decimated(cid), schemas.JointState, viz.on_joints, wanted=viz.watching_joints)
+            bus.subscribe(keys.wrench(cid), schemas.Wrench, viz.on_wrench, wanted=viz.watching_wrench)
+            bus.subscribe(keys.motion_scene_state(cid), schemas.SceneState, viz.on_scene)
+            bus.subscribe(keys.motion_planned(cid), schemas.PlanReply, viz.on_plan)
+            bus.subscribe(keys.panel_pose(cid), schemas.PanelPose, viz.on_panel)
+            for topic, key in (("/process/state", keys.process_state(cid)), ("/motion/status", keys.motion_status(cid))):
+                bus.subscribe(key, fx.JSON_TOPICS[topic], viz.json_logger(topic), wanted=viz.json[topic].has_sinks)
+            for camera in config.description.cameras:
+                bus.subscribe(keys.camera_preview(cid, camera.name), schemas.CameraFrame, viz.on_preview,
+                              wanted=viz.images[camera.name].has_sinks)
+
+            def probe() -> dict[str, object]:
+                return {"counters": {"subscriptions": float(viz.subscriptions), "logged": float(viz.logged),
+                                     "port": float(server.port)}}
+
+            with Health(bus, probe):
+                while not stop.wait(STATIC_REPEAT_S):
+                    viz.log_static()
+    finally:
+        server.stop()
