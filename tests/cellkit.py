@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import os
+import shutil
+import subprocess
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 
 from services.common.bus import Bus
 from services.common.config import CellConfig
 from services.common.localcell import ROOT, cell_env, free_port, load, router, services
 
-__all__ = ["ROOT", "bus", "cell_env", "egm_robot", "free_port", "load", "router", "services", "wait_until"]
+__all__ = ["ROOT", "bus", "cell_env", "egm_robot", "free_port", "load", "npm_packages", "router", "services",
+           "wait_until"]
 
 
 @contextmanager
@@ -49,3 +54,26 @@ def egm_robot(seq: int, t: float, q_deg, motors_on: bool = True, rapid_running: 
     msg.rapidExecState.state = (egm_pb2.EgmRapidCtrlExecState.RAPID_RUNNING if rapid_running
                                 else egm_pb2.EgmRapidCtrlExecState.RAPID_STOPPED)
     return msg.SerializeToString()
+
+
+def npm_packages(name: str, packages: list[str]) -> Path:
+    """The ``node_modules`` of ``packages`` (``pkg@version``) from the npm registry, cached in ~/.cache/panel-cell/<name>;
+    nodejs and npm from Debian when missing (root), else the test is skipped saying so."""
+    import pytest
+
+    if not (shutil.which("node") and shutil.which("npm")):
+        if not shutil.which("apt-get") or os.geteuid() != 0:
+            pytest.skip("no node/npm on this machine, and no root apt-get to install them (apt-get install nodejs npm)")
+        env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+        for cmd in (["apt-get", "update"], ["apt-get", "install", "-y", "--no-install-recommends", "nodejs", "npm"]):
+            r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
+            if r.returncode != 0:
+                pytest.skip(f"could not install nodejs ({' '.join(cmd)}): {r.stderr.strip()[-300:]}")
+    folder = Path.home() / ".cache" / "panel-cell" / name
+    modules = folder / "node_modules"
+    if not all((modules / p.rsplit("@", 1)[0]).is_dir() for p in packages):
+        folder.mkdir(parents=True, exist_ok=True)
+        r = subprocess.run(["npm", "install", "--prefix", str(folder), "--no-audit", "--no-fund", "--loglevel=error",
+                            *packages], capture_output=True, text=True, timeout=900)
+        assert r.returncode == 0, f"npm install {packages}: {r.stderr[-2000:]}"
+    return modules

@@ -161,3 +161,21 @@ def test_a_speed_cap_slows_a_moving_robot_within_its_acceleration_limits_and_lif
     assert ctl.cap == (1.0, "")
     _follow(ctl, target, 1500)
     assert ctl.status.state == schemas.GoalState.SUCCEEDED
+
+
+def test_the_scene_state_follows_what_motion_accepted() -> None:
+    """``scene_now`` (published for the 3D views) lists the obstacles added and not removed, and the held panel with
+    its grasp; a refused change leaves it as it was; a detach clears the grasp."""
+    cfg = config.load(environ={})
+    ctl = MotionController(cfg)
+    ctl.step(state(1, HOME))
+    box = schemas.SceneObject(name="panel:tip-1", size=[2.0, 2.0, 0.012],
+                              pose=schemas.Pose(parent="world", child="panel:tip-1", p=[-1.1, 1.75, 0.506], q=[1, 0, 0, 0]))
+    grasp = schemas.Pose(parent="tool", child="panel", p=[0.0, 0.0, 0.006], q=[0.0, 1.0, 0.0, 0.0])
+    assert ctl.scene(schemas.SceneUpdate(add=[box], attach="tip", T_tool_panel=grasp)).accepted
+    assert ctl.scene_now.obstacles == [box] and ctl.scene_now.attached == "tip" and ctl.scene_now.T_tool_panel == grasp
+    before = ctl.scene_now
+    assert not ctl.scene(schemas.SceneUpdate(remove=["nowhere"])).accepted
+    assert ctl.scene_now is before
+    assert ctl.scene(schemas.SceneUpdate(remove=["panel:tip-1"], attach="-")).accepted
+    assert ctl.scene_now.obstacles == [] and ctl.scene_now.attached == "" and ctl.scene_now.T_tool_panel is None

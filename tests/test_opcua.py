@@ -295,29 +295,13 @@ def test_pinned_client_certificates(endpoint: str, tmp_path: Path) -> None:  # n
 
 # ---- a second implementation: node-opcua --------------------------------------------------------------------
 
-NODE_OPCUA = "node-opcua-client@2.182.2"
-NODE_DIR = Path.home() / ".cache" / "panel-cell" / "node-opcua-client-2.182.2"
+NODE_OPCUA = ["node-opcua-client@2.182.2"]
 
 
 @pytest.fixture(scope="module")
 def node_opcua() -> Path:
     """node-opcua's client from the npm registry (cached); nodejs from Debian when missing."""
-    import shutil
-
-    if not (shutil.which("node") and shutil.which("npm")):
-        if not shutil.which("apt-get") or os.geteuid() != 0:
-            pytest.skip("no node/npm on this machine, and no root apt-get to install them")
-        env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
-        for cmd in (["apt-get", "update"], ["apt-get", "install", "-y", "--no-install-recommends", "nodejs", "npm"]):
-            r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
-            if r.returncode != 0:
-                pytest.skip(f"could not install nodejs ({' '.join(cmd)}): {r.stderr.strip()[-300:]}")
-    if not (NODE_DIR / "node_modules" / "node-opcua-client").is_dir():
-        NODE_DIR.mkdir(parents=True, exist_ok=True)
-        r = subprocess.run(["npm", "install", "--prefix", str(NODE_DIR), "--no-audit", "--no-fund", "--loglevel=error",
-                            NODE_OPCUA], capture_output=True, text=True, timeout=900)
-        assert r.returncode == 0, f"npm install {NODE_OPCUA}: {r.stderr[-2000:]}"
-    return NODE_DIR / "node_modules"
+    return cellkit.npm_packages("node-opcua-client-2.182.2", NODE_OPCUA)
 
 
 def node_client(modules: Path, cell: Cell, user: str, password: str, method: str = "") -> dict[str, Any]:

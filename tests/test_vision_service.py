@@ -8,6 +8,7 @@ import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
+import cv2
 import msgspec
 import numpy as np
 import pytest
@@ -284,3 +285,31 @@ def test_health_names_a_camera_whose_aspect_is_off(harness: tuple[Harness, Visio
         assert "gripper: fy/fx seen +0.50 % off its calibration (recalibrate)" in str(vision.probe()["detail"])
     finally:
         detector.aspect = kept
+
+
+def test_processed_frames_are_previewed_small_and_throttled(tmp_path: Path) -> None:
+    """Every frame vision processes is offered to the preview; at most ``preview_rate_hz`` of them are published, as
+    JPEGs ``preview_width_px`` wide of the same picture (the full frame is never put back on the bus)."""
+    h = Harness(tmp_path)
+    h.settings = VisionConfig(data_dir=str(tmp_path / "data"), calibration_dir=str(tmp_path / "calibration"),
+                              idle_rate_hz=1000.0, preview_rate_hz=4.0, preview_width_px=612)
+    spec = h.cfg.cell().camera("gripper")
+    image = np.full((spec.height, spec.width), 40, np.uint8)
+    image[:, : spec.width // 2] = 220  # bright left half
+    previews: list[schemas.CameraFrame] = []
+    with cellkit.router(h.cfg), cellkit.bus(h.cfg, "vision") as bus, cellkit.bus(h.cfg, "observer") as obs:
+        obs.subscribe(keys.camera_preview(h.cfg.cell_id, "gripper"), schemas.CameraFrame, previews.append)
+        with Vision(h.cfg, h.settings, bus, backends=dict(h.cameras)):
+            time.sleep(0.3)
+            t0 = time.monotonic()
+            for seq in range(1, 61):  # 60 frames over ~1.5 s
+                h.cameras["gripper"].push(frame_of("gripper", image, seq, stamp=float(seq)))
+                time.sleep(0.025)
+            elapsed = time.monotonic() - t0
+            cellkit.wait_until(lambda: previews, 5.0, what="a preview")
+            time.sleep(0.3)
+    assert 1 <= len(previews) <= 4.0 * elapsed + 1, (len(previews), elapsed)
+    last = previews[-1]
+    assert (last.encoding, last.width, last.height) == ("jpeg", 612, 512)
+    small = cv2.imdecode(np.frombuffer(last.data, np.uint8), cv2.IMREAD_GRAYSCALE)
+    assert small.shape == (512, 612) and small[256, 100] > 200 and small[256, 500] < 60
