@@ -229,3 +229,34 @@ def test_a_recording_carries_the_scene_in_foxgloves_schemas(tmp_path: Path) -> N
     from services.api.recorder import messages
 
     assert "/camera/gripper/preview" not in {t for t, _s, _m in messages(path)}  # the image is stored once
+
+
+def test_the_shipped_layout_is_the_generated_one_and_names_only_real_topics() -> None:
+    """docs/foxglove/panel-cell.json is what services.viz.layout writes, and every topic it shows is one viz
+    advertises (message paths like ``/ft/wrench.force[0]`` name their topic before the first dot)."""
+    import foxglove
+
+    from services.common import config
+    from services.viz.layout import layout_json
+    from services.viz.service import Viz
+
+    shipped = (Path(__file__).resolve().parents[1] / "docs" / "foxglove" / "panel-cell.json").read_text()
+    assert shipped == layout_json(), "regenerate: python -m services.viz.layout > docs/foxglove/panel-cell.json"
+
+    def strings(node: Any) -> Iterator[str]:
+        if isinstance(node, dict):
+            for k, v in node.items():
+                yield k
+                yield from strings(v)
+        elif isinstance(node, list):
+            for v in node:
+                yield from strings(v)
+        elif isinstance(node, str):
+            yield node
+
+    named = {s.split(".", 1)[0] for s in strings(json.loads(shipped)) if s.startswith("/")}
+    viz = Viz(config.load(environ={}), foxglove.Context())
+    channels = [viz.tf, viz.robot, viz.cell, viz.parts, viz.path, viz.force, viz.joints, *viz.images.values(),
+                *viz.calibrations.values(), *viz.json.values()]
+    advertised = {c.topic() if callable(c.topic) else c.topic for c in channels}
+    assert named and named <= advertised, named - advertised
