@@ -20,7 +20,8 @@ SCENE_TOPICS = (fx.ROBOT_TOPIC, fx.CELL_TOPIC, fx.PARTS_TOPIC, fx.PATH_TOPIC, fx
 
 
 def _three_d() -> fl.ThreeDeePanel:
-    topics = {t: fl.BaseRendererSceneUpdateTopicSettings(visible=True) for t in SCENE_TOPICS}
+    topics: dict[str, fl.BaseRendererTopicSettings] = {
+        t: fl.BaseRendererSceneUpdateTopicSettings(visible=True) for t in SCENE_TOPICS}
     camera = fl.ThreeDeeCameraState(distance=9.0, perspective=True, phi=55.0, theta_offset=-40.0,
                                     target=(0.0, 0.0, 0.8), target_offset=(0.0, 0.0, 0.0),
                                     target_orientation=(0.0, 0.0, 0.0, 1.0), fovy=45.0, near=0.05, far=200.0)
@@ -45,7 +46,7 @@ def _state() -> fl.StateTransitionsPanel:
 
 
 def layout() -> fl.Layout:
-    def item(content: object, proportion: float = 1.0) -> fl.SplitItem:
+    def item(content: fl.BasePanel | fl.SplitContainer, proportion: float = 1.0) -> fl.SplitItem:
         return fl.SplitItem(proportion=proportion, content=content)
 
     cameras = fl.SplitContainer(direction="column", items=[item(_camera(c)) for c in CAMERAS])
