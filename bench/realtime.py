@@ -49,6 +49,11 @@ Modes
   trip. The visitor is a client of the router as every session outside ``bus.peers`` is; ``--visitor-peer`` makes it
   a peer (the design before: every session a peer).
 
+- ``--scenario opcua [--ua-clients 10]`` / ``--scenario foxglove [--fox-clients 5]``: ``still``, then the same
+  window with that many OPC UA clients (``bench/_uaclients.py``) or Foxglove clients (``bench/_foxclients.js``,
+  subscribed to every channel viz advertises) watching, then ``--ua-jobs`` skeleton jobs while they watch: the cost of
+  the watchers on the loop, and the latency from the process publishing a state to a watcher receiving it.
+
 ``--quick``: still 5 s, plans 2, moving 30 s, job runs 1, churn visits 5. ``--commit REV``: the services (and the launcher) run
 from ``git archive REV`` in a temporary directory instead of the working tree, so a measurement of committed code
 does not pick up someone's edits in progress (the bench's own figures of the cell — limits, home, deadline — still
@@ -253,6 +258,7 @@ def nosim_env(work: Path) -> dict[str, str]:
         "CELL__FT__RDT_ADDRESS": f"127.0.0.1:{free_port(socket.SOCK_DGRAM)}",
         "CELL__API__PORT": str(free_port()),
         "CELL__OPCUA__PORT": str(free_port()),
+        "CELL__VIZ__PORT": str(free_port()),
     }
     return env | _state_env(work)
 
@@ -667,8 +673,8 @@ class NoSimBench:
                 time.sleep(args.settle_s)  # the start-up's bursts (imports, first plans of the collision model) pass
                 op = Operator(cfg, self.goals)
                 try:
-                    names = {"all": ["still", "plans", "moving"], "opcua": ["still", "opcua"]}.get(args.scenario,
-                                                                                                 [args.scenario])
+                    names = {"all": ["still", "plans", "moving"], "opcua": ["still", "opcua"],
+                             "foxglove": ["still", "foxglove"]}.get(args.scenario, [args.scenario])
                     for name in names:
                         log.info("scenario %s", name)
                         out[name] = getattr(self, f"_{name}")(op)
@@ -823,20 +829,7 @@ class NoSimBench:
             time.sleep(args.still_seconds)
             fig = m.stop()
             clients_cpu0 = _proc_cpu_s(clients.pid)
-            jobs = []
-            for _ in range(args.ua_jobs):
-                t0 = time.monotonic()
-                code, body = op._call("POST", "/process/commands", {"command": "start", "job": "skeleton"})
-                final = ""
-                while time.monotonic() - t0 < 120:
-                    time.sleep(0.3)
-                    _c, state = op._call("GET", "/process")
-                    if isinstance(state, dict) and state.get("state") in ("complete", "fault", "stopped"):
-                        final = str(state["state"])
-                        break
-                jobs.append({"start_http": code, "final": final or "timeout", "wall_s": round(time.monotonic() - t0, 1)})
-                time.sleep(1.0)
-            time.sleep(1.0)
+            jobs = _skeleton_jobs(op, args.ua_jobs)
             clients_cpu = _proc_cpu_s(clients.pid) - clients_cpu0
             clients.terminate()
             try:
@@ -844,20 +837,12 @@ class NoSimBench:
             except subprocess.TimeoutExpired:
                 clients.kill()
             notified = json.loads(out_file.read_text()) if out_file.exists() else {"clients": [], "errors": ["no output"]}
-        latencies = []
-        for client in notified["clients"]:
-            for t, value in client[1:]:  # the first is the value at subscription, not a change
-                before = [stamp for stamp, state in published if state == value and stamp <= t]
-                if before:
-                    latencies.append((t - before[-1]) * 1000.0)
-        lat = np.asarray(latencies)
+        lat = _latencies_ms(published, [client[1:] for client in notified["clients"]])  # the first: at subscription
         fig["opcua"] = {
             "clients": args.ua_clients, "security": "Basic256Sha256 SignAndEncrypt", "publishing_interval_ms": 100,
             "jobs": jobs, "process_changes": len(published), "notifications_matched": int(lat.size),
             "errors": notified.get("errors", [])[:5],
-            "latency_ms": {"median": round(float(np.median(lat)), 1) if lat.size else None,
-                           "p99": round(float(np.percentile(lat, 99)), 1) if lat.size else None,
-                           "max": round(float(lat.max()), 1) if lat.size else None},
+            "latency_ms": _spread(lat),
             "latency_over": "the process publishing a state (ProcessState.stamp, its monotonic clock) -> a client's "
                             "data-change notification of the ProcessState variable (the client process's monotonic "
                             "clock: one machine, one clock); each client's first notification (the value when it "
@@ -868,6 +853,104 @@ class NoSimBench:
         }
         fig["goals"] = scenario_goals("still", fig)
         return fig
+
+
+    def _foxglove(self, op: Operator) -> dict[str, Any]:
+        """``--fox-clients`` Foxglove clients (Foxglove's ws-protocol client, a node process of their own) subscribed to
+        every channel viz advertises: the cell standing still as in ``still`` (their cost, beside the ``still`` just
+        before), then ``--ua-jobs`` skeleton jobs through the API while they watch (the latency from the process
+        publishing a state to each client receiving it on /process/state)."""
+        args, cfg = self.args, self.cfg
+        modules = Path.home() / ".cache" / "panel-cell" / "foxglove-ws-client-0.8.0" / "node_modules"
+        if not (modules / "@foxglove" / "ws-protocol").is_dir():
+            raise BenchError(f"no Foxglove client in {modules}: run tests/test_viz.py once (it installs it)")
+        published: list[tuple[float, str]] = []
+        lock = threading.Lock()
+
+        def on_state(st: schemas.ProcessState) -> None:
+            with lock:
+                if not published or published[-1][1] != st.state:
+                    published.append((st.stamp, st.state))
+
+        with tempfile.TemporaryDirectory(prefix="fox-") as d, Bus(cfg, "bench-fox") as bus:
+            bus.subscribe(keys.process_state(cfg.cell_id), schemas.ProcessState, on_state)
+            out_file = Path(d) / "watched.json"
+            clients = subprocess.Popen(["node", str(ROOT / "bench" / "_foxclients.js"), f"ws://127.0.0.1:{cfg.viz.port}",
+                                        str(args.fox_clients), str(out_file)], stdout=subprocess.PIPE, text=True,
+                                       env=dict(os.environ, NODE_PATH=str(modules)))
+            ready = clients.stdout.readline() if clients.stdout else ""
+            if not ready.startswith("ready"):
+                clients.kill()
+                raise BenchError(f"the Foxglove clients did not connect: {ready.strip()}")
+            time.sleep(2.0)
+            viz_cpu0 = _proc_cpu_s(self.roots["viz"])
+            m = Measure(self)
+            m.start()
+            time.sleep(args.still_seconds)
+            fig = m.stop()
+            clients_cpu0 = _proc_cpu_s(clients.pid)
+            t_jobs = time.monotonic()
+            jobs = _skeleton_jobs(op, args.ua_jobs)
+            jobs_s = time.monotonic() - t_jobs
+            clients_cpu = _proc_cpu_s(clients.pid) - clients_cpu0
+            clients.terminate()
+            try:
+                clients.wait(20)
+            except subprocess.TimeoutExpired:
+                clients.kill()
+            watched = json.loads(out_file.read_text()) if out_file.exists() else {"clients": [], "errors": ["no output"]}
+        lat = _latencies_ms(published, [c["states"][1:] for c in watched["clients"]])
+        topics = watched["clients"][0]["topics"] if watched["clients"] else {}
+        fig["foxglove"] = {
+            "clients": args.fox_clients, "jobs": jobs, "process_changes": len(published),
+            "notifications_matched": int(lat.size), "errors": watched.get("errors", [])[:5],
+            "latency_ms": _spread(lat),
+            "latency_over": "the process publishing a state (ProcessState.stamp, its monotonic clock) -> a Foxglove "
+                            "client receiving it on /process/state (node's hrtime: the same CLOCK_MONOTONIC); each "
+                            "client's first state left out",
+            "clients_cpu_cores_during_jobs": round(clients_cpu / max(jobs_s, 1e-9), 4),
+            "viz_cpu_s_over_still_and_jobs": round(_proc_cpu_s(self.roots["viz"]) - viz_cpu0, 2),
+            "client0_topics": {t: {"messages": n, "bytes": b} for t, (n, b) in sorted(topics.items())},
+        }
+        fig["goals"] = scenario_goals("still", fig)
+        return fig
+
+
+def _skeleton_jobs(op: Operator, n: int) -> list[dict[str, Any]]:
+    """``n`` skeleton jobs started through the API one after the other, each waited for to its end."""
+    jobs = []
+    for _ in range(n):
+        t0 = time.monotonic()
+        code, _body = op._call("POST", "/process/commands", {"command": "start", "job": "skeleton"})
+        final = ""
+        while time.monotonic() - t0 < 120:
+            time.sleep(0.3)
+            _c, state = op._call("GET", "/process")
+            if isinstance(state, dict) and state.get("state") in ("complete", "fault", "stopped"):
+                final = str(state["state"])
+                break
+        jobs.append({"start_http": code, "final": final or "timeout", "wall_s": round(time.monotonic() - t0, 1)})
+        time.sleep(1.0)
+    time.sleep(1.0)
+    return jobs
+
+
+def _latencies_ms(published: list[tuple[float, str]], seen: list[list[Any]]) -> np.ndarray:
+    """For each (time, state) a client saw, the time since the process last published that state [ms]."""
+    out = []
+    for client in seen:
+        for t, value in client:
+            before = [stamp for stamp, state in published if state == value and stamp <= t]
+            if before:
+                out.append((t - before[-1]) * 1000.0)
+    return np.asarray(out)
+
+
+def _spread(lat: np.ndarray) -> dict[str, float | None]:
+    if not lat.size:
+        return {"median": None, "p99": None, "max": None}
+    return {"median": round(float(np.median(lat)), 1), "p99": round(float(np.percentile(lat, 99)), 1),
+            "max": round(float(lat.max()), 1)}
 
 
 def _proc_cpu_s(pid: int) -> float:
@@ -1011,9 +1094,11 @@ def code_state() -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--scenario", choices=["still", "plans", "moving", "all", "job", "churn", "opcua"], default="all")
+    parser.add_argument("--scenario", choices=["still", "plans", "moving", "all", "job", "churn", "opcua", "foxglove"],
+                        default="all")
     parser.add_argument("--ua-clients", type=int, default=10, help="OPC UA clients subscribed (--scenario opcua)")
-    parser.add_argument("--ua-jobs", type=int, default=5, help="skeleton jobs watched over OPC UA (--scenario opcua)")
+    parser.add_argument("--ua-jobs", type=int, default=5, help="skeleton jobs watched (--scenario opcua, foxglove)")
+    parser.add_argument("--fox-clients", type=int, default=5, help="Foxglove clients watching (--scenario foxglove)")
     parser.add_argument("--visits", type=int, default=20, help="visitor sessions joining and leaving (--scenario churn)")
     parser.add_argument("--visitor-peer", action="store_true", help="the visitors join as peers, not clients (churn)")
     parser.add_argument("--still-seconds", type=float, default=30.0)
