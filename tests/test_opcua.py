@@ -37,8 +37,9 @@ JOB = [{"panel": "tip", "nest": "assembly_a", "reference": "nest_a_ref"},
 
 
 class Cell:
-    def __init__(self, url: str, data: Path, process: ProcessOnBus, child: subprocess.Popen[bytes], log: Path) -> None:
-        self.url, self.data, self.process, self.child, self.log = url, data, process, child, log
+    def __init__(self, url: str, data: Path, process: ProcessOnBus, child: subprocess.Popen[bytes], log: Path,
+                 cfg: Any = None) -> None:
+        self.url, self.data, self.process, self.child, self.log, self.cfg = url, data, process, child, log, cfg
 
 
 def server_env(router: str, cell_id: str, port: int, data: Path) -> dict[str, str]:
@@ -86,7 +87,9 @@ def cell(endpoint: str, tmp_path_factory) -> Iterator[Cell]:  # noqa: F811
     url = f"opc.tcp://127.0.0.1:{port}/panel-cell"
     try:
         _wait_endpoint(url, child, work / "opcua.log")
-        yield Cell(url, work / "opcua", process, child, work / "opcua.log")
+        cell = Cell(url, work / "opcua", process, child, work / "opcua.log", cfg)
+        yield cell
+        process = cell.process  # a test may have replaced it
     finally:
         child.terminate()
         try:
@@ -327,3 +330,26 @@ def test_node_opcua_browses_subscribes_and_is_refused_as_it_should(cell: Cell, n
     assert viewer["ok"] and viewer["call"] == "BadUserAccessDenied", json.dumps(viewer)
     wrong = node_client(node_opcua, cell, "olga", "not-the-password")
     assert "session_error" in wrong, wrong
+
+
+def test_values_are_uncertain_while_the_process_is_down(cell: Cell) -> None:
+    """With the process gone its last values stay readable but Uncertain (UncertainLastUsableValue), ProcessAlive
+    False; a process back on the bus makes them Good again. Runs last: it replaces the module's process."""
+    db = str(cell.data.parent / "p.db")
+    with client(cell, "vera") as c:
+        n = nodes(c)
+        current = n["execute"].get_child(["0:CurrentState"])
+        alive = n["root"].get_child([f"{n['ns']}:ProcessAlive"])
+        step = n["root"].get_child([f"{n['ns']}:ProcessState"])
+        assert current.read_data_value().StatusCode.is_good() and alive.read_value() is True
+        before = current.read_value().Text
+        cell.process.close()
+        cellkit.wait_until(lambda: alive.read_value() is False, 15, 0.1, "ProcessAlive false")
+        for node in (current, step):
+            dv = node.read_data_value(raise_on_bad_status=False)
+            assert dv.StatusCode.value == ua.StatusCodes.UncertainLastUsableValue, dv
+        assert current.read_data_value(raise_on_bad_status=False).Value.Value.Text == before
+        cell.process = ProcessOnBus(cell.cfg, db)
+        cellkit.wait_until(lambda: alive.read_value() is True, 15, 0.1, "ProcessAlive true")
+        cellkit.wait_until(lambda: current.read_data_value(raise_on_bad_status=False).StatusCode.is_good(), 5, 0.1,
+                           "Good again")

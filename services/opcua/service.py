@@ -31,6 +31,7 @@ from typing import Any
 
 import msgspec
 from asyncua import Server, ua
+from asyncua.common.ua_utils import value_to_datavalue
 from asyncua.crypto.cert_gen import setup_self_signed_certificate
 from asyncua.crypto.permission_rules import PermissionRuleset, UserRole
 from asyncua.crypto.permission_rules import User as UaUser
@@ -195,6 +196,7 @@ class CellServer:
         self.last_write = -1e9
         self.pending: asyncio.Handle | None = None
         self.writes = 0
+        self.quality = ua.StatusCode(ua.StatusCodes.Good)  # of the values the process gave (see write)
         self.refused = 0
         self.events: Any = None
         self.placed_total = 0  # panels placed in jobs this server saw complete (ProdProcessedCount.AccCount)
@@ -253,6 +255,8 @@ class CellServer:
         await v["ProcessAlive"].write_value(alive)
         if state is None:
             return
+        # while the process is down every value it gave is its last, no longer current: OPC UA's Uncertain quality
+        self.quality = ua.StatusCode(ua.StatusCodes.Good if alive else ua.StatusCodes.UncertainLastUsableValue)
         self.writes += 1
         base, machine, execute = packml.STATES.get(state.packml, ("", "", ""))
         for name, current in (("BaseStateMachine", base), ("MachineState", machine), ("ExecuteState", execute)):
@@ -276,25 +280,30 @@ class CellServer:
                                                                 Trigger=bool(stop))])
         status = self.nodes.status
         if "UnitModeCurrent" in status:
-            await status["UnitModeCurrent"].write_value(ua.Variant(packml.UNIT_MODE_PRODUCE, ua.VariantType.Int32))
+            await self._put(status["UnitModeCurrent"], ua.Variant(packml.UNIT_MODE_PRODUCE, ua.VariantType.Int32))
         for name, value in (("ProcessState", state.state), ("CurrentStep", state.step), ("JobId", state.job),
                             ("Reason", state.reason), ("Mode", state.mode)):
-            await v[name].write_value(value)
-        await v["StepIndex"].write_value(ua.Variant(state.step_index, ua.VariantType.Int32))
-        await v["StepCount"].write_value(ua.Variant(state.step_count, ua.VariantType.Int32))
-        await v["JobProgress"].write_value(float(state.percent))
-        await v["PanelRecords"].write_value(json.dumps(msgspec.to_builtins(records)))
+            await self._put(v[name], value)
+        await self._put(v["StepIndex"], ua.Variant(state.step_index, ua.VariantType.Int32))
+        await self._put(v["StepCount"], ua.Variant(state.step_count, ua.VariantType.Int32))
+        await self._put(v["JobProgress"], float(state.percent))
+        await self._put(v["PanelRecords"], json.dumps(msgspec.to_builtins(records)))
+
+    async def _put(self, node: Any, value: Any) -> None:
+        """Write ``value`` with the quality of the process's values now (Good, or Uncertain while it is down)."""
+        dv = value_to_datavalue(value)
+        await node.write_value(ua.DataValue(dv.Value, StatusCode=self.quality, SourceTimestamp=dv.SourceTimestamp))
 
     async def _admin(self, name: str, value: Any) -> None:
         node = self.nodes.admin.get(name)
         if node is not None:
-            await node.write_value(value)
+            await self._put(node, value)
 
     async def _set_state(self, m: packml.StateMachine, name: str) -> None:
         state_id, number = m.states.get(name, (ua.NodeId(), 0))
-        await m.current.write_value(ua.LocalizedText(name, "en"))
-        await m.current_id.write_value(state_id)
-        await m.current_number.write_value(ua.Variant(number, ua.VariantType.UInt32))
+        await self._put(m.current, ua.LocalizedText(name, "en"))
+        await self._put(m.current_id, state_id)
+        await self._put(m.current_number, ua.Variant(number, ua.VariantType.UInt32))
 
     # ---- methods ---------------------------------------------------------------------------------------------
 
