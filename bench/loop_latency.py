@@ -309,6 +309,8 @@ def cell_environment(mode: str) -> dict[str, str]:
         CELL__EGM__PORT=str(egm),
         CELL__SIM__EGM_REMOTE=f"127.0.0.1:{egm}",
         CELL__API__PORT=str(_free_port(socket.SOCK_STREAM)),
+        CELL__OPCUA__PORT=str(_free_port(socket.SOCK_STREAM)),
+        CELL__VIZ__PORT=str(_free_port(socket.SOCK_STREAM)),
         CELL__SIM__MODE=mode,
     )
 
