@@ -1,5 +1,6 @@
 """The operator page in headless Chromium (Playwright driving the Debian chromium): a job started from the
-page changes the state shown; a held jog button sends TeleopInput with the deadman, releasing it stops.
+page changes the state shown; a held jog button sends TeleopInput with the deadman, releasing it stops; the 3D
+view draws the robot where its joints say (WebGL on SwiftShader).
 
 Chromium is installed from Debian (``apt-get install -y chromium``) when missing; the test is skipped,
 saying why, only when that is impossible.
@@ -17,9 +18,13 @@ import threading
 from collections.abc import Iterator
 from pathlib import Path
 
+import cv2
+import numpy as np
 import pytest
 import uvicorn
 
+import schemas
+from schemas import keys
 from services.api.app import create_app
 from services.api.link import CellLink
 from services.api.settings import Settings
@@ -199,3 +204,114 @@ def test_operator_page_creates_starts_and_shows_a_jobs_records(endpoint: str, ch
                     browser.close()
         finally:
             process.close()
+
+
+ORANGE_BGR = (0, 110, 255)  # the robot's links, rgba (1.0, 0.43, 0.0) in services/common/scene3d
+
+
+def _robot_pixels(png: Path) -> tuple[np.ndarray, np.ndarray]:
+    """The screenshot (BGR) and the mask of its orange pixels: the robot's lit and shaded faces alike (hue, not value)."""
+    img = cv2.imread(str(png))
+    b, g, r = (img[..., i].astype(float) for i in range(3))
+    return img, (r > 100) & (g > 0.3 * r) & (g < 0.6 * r) & (b < 0.15 * r)
+
+
+def _changed(a: np.ndarray, b: np.ndarray) -> float:
+    """The fraction of pixels that differ between two screenshots by more than anti-aliasing does."""
+    return float((np.abs(a.astype(int) - b.astype(int)).max(axis=2) > 30).mean())
+
+
+def test_operator_page_draws_the_cell_in_3d(endpoint: str, chromium: str, tmp_path: Path) -> None:  # noqa: F811
+    """The 3D view poses every link from the joint state and draws the held, placed and located panels; the screenshot
+    is not blank and shows the robot's orange; turning joint 1 by 60° moves the orange; waypoints added on the page
+    and their plan are drawn (a marker each, a line through the plan's tool path); no JS error on the way."""
+    from playwright import sync_api
+
+    cfg = cell_config(endpoint, "apibrowser3d")
+    cell = cfg.cell_id
+    settings = dataclasses.replace(Settings.from_config(cfg, environ={}), port=free_port(),
+                                   audit_log=tmp_path / "audit.jsonl", record=False)  # fmt: skip
+    with served(cfg, settings) as (url, link), Bus(cfg, "egm_gateway") as peer:
+        motion = FakeMotion(cfg)
+        try:
+            joints = peer.publisher(keys.robot_state_decimated(cell), drop=False)
+            scene = peer.publisher(keys.motion_scene_state(cell), drop=False)
+            located = peer.publisher(keys.panel_pose(cell), drop=False)
+            wait_until(lambda: "motion" in link.alive, "the fake motion's token")
+            with sync_api.sync_playwright() as pw:
+                browser = pw.chromium.launch(executable_path=chromium, headless=True,
+                                             args=["--no-sandbox", "--enable-unsafe-swiftshader"])  # fmt: skip
+                try:
+                    page = browser.new_page(viewport={"width": 1280, "height": 1600})
+                    errors: list[str] = []
+                    page.on("pageerror", lambda exc: errors.append(str(exc)))
+                    page.goto(url)
+                    expect = sync_api.expect
+                    expect(page.locator("#link")).to_have_text("live", timeout=10_000)
+                    status, canvas = page.locator("#view3d-status"), page.locator("#view3d")
+                    expect(status).to_have_attribute("data-webgl", "ok", timeout=10_000)
+
+                    def show(stamp: float, q: list[float], what: str) -> Path:
+                        """Publish joints ``q`` until the page has drawn them (the API decimates), then a screenshot."""
+                        js = schemas.JointState(stamp=stamp, seq=int(stamp), position=q, velocity=[0.0] * 6)
+                        wait_until(lambda: joints.put(js) or status.get_attribute("data-drawn") == f"{stamp:g}", what,
+                                   timeout=10.0)  # fmt: skip
+                        png = tmp_path / f"{what.replace(' ', '_')}.png"
+                        canvas.screenshot(path=str(png))
+                        return png
+
+                    q = [0.0, 0.2, 0.3, 0.0, 0.6, 0.0]
+                    show(1.0, q, "the first joints")
+                    assert int(status.get_attribute("data-links-posed") or 0) >= 8
+                    page.click("#wp-here")  # a waypoint where the tool is
+                    grasp = schemas.Pose(parent="tool", child="panel", p=[0.0, 0.0, 0.0], q=[1.0, 0.0, 0.0, 0.0])
+                    placed = schemas.SceneObject(name="panel:tip-1", size=[2.0, 2.0, 0.012], pose=schemas.Pose(
+                        parent="world", child="box", p=[-1.1, 1.75, 0.506], q=[1.0, 0.0, 0.0, 0.0]))  # fmt: skip
+                    state = schemas.SceneState(stamp=1.0, obstacles=[placed], attached="tip", T_tool_panel=grasp)
+                    wait_until(lambda: scene.put(state) or link.scene()["scene"] == state, "the scene at the API")
+                    expect(status).to_have_attribute("data-held", "tip", timeout=10_000)
+                    expect(status).to_have_attribute("data-placed", "1")
+                    on_pickup = schemas.Pose(parent="world", child="panel", p=[0.9, -1.45, 0.512], q=[0.0, 0.0, 0.0, 1.0])
+                    seen = schemas.PanelPose(stamp=1.0, panel="tip", T_world_panel=on_pickup, T_world_grasp=on_pickup,
+                                             confidence=1.0)  # fmt: skip
+                    wait_until(lambda: located.put(seen) or link.scene()["located"] == seen, "the located panel at the API")
+                    expect(status).to_have_attribute("data-located", "tip", timeout=10_000)
+                    before = show(2.0, q, "the robot before")
+
+                    img, robot = _robot_pixels(before)
+                    background = np.array(list(bytes.fromhex(canvas.get_attribute("data-background")[1:]))[::-1])  # BGR
+                    drawn = (np.abs(img.astype(int) - background).max(axis=2) > 12).mean()
+                    assert drawn > 0.1, f"only {drawn:.1%} of the view differs from the background"
+                    near = (np.abs(img.astype(int) - ORANGE_BGR).max(axis=2) < 40).sum()
+                    assert robot.sum() > 2000 and near > 200, (robot.sum(), near)
+
+                    turned = [q[0] + float(np.radians(60.0)), *q[1:]]
+                    after = show(3.0, turned, "the robot turned")
+                    img2, robot2 = _robot_pixels(after)
+                    moved = np.hypot(*(np.argwhere(robot2).mean(axis=0) - np.argwhere(robot).mean(axis=0)))
+                    assert robot2.sum() > 2000 and moved > 20, f"the orange moved {moved:.1f} px"
+                    changed = _changed(img2, img)
+                    assert 0.0 < changed < 0.15, f"{changed:.1%} of the view changed"  # the arm and what it holds, not the view
+
+                    page.click("#wp-here")
+                    expect(status).to_have_attribute("data-waypoints", "2", timeout=10_000)
+                    page.click("#wp-plan")
+                    expect(status).to_have_attribute("data-path-points", "2", timeout=10_000)  # the fake's path: the waypoints
+                    canvas.hover()
+                    box = canvas.bounding_box()
+                    assert box is not None
+                    page.mouse.down()
+                    page.mouse.move(box["x"] + box["width"] / 2 + 150, box["y"] + box["height"] / 2 + 40, steps=5)
+                    page.mouse.up()
+                    page.mouse.wheel(0, 300)  # orbited and zoomed out: most of the view changes, with nothing new from the cell
+
+                    def orbited() -> bool:
+                        canvas.screenshot(path=str(tmp_path / "orbited.png"))
+                        return _changed(cv2.imread(str(tmp_path / "orbited.png")), img2) > 0.3
+
+                    wait_until(orbited, "the orbited view", timeout=5.0)
+                    assert errors == []
+                finally:
+                    browser.close()
+        finally:
+            motion.bus.close()

@@ -75,6 +75,7 @@ def _operations() -> list[tuple[str, str, str]]:
 
     class _NoLink:
         recorder = None
+        view = None
 
     doc = create_app(_NoLink(), Settings(cell_id="x", dev_mode=True)).openapi()  # type: ignore[arg-type]
     return [(op["operationId"], path, method) for path, item in doc["paths"].items() for method, op in item.items()]

@@ -158,5 +158,5 @@ class CellScene:
 
     def obstacle_shape(self, name: str, size: list[float], p: list[float], q: list[float]) -> Shape:
         """A bus obstacle (``schemas.SceneObject``: a placed panel, a fixture) in ``world``."""
-        rgba = PANEL_RGBA if name.startswith("panel:") else WALL_RGBA
+        rgba = PANEL_RGBA if name.startswith(("panel:", "panel-")) else WALL_RGBA  # the process: panel-<job>-<i>
         return box(f"obstacle:{name}", ROOT, size, _matrix(p, q), rgba)
