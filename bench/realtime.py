@@ -899,15 +899,18 @@ class NoSimBench:
             except subprocess.TimeoutExpired:
                 clients.kill()
             watched = json.loads(out_file.read_text()) if out_file.exists() else {"clients": [], "errors": ["no output"]}
-        lat = _latencies_ms(published, [c["states"][1:] for c in watched["clients"]])
+        # /process/state repeats the current state; a watcher sees a change when the state differs from the last
+        changes = [[ts for i, ts in enumerate(c["states"]) if i and ts[1] != c["states"][i - 1][1]]
+                   for c in watched["clients"]]
+        lat = _latencies_ms(published, changes)
         topics = watched["clients"][0]["topics"] if watched["clients"] else {}
         fig["foxglove"] = {
             "clients": args.fox_clients, "jobs": jobs, "process_changes": len(published),
             "notifications_matched": int(lat.size), "errors": watched.get("errors", [])[:5],
             "latency_ms": _spread(lat),
             "latency_over": "the process publishing a state (ProcessState.stamp, its monotonic clock) -> a Foxglove "
-                            "client receiving it on /process/state (node's hrtime: the same CLOCK_MONOTONIC); each "
-                            "client's first state left out",
+                            "client first receiving it on /process/state (node's hrtime: the same CLOCK_MONOTONIC); "
+                            "repeats of a state and each client's first state left out",
             "clients_cpu_cores_during_jobs": round(clients_cpu / max(jobs_s, 1e-9), 4),
             "viz_cpu_s_over_still_and_jobs": round(_proc_cpu_s(self.roots["viz"]) - viz_cpu0, 2),
             "client0_topics": {t: {"messages": n, "bytes": b} for t, (n, b) in sorted(topics.items())},

@@ -124,15 +124,19 @@ def _viz_counters(bus: Any, cfg: Any) -> dict[str, float]:
 
 
 def test_foxglove_client_gets_the_robot_in_its_joint_configuration(cell: Cell, modules: Path) -> None:
-    """Nothing is converted while no client watches; Foxglove's client then gets the links' transforms, which
-    compose to the kinematics' tool pose at the published joints, and the robot's shapes riding on those frames (the
-    gripper on ``tool``); the server offers its clients nothing to publish, call or set."""
+    """No stream is read while no client watches; Foxglove's client then gets the links' transforms, which compose
+    to the kinematics' tool pose at the published joints, and the robot's shapes riding on those frames (the gripper
+    on ``tool``), and the stream is given up when it leaves; the server offers its clients nothing to publish, call
+    or set."""
     view = CellScene(cell.cfg.cell())
     js = lambda i: schemas.JointState(stamp=i * 0.02, seq=i, position=Q, velocity=[0.0] * 6)  # noqa: E731
     with cellkit.bus(cell.cfg, "viztest") as bus, Feed(bus, keys.robot_state_decimated(cell.cfg.cell_id), js, 0.02):
         time.sleep(1.5)
-        assert _viz_counters(bus, cell.cfg)["logged"] == 0  # streams on the bus, nobody watching
+        idle = _viz_counters(bus, cell.cfg)  # streams on the bus, nobody watching: none read
+        assert idle["logged"] == 0 and idle["streams_declared"] == 0, idle
         got = watch(modules, cell, [fx.TF_TOPIC, fx.ROBOT_TOPIC, fx.JOINTS_TOPIC], count=2)
+        cellkit.wait_until(lambda: _viz_counters(bus, cell.cfg)["streams_declared"] == 0, 10, 0.5,
+                           "the joint stream given up once the client left")
     assert not set(got["serverInfo"]["capabilities"]) & {"clientPublish", "services", "parameters", "parametersSubscribe"}
     frames = {t["childFrameId"]: t for t in got["messages"][fx.TF_TOPIC][-1]["message"]["transforms"]}
     assert set(view.link_names) | {"camera:overhead", "camera:gripper"} <= set(frames)

@@ -170,22 +170,19 @@ class Bus:
         self._entities.append(pub)
         return Publisher(pub)
 
-    def subscribe(self, key: str, type_: type[T], callback: Callable[[T], None], *, direct: bool = False,
-                  wanted: Callable[[], bool] | None = None) -> None:
-        """Call ``callback(msg)`` for every message on ``key`` that decodes as ``type_``.
+    def subscribe(self, key: str, type_: type[T], callback: Callable[[T], None], *, direct: bool = False) -> Subscription:
+        """Call ``callback(msg)`` for every message on ``key`` that decodes as ``type_``, until the returned
+        subscription is undeclared (or the bus closed).
 
         ``direct`` runs the callback on Zenoh's receiving thread instead of handing it to a Python
         thread of zenoh-python's (one thread switch less on the 4 ms loop): only for callbacks that
-        return quickly, since that thread carries everything else arriving on the link. While
-        ``wanted()`` is False, samples are dropped before they are decoded (a view nobody watches).
+        return quickly, since that thread carries everything else arriving on the link.
         """
 
         failures = 0
 
         def on_sample(sample: zenoh.Sample) -> None:
             nonlocal failures
-            if wanted is not None and not wanted():
-                return
             msg = self._decode(sample.payload.to_bytes(), type_, str(sample.key_expr))
             if msg is None:
                 return
@@ -199,7 +196,15 @@ class Bus:
                     log.exception("subscriber callback on %s failed (%d times so far)", key, failures)
 
         handler = zenoh.handlers.Callback(on_sample, indirect=False) if direct else on_sample
-        self._entities.append(self.session.declare_subscriber(key, handler))
+        subscriber = self.session.declare_subscriber(key, handler)
+        with self._lock:
+            self._entities.append(subscriber)
+        return Subscription(self, subscriber)
+
+    def _forget(self, entity: Any) -> None:
+        with self._lock:
+            if entity in self._entities:
+                self._entities.remove(entity)
 
     # ---- queries ------------------------------------------------------------------------------
 
@@ -280,6 +285,20 @@ class Bus:
 
         sub = self.session.liveliness().declare_subscriber(keys.alive_all(self.cell_id), on_sample, history=True)
         self._entities.append(sub)
+
+
+class Subscription:
+    """One subscriber of a :class:`Bus`; :meth:`undeclare` ends it before the bus closes."""
+
+    def __init__(self, bus: Bus, subscriber: Any) -> None:
+        self._bus, self._subscriber = bus, subscriber
+
+    def undeclare(self) -> None:
+        self._bus._forget(self._subscriber)
+        try:
+            self._subscriber.undeclare()
+        except Exception:  # noqa: BLE001 - the session may be closed already
+            pass
 
 
 class Publisher:

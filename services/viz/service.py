@@ -1,14 +1,15 @@
 """The cell in Foxglove while it runs: robot, gripper, panels, nests, walls, the planned path, cameras, wrench, state.
 
 A Foxglove WebSocket server (the ``foxglove-sdk``; port 8765 by default) fed from the bus. It accepts nothing from
-its clients (no client publishing, no services, no parameters): a view, never a control. A bus message is turned
-into Foxglove's schemas only while some client subscribes to the channel it feeds, so an unwatched cell pays only
-for the bus delivery. The shapes come from ``services.common.scene3d``, the schemas from
+its clients (no client publishing, no services, no parameters): a view, never a control. A bus stream is
+subscribed to only while some client subscribes to a channel it feeds (:class:`Stream`), so an unwatched cell pays
+nothing for it. The shapes come from ``services.common.scene3d``, the schemas from
 ``services.common.foxglove_scene`` (the recordings use the same), the layout is ``docs/foxglove/panel-cell.json``.
 """
 
 from __future__ import annotations
 
+import functools
 import logging
 import threading
 import time
@@ -23,7 +24,7 @@ from foxglove.websocket import ChannelView, Client, ServerListener
 import schemas
 from schemas import keys
 from services.common import foxglove_scene as fx
-from services.common.bus import Bus
+from services.common.bus import Bus, Subscription
 from services.common.config import CellConfig
 from services.common.scene3d import CellScene
 from services.common.service import Health
@@ -80,14 +81,8 @@ class Viz:
 
     # ---- bus in ------------------------------------------------------------------------------
 
-    def watching_joints(self) -> bool:
-        return self.tf.has_sinks() or self.joints.has_sinks()
-
-    def watching_wrench(self) -> bool:
-        return self.json["/ft/wrench"].has_sinks() or self.force.has_sinks()
-
     def on_joints(self, js: schemas.JointState) -> None:
-        if not self.watching_joints() or not self._tf_due():
+        if not self._tf_due():
             return
         now = time.time_ns()
         self.tf.log(fx.transforms([*self.view.transforms(js.position), *self._static_transforms], now), log_time=now)
@@ -96,7 +91,7 @@ class Viz:
 
     def on_wrench(self, wrench: schemas.Wrench) -> None:
         channel = self.json["/ft/wrench"]
-        if not self.watching_wrench() or not self._wrench_due():
+        if not self._wrench_due():
             return
         now = time.time_ns()
         channel.log(_json.encode(wrench), log_time=now)
@@ -172,21 +167,48 @@ class Viz:
             self.logged += 1
 
 
-class Listener(ServerListener):
-    """Sends the fixed scene to a client as soon as it subscribes to a channel that carries it."""
+class Stream:
+    """A bus stream viz reads only while a client subscribes to a channel it feeds: declared on the first such
+    subscription, undeclared after the last one ends, so an unwatched cell pays nothing for it."""
 
-    def __init__(self, viz: Viz) -> None:
+    def __init__(self, declare: Callable[[], Subscription], feeds: set[str]) -> None:
+        self.declare, self.feeds = declare, feeds
+        self.subscription: Subscription | None = None
+
+
+class Listener(ServerListener):
+    """Declares the streams clients watch, and sends the fixed scene as soon as a client subscribes to it."""
+
+    def __init__(self, viz: Viz, streams: list[Stream] | None = None) -> None:
         self.viz = viz
+        self.streams = streams or []
         self._static = {fx.ROBOT_TOPIC, fx.CELL_TOPIC, fx.PARTS_TOPIC, fx.PATH_TOPIC}
+        self._watching: dict[str, int] = {}  # topic -> subscriptions of clients
+        self._lock = threading.Lock()
 
     def on_subscribe(self, client: Client, channel: ChannelView) -> None:
         self.viz.subscriptions += 1
+        with self._lock:
+            self._watching[channel.topic] = self._watching.get(channel.topic, 0) + 1
+            for stream in self.streams:
+                if stream.subscription is None and channel.topic in stream.feeds:
+                    stream.subscription = stream.declare()
         if channel.topic in self._static:
             # on the SDK's thread, after the subscription took: the next log reaches this client
             threading.Timer(0.05, self.viz.log_static).start()
 
     def on_unsubscribe(self, client: Client, channel: ChannelView) -> None:
         self.viz.subscriptions -= 1
+        with self._lock:
+            self._watching[channel.topic] = max(0, self._watching.get(channel.topic, 0) - 1)
+            for stream in self.streams:
+                if stream.subscription is not None and not any(self._watching.get(t) for t in stream.feeds):
+                    stream.subscription.undeclare()
+                    stream.subscription = None
+
+    @property
+    def streams_declared(self) -> int:
+        return sum(s.subscription is not None for s in self.streams)
 
 
 def main(config: CellConfig, stop: threading.Event) -> None:
@@ -194,29 +216,37 @@ def main(config: CellConfig, stop: threading.Event) -> None:
     cid = config.cell_id
     context = foxglove.Context()
     viz = Viz(config, context)
-    server = foxglove.start_server(name=f"panel-cell {cid}", host=settings.host, port=settings.port, context=context,
-                                   server_listener=Listener(viz))
-    log.info("viz: Foxglove WebSocket server on ws://%s:%d", settings.host, server.port)
-    try:
-        with Bus(config, "viz") as bus:
-            # the streams are decoded only while a client watches what they feed; the parts' state is always kept
-            bus.subscribe(keys.robot_state_decimated(cid), schemas.JointState, viz.on_joints, wanted=viz.watching_joints)
-            bus.subscribe(keys.wrench(cid), schemas.Wrench, viz.on_wrench, wanted=viz.watching_wrench)
-            bus.subscribe(keys.motion_scene_state(cid), schemas.SceneState, viz.on_scene)
-            bus.subscribe(keys.motion_planned(cid), schemas.PlanReply, viz.on_plan)
-            bus.subscribe(keys.panel_pose(cid), schemas.PanelPose, viz.on_panel)
-            for topic, key in (("/process/state", keys.process_state(cid)), ("/motion/status", keys.motion_status(cid))):
-                bus.subscribe(key, fx.JSON_TOPICS[topic], viz.json_logger(topic), wanted=viz.json[topic].has_sinks)
-            for camera in config.description.cameras:
-                bus.subscribe(keys.camera_preview(cid, camera.name), schemas.CameraFrame, viz.on_preview,
-                              wanted=viz.images[camera.name].has_sinks)
+    with Bus(config, "viz") as bus:
+        # the parts' state is always kept (a client subscribing later gets it at once); the streams on demand
+        bus.subscribe(keys.motion_scene_state(cid), schemas.SceneState, viz.on_scene)
+        bus.subscribe(keys.motion_planned(cid), schemas.PlanReply, viz.on_plan)
+        bus.subscribe(keys.panel_pose(cid), schemas.PanelPose, viz.on_panel)
+        streams = [
+            Stream(lambda: bus.subscribe(keys.robot_state_decimated(cid), schemas.JointState, viz.on_joints),
+                   {fx.TF_TOPIC, fx.JOINTS_TOPIC}),
+            Stream(lambda: bus.subscribe(keys.wrench(cid), schemas.Wrench, viz.on_wrench),
+                   {"/ft/wrench", fx.WRENCH_SCENE_TOPIC}),
+            Stream(lambda: bus.subscribe(keys.process_state(cid), schemas.ProcessState, viz.json_logger("/process/state")),
+                   {"/process/state"}),
+            Stream(lambda: bus.subscribe(keys.motion_status(cid), schemas.MotionStatus, viz.json_logger("/motion/status")),
+                   {"/motion/status"}),
+        ]
+        for camera in config.description.cameras:
+            streams.append(Stream(functools.partial(bus.subscribe, keys.camera_preview(cid, camera.name),
+                                                    schemas.CameraFrame, viz.on_preview),
+                                  {fx.image_topic(camera.name), fx.calibration_topic(camera.name)}))
+        listener = Listener(viz, streams)
+        server = foxglove.start_server(name=f"panel-cell {cid}", host=settings.host, port=settings.port,
+                                       context=context, server_listener=listener)
+        log.info("viz: Foxglove WebSocket server on ws://%s:%d", settings.host, server.port)
 
-            def probe() -> dict[str, object]:
-                return {"counters": {"subscriptions": float(viz.subscriptions), "logged": float(viz.logged),
-                                     "port": float(server.port)}}
+        def probe() -> dict[str, object]:
+            return {"counters": {"subscriptions": float(viz.subscriptions), "logged": float(viz.logged),
+                                 "streams_declared": float(listener.streams_declared), "port": float(server.port)}}
 
+        try:
             with Health(bus, probe):
                 while not stop.wait(STATIC_REPEAT_S):
                     viz.log_static()
-    finally:
-        server.stop()
+        finally:
+            server.stop()
