@@ -428,6 +428,7 @@ OPERATIONS = {
     "post_tare": ("/api/v1/ft/tare", "post"),
     "post_identify": ("/api/v1/ft/identify", "post"),
     "get_cell": ("/api/v1/cell", "get"),
+    "get_scene": ("/api/v1/cell/scene", "get"),
     "get_recordings": ("/api/v1/recordings", "get"),
     "get_recording": ("/api/v1/recordings/{name}", "get"),
     "get_recording_panels": ("/api/v1/recordings/{name}/panels.csv", "get"),

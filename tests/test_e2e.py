@@ -22,7 +22,7 @@ from tests import cellkit
 
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[1]
-ALL = {"egm_gateway", "motion", "vision", "ft", "process", "api", "opcua", "sim_robot"}
+ALL = {"egm_gateway", "motion", "vision", "ft", "process", "api", "opcua", "viz", "sim_robot"}
 # Jobs run in lock-step so a loaded test machine cannot make them miss EGM deadlines (the
 # real-time loop has tests of its own in test_integration and test_egm_peer).
 LOCKSTEP = {"CELL__SIM__MODE": "lockstep", "CELL__EGM__ANSWER_DEADLINE_S": "0.1"}

@@ -61,6 +61,8 @@ SAMPLES: list[msgspec.Struct] = [
     schemas.SpeedOverride(stamp=1.0, scale=0.5, seq=2, user="op"),
     schemas.SpeedLimit(stamp=1.0, source="vacuum", scale=0.25, reason="cup pair 2 at 38 kPa"),
     schemas.SceneObject(name="panel:tip-1", size=[2.0, 2.0, 0.01], pose=POSE),
+    schemas.SceneState(stamp=1.0, obstacles=[schemas.SceneObject(name="box", size=[1.0, 1.0, 1.0], pose=POSE)],
+                       attached="tip", T_tool_panel=POSE),
     schemas.SceneUpdate(add=[schemas.SceneObject(name="box", size=[1.0, 1.0, 1.0], pose=POSE)], remove=["old"],
                         attach="tip", T_tool_panel=POSE),
     schemas.SceneReply(accepted=True, obstacles=["box"], attached="tip"),
