@@ -264,3 +264,31 @@ def test_the_shipped_layout_is_the_generated_one_and_names_only_real_topics() ->
                 *viz.calibrations.values(), *viz.json.values()]
     advertised = {c.topic() if callable(c.topic) else c.topic for c in channels}
     assert named and named <= advertised, named - advertised
+
+
+def test_link_poses_are_right_from_two_threads_at_once() -> None:
+    """The api poses links on a bus thread and in its recorder with one CellScene: concurrent calls each get the
+    poses of their own joints (the kinematics' tool pose), never a mix."""
+    from services.common import config
+
+    cfg = config.load(environ={})
+    view, kin = CellScene(cfg.cell()), cfg.cell().kinematics
+    rng = np.random.default_rng(1)
+    configs = [rng.uniform(-1.0, 1.0, 6) for _ in range(2)]
+    expected = [kin.fk(q, "tool") for q in configs]
+    wrong: list[int] = []
+
+    def pose(i: int) -> None:
+        for _ in range(400):
+            frames = {t.child: {"translation": dict(zip("xyz", t.p, strict=True)),
+                                "rotation": dict(zip("wxyz", t.q, strict=True)), "parentFrameId": t.parent}
+                      for t in view.transforms(configs[i])}
+            if not np.allclose(_in_world(frames, "tool"), expected[i], atol=1e-9):
+                wrong.append(i)
+
+    threads = [threading.Thread(target=pose, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not wrong

@@ -8,6 +8,7 @@ Poses are ``(p, q)`` with ``q`` as (w, x, y, z), the bus's convention (schemas/m
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from typing import Literal
 
@@ -78,6 +79,7 @@ class CellScene:
         kin = cell.kinematics
         self._model: pin.Model = kin.model
         self._data = self._model.createData()
+        self._fk_lock = threading.Lock()  # one Data buffer; the api poses links on a bus thread and in its recorder
         self.joint_names: list[str] = list(kin.joint_names)
         # the bodies (URDF links) and the extra frames on the flange, each with its parent body
         frames = self._model.frames
@@ -141,8 +143,9 @@ class CellScene:
 
     def transforms(self, q: list[float] | np.ndarray) -> list[Transform]:
         """Each link's (and the flange frames') pose in its parent at joint positions ``q`` [rad]."""
-        pin.framesForwardKinematics(self._model, self._data, np.asarray(q, dtype=float))
-        world = {self._model.frames[fid].name: self._data.oMf[fid] for fid, _ in self._bodies}
+        with self._fk_lock:
+            pin.framesForwardKinematics(self._model, self._data, np.asarray(q, dtype=float))
+            world = {self._model.frames[fid].name: pin.SE3(self._data.oMf[fid]) for fid, _ in self._bodies}
         out = []
         for fid, parent in self._bodies:
             name = self._model.frames[fid].name
