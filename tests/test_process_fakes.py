@@ -35,6 +35,7 @@ class FakeCell:
         self.requests: list[tuple[str, Any]] = []
         self.vacuum_on = False
         self.panel_found = True
+        self.localise_confidence = 0.9
         self.vacuum_rises = True
         self.vacuum_falls = True
         self.motion_up = True
@@ -116,8 +117,9 @@ class FakeCell:
             T_panel[2, 3] += panel.thickness
             T_grasp = T_panel @ panel.T_panel_grasp.matrix()
             pp = schemas.PanelPose(stamp=0.0, panel=request.name, T_world_panel=pose_msg(T_panel, "panel"),
-                                   T_world_grasp=pose_msg(T_grasp), confidence=0.9)
-            return schemas.LocaliseReply(found=True, panel=pp, confidence=0.9, frames=3)
+                                   T_world_grasp=pose_msg(T_grasp), confidence=self.localise_confidence)
+            return schemas.LocaliseReply(found=True, panel=pp, confidence=self.localise_confidence, frames=3,
+                                         reason="only one board seen" if self.localise_confidence < 0.5 else "")
         if key == keys.ft_guard(c):
             return schemas.GuardReply(accepted=True)
         if key == keys.ft_compliance(c):

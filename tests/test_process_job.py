@@ -191,6 +191,19 @@ def test_panel_not_found_faults_at_localize(env) -> None:
     assert rec["status"] == "failed" and "not found" in rec["note"]
 
 
+def test_a_panel_localised_with_low_confidence_is_not_grasped(env) -> None:
+    """Vision finds the panel but with a confidence under process.localise_min_confidence: the job faults at localize
+    saying so, before any move towards the panel."""
+    proc, fake = make(env)
+    fake.localise_confidence = 0.1
+    cmd(proc, Cmd.START, job="assembly")
+    until(proc, m.FAULT)
+    assert proc.state().step == "localize" and "confidence 0.10, below 0.20: not grasped" in proc.reason, proc.reason
+    assert "only one board seen" in proc.reason
+    rec = proc.store.panel(proc.job.id, 0)
+    assert rec["status"] == "failed" and "T_world_grasp" not in rec.get("context", {})  # nothing to grasp by
+
+
 def test_grip_retries_once_then_faults(env) -> None:
     """No vacuum: two attempts (vacuum cycled), then a grip fault keeping the step."""
     proc, fake = make(env)

@@ -313,3 +313,53 @@ def test_processed_frames_are_previewed_small_and_throttled(tmp_path: Path) -> N
     assert (last.encoding, last.width, last.height) == ("jpeg", 612, 512)
     small = cv2.imdecode(np.frombuffer(last.data, np.uint8), cv2.IMREAD_GRAYSCALE)
     assert small.shape == (512, 612) and small[256, 100] > 200 and small[256, 500] < 60
+
+
+def _overhead(h: Harness, panel: str, T_world_panel: np.ndarray, moved: dict[str, np.ndarray] | None = None) -> None:
+    """The overhead camera sees ``panel``'s boards at ``T_world_panel`` (a board in ``moved`` displaced by its T)."""
+    cam = h.models("overhead")
+    T_camera_world = inverse(h.cfg.cell().camera("overhead").T_mount_camera.matrix())
+    boards = [(b, T_world_panel @ b.T_carrier_board.matrix() @ (moved or {}).get(b.name, np.eye(4)))
+              for b in h.cfg.cell().panel(panel).boards]
+    image = render(cam, T_camera_world, boards, [], np.random.default_rng(0))
+    h.cameras["overhead"].scene = lambda seed: image
+
+
+def _on_pickup(h: Harness, rpy_deg: tuple[float, float, float] = (0.0, 0.0, 3.0)) -> np.ndarray:
+    return h.cfg.description.nests[0].T_world_nest.matrix() @ PoseSpec(xyz=[0.03, -0.02, 0.006],
+                                                                      rpy_deg=list(rpy_deg)).matrix()
+
+
+def test_the_wrong_panel_on_the_nest_is_named(harness: tuple[Harness, Vision]) -> None:
+    """Asked for a tip where a mid lies: not found, and the reason says the mid's boards are seen there instead."""
+    h, vision = harness
+    _overhead(h, "mid", _on_pickup(h))
+    reply = vision.localise(schemas.LocaliseRequest(target="panel", name="tip", frames=1))
+    assert not reply.found and reply.panel is None
+    assert "'mid'" in reply.reason and "instead" in reply.reason, reply.reason
+
+
+def test_boards_that_contradict_the_panels_geometry_are_refused(harness: tuple[Harness, Vision]) -> None:
+    """The tip's 3x8 board 20 mm along the panel from where the tip's geometry puts it (each board fits well alone):
+    localise refuses, naming the boards; turned 3 degrees, too; the same panel with its boards where they belong is
+    found."""
+    h, vision = harness
+    T = _on_pickup(h)
+    _overhead(h, "tip", T, {"tip_3x8": PoseSpec(xyz=[0.0, 0.02, 0.0]).matrix()})  # its y: along the panel's x
+    reply = vision.localise(schemas.LocaliseRequest(target="panel", name="tip", frames=2))
+    assert not reply.found and "disagree with its geometry" in reply.reason and "tip_3x8" in reply.reason, reply.reason
+    assert "further apart" in reply.reason, reply.reason
+    _overhead(h, "tip", T, {"tip_3x8": PoseSpec(rpy_deg=[0.0, 0.0, 3.0]).matrix()})
+    turned = vision.localise(schemas.LocaliseRequest(target="panel", name="tip", frames=1))
+    assert not turned.found and "px off the pose fitted" in turned.reason, turned.reason
+    _overhead(h, "tip", T)
+    assert vision.localise(schemas.LocaliseRequest(target="panel", name="tip", frames=2)).found
+
+
+def test_a_panel_not_lying_flat_is_refused(harness: tuple[Harness, Vision]) -> None:
+    """A tip tilted 20 degrees on the nest (on an edge): its boards are seen and agree, but localise refuses to
+    give a grasp, saying how far from top face up it lies."""
+    h, vision = harness
+    _overhead(h, "tip", _on_pickup(h, (20.0, 0.0, 3.0)))
+    reply = vision.localise(schemas.LocaliseRequest(target="panel", name="tip", frames=1))
+    assert not reply.found and "degrees from top face up" in reply.reason, reply.reason

@@ -229,6 +229,9 @@ class ProcessConfig(_Strict):
                                                                      ["mid", "assembly_b", "tip_3x8"]])
     step_deadline_s: float = 180.0  # a step that takes longer is a fault
     step_deadlines_s: dict[str, float] = msgspec.field(default_factory=dict)  # per step name, overriding it
+    # localize: a panel vision gives with a lower confidence (vision/localise.py: frames seen, markers, fit, spread) is
+    # not grasped; the simulated job's overhead localisations score 0.4-0.7
+    localise_min_confidence: float = 0.2
     approach_height_m: float = 0.015  # the approach ends this far above the grasp pose [m] (the nest's height is known)
     lift_height_m: float = 0.1  # lift: straight up off the pick-up nest [m]
     retreat_height_m: float = 0.3  # retreat: straight up off the placed panel [m]
@@ -286,6 +289,14 @@ class VisionConfig(_Strict):
     ambiguity_ratio: float = 1.5  # IPPE's two solutions are ambiguous when err2 < ratio * max(err1, floor)
     ambiguity_floor_px: float = 0.15  # RMS errors below this are corner noise, not evidence for one solution [px]
     min_marker_perimeter_rate: float = 0.01  # of the image's larger side: the overhead camera's 25 mm markers
+    # a board whose corners miss the target fitted to all its boards by more than this RMS contradicts the target's
+    # geometry: localise refuses the frame (a 5 mm displaced board at the overhead camera's 3.2 m is ~8 px)
+    max_board_disagreement_px: float = 2.0
+    # two boards further apart across the line of sight than the geometry says by more than this contradict it: the
+    # overhead camera at 3.2 m measures the tip's boards' 1.8 m gap to 1.5 mm when calibrated, but 7 mm off with the
+    # simulator's seeded 0.26 % focal error on the nominal model (a scale error is a longer gap)
+    max_board_gap_m: float = 0.012
+    max_panel_tilt_deg: float = 10.0  # a panel localised further than this from top face up is refused
     sigma_floor_px: float = 0.05  # smallest corner noise assumed in the pose covariance [px]
     queue_size: int = 1  # frames waiting per camera; older ones are dropped
     idle_rate_hz: float = 1.0  # frames detected per second of a camera PBVS does not track

@@ -312,6 +312,9 @@ def localize(ctx: Context) -> None:
     reply = ctx.query(keys.vision_localise(ctx.cid), req, schemas.LocaliseReply, "vision localise", timeout=12.0)
     if not reply.found or reply.panel is None:
         raise ctx.StepFailed(f"panel {ctx.jp.panel} not found: {reply.reason or 'no pose'}")
+    if reply.confidence < ctx.pc.localise_min_confidence:
+        raise ctx.StepFailed(f"panel {ctx.jp.panel} localised with confidence {reply.confidence:.2f}, below "
+                             f"{ctx.pc.localise_min_confidence:.2f}: not grasped ({reply.reason or 'no reason given'})")
     T_grasp = pose_matrix(reply.panel.T_world_grasp)
     ctx.context["T_world_grasp_seen"] = T_grasp.tolist()
     ctx.context["T_world_grasp"] = level(T_grasp, ctx.cell.nest("pickup").T_world_nest.matrix()).tolist()

@@ -63,7 +63,9 @@ class Estimate:
     rms_px: float  # of the joint fit
     spread_m: float  # of the single boards' estimates from the joint one
     spread_rad: float
-
+    board_rms_px: dict[str, float]  # each board's corners under the joint fit: a board where the geometry does not
+    # put it (a different panel, a board moved or stuck on wrong) shows here, however well it fits alone
+    gap_m: dict[str, float]  # each pair of boards: their distance across the line of sight from what the geometry says
 
 def estimate(
     target: Target, detections: Detections, T_world_camera: np.ndarray, K: np.ndarray, dist: np.ndarray
@@ -91,9 +93,46 @@ def estimate(
         rvec, tvec = pose.rvec_tvec(T)
         rvec, tvec = cv2.solvePnPRefineLM(obj_all, img_all, K, dist, rvec, tvec)
         T = pose.matrix(rvec, tvec)
-    rms = pose.rms(pose.reprojection(obj_all, img_all, T, K, dist))
+    # each pair of boards: where one sees the other, across the line of sight, against where the geometry (turned as
+    # the joint fit has the target) puts it. Depth is left out (a single board's is the loosest); across the line of
+    # sight a board's position is good to a fraction of a millimetre, and no turn of the target absorbs a wrong length
+    gap = {}
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            seen = detections.poses[names[j]].T_camera_board[:3, 3] - detections.poses[names[i]].T_camera_board[:3, 3]
+            meant = T[:3, :3] @ (target.boards[names[j]][:3, 3] - target.boards[names[i]][:3, 3])
+            gap[f"{names[i]}-{names[j]}"] = float(np.linalg.norm((seen - meant)[:2]))
+    residuals = pose.reprojection(obj_all, img_all, T, K, dist)
+    sizes = np.cumsum([0] + [len(o) for o in obj])
+    per_board = {n: pose.rms(residuals[a:b]) for n, a, b in zip(names, sizes[:-1], sizes[1:], strict=True)}
     dp, dr = pose.spread(singles, T)
-    return Estimate(T_world_camera @ T, names, len(obj_all) // 4, rms, dp, dr)
+    return Estimate(T_world_camera @ T, names, len(obj_all) // 4, pose.rms(residuals), dp, dr, per_board, gap)
+
+
+def contradiction(target: Target, est: Estimate, max_board_px: float, max_gap_m: float) -> str:
+    """Why the boards seen contradict the target's geometry ('' if they agree): a board whose corners the target
+    fitted to all its boards misses by more than ``max_board_px`` RMS, or two boards further apart across the line
+    of sight than the geometry puts them by more than ``max_gap_m``."""
+    if len(est.boards) < 2:
+        return ""
+    off = [f"{b} {r:.1f} px off the pose fitted to all its boards" for b, r in est.board_rms_px.items() if r > max_board_px]
+    off += [f"{pair.replace('-', ' and ')} {1e3 * g:.1f} mm further apart than its geometry says"
+            for pair, g in est.gap_m.items() if g > max_gap_m]
+    if not off:
+        return ""
+    return (f"the boards of {target.kind} {target.name!r} disagree with its geometry: {'; '.join(off)} (at most "
+            f"{max_board_px:.1f} px, {1e3 * max_gap_m:.1f} mm): another panel, or a board moved")
+
+
+def tilt_deg(est: Estimate) -> float:
+    """The angle between the target's z (out of a panel's top face) and the world's up [deg]."""
+    return float(np.degrees(np.arccos(np.clip(est.T_world_target[2, 2], -1.0, 1.0))))
+
+
+def others_seen(description: CellDescription, kind: str, name: str, detections: Sequence[Detections]) -> list[str]:
+    """The other targets of ``kind`` whose boards were accepted in these frames (a wrong panel on the nest)."""
+    return [t.name for t in targets(description, kind)
+            if t.name != name and any(b in d.poses for d in detections for b in t.boards)]
 
 
 @dataclass(frozen=True)

@@ -36,6 +36,7 @@ from services.vision.backends import BusCamera, CameraBackend
 from services.vision.decode import RawFrame, to_frame, to_image
 from services.vision.detector import FRAME, BoardDetector, Detections
 from services.vision.errors import VisionError
+from services.vision.localise import Estimate, Target
 from services.vision.pose import from_msg, mean_pose, pose_msg, spread
 from services.vision.preview import Preview
 
@@ -332,9 +333,12 @@ class Vision:
                 problems.append(str(exc))
                 continue
             est = localise.estimate(target, det, T_world_camera, cam.calib.K, cam.calib.dist) if target else None
-            if est is not None:
+            why_not = self._implausible(target, est) if target and est else ""
+            if est is not None and not why_not:
                 estimates.append(est)
                 stamp = max(stamp, frame.stamp)
+            elif why_not:
+                problems.append(why_not)
             elif target:
                 problems.append(
                     "; ".join(f"{b}: {r}" for b, r in det.rejected.items() if b in target.boards or b == FRAME)
@@ -342,6 +346,9 @@ class Vision:
                 )
         if target is None or not estimates:
             why = "; ".join(dict.fromkeys(problems)) or "none of its boards seen"
+            others = localise.others_seen(d, req.target, target.name, [det for _, det in views]) if target else []
+            if others:
+                why += f"; the boards of {req.target} {', '.join(map(repr, others))} are seen there instead"
             return schemas.LocaliseReply(
                 found=False,
                 reason=f"{what} not found in {len(views)} of {req.frames} frames from {cam.spec.name!r}: {why}",
@@ -372,6 +379,15 @@ class Vision:
         else:
             reply.T_world_nest = pose_msg("world", target.name, loc.T_world_target)
         return reply
+
+    def _implausible(self, target: Target, est: Estimate) -> str:
+        """Why one frame's estimate of ``target`` must not be used ('' if it may): boards that contradict the target's
+        geometry, or a panel not lying top face up (upside down, its boards would be hidden; on an edge, tilted)."""
+        why = localise.contradiction(target, est, self.settings.max_board_disagreement_px, self.settings.max_board_gap_m)
+        if not why and target.kind == "panel" and (tilt := localise.tilt_deg(est)) > self.settings.max_panel_tilt_deg:
+            why = (f"panel {target.name!r} lies {tilt:.0f} degrees from top face up (at most "
+                   f"{self.settings.max_panel_tilt_deg:.0f}): not lying flat on the nest")
+        return why
 
     def teach(self, req: schemas.PbvsTeach) -> schemas.PbvsReply:
         self.counts["teach"] += 1
