@@ -267,9 +267,13 @@ class Cell:
     """``cell up`` on the lock-step simulator (or, ``realtime``, against the wall clock) with proxies in the EGM and RDT
     links; see the module docstring."""
 
-    def __init__(self, work: Path, seed: int = 0, realtime: bool = False, **extra: str) -> None:
+    def __init__(self, work: Path, seed: int = 0, realtime: bool = False, sim_apart: bool = False, **extra: str) -> None:
         self.work = work
         self.realtime = realtime
+        # sim_apart: the simulated controller runs as a process of its own and the launcher without it (--no-sim), as
+        # a real robot's controller is a box apart from the cell's computer: a power cut of the one leaves the other
+        self.sim_apart = sim_apart
+        self.sim: subprocess.Popen[bytes] | None = None
         env = lockstep_env(work, realtime, CELL__API__RECORDINGS_DIR=str(work / "recordings"),
                            CELL__API__AUDIT_LOG=str(work / "audit.jsonl"), **extra)
         self.egm = UdpProxy(("127.0.0.1", int(env["CELL__EGM__PORT"])), seed)
@@ -281,6 +285,7 @@ class Cell:
         self.cid = self.cfg.cell_id
         self.api = f"http://127.0.0.1:{env['CELL__API__PORT']}/api/v1"
         self.log_path = work / "cell.log"
+        self._log_from = 0  # where the current launcher's output starts in the log
         self.proc: subprocess.Popen[bytes] | None = None
         self.bus: Bus | None = None
         self.lock = threading.Lock()
@@ -306,19 +311,27 @@ class Cell:
 
     def _up(self) -> Cell:
         full = dict(os.environ, PYTHONPATH=str(ROOT), **self.env)
-        self.proc = subprocess.Popen([sys.executable, "-m", "services.launcher", "up"], cwd=ROOT, env=full,
-                                     stdout=open(self.log_path, "wb"), stderr=subprocess.STDOUT,  # noqa: SIM115
+        if self.sim_apart and self.sim is None:
+            self.sim = subprocess.Popen([sys.executable, "-m", "services.sim_robot"], cwd=ROOT, env=full,
+                                        stdout=open(self.work / "sim_robot.log", "ab"),  # noqa: SIM115
+                                        stderr=subprocess.STDOUT, start_new_session=True)
+        self.proc = subprocess.Popen([sys.executable, "-m", "services.launcher", "up",
+                                      *(["--no-sim"] if self.sim_apart else [])], cwd=ROOT, env=full,
+                                     stdout=open(self.log_path, "ab"), stderr=subprocess.STDOUT,  # noqa: SIM115
                                      start_new_session=True)
         # the launcher's router must be up before this session connects to it
-        self.wait(lambda: "router on" in self.log(), 60, "the launcher's router")
+        self.wait(lambda: "router on" in self.log()[self._log_from:], 60, "the launcher's router")
         bus = self.bus = Bus(self.cfg, "faults")
-        self.monitor = TruthMonitor(bus, {o.name for o in self.cfg.description.obstacles})
+        if self.monitor is None:
+            self.monitor = TruthMonitor(bus, {o.name for o in self.cfg.description.obstacles})
+        else:  # back after a power cut: the same extremes go on
+            bus.subscribe(keys.sim_truth(self.cid), schemas.SimTruth, self.monitor.on_truth)
         bus.subscribe(keys.process_state(self.cid), schemas.ProcessState, self._on_state)
         bus.subscribe(keys.process_events(self.cid), schemas.ProcessEvent, self.events.append)
         bus.subscribe(keys.process_panels(self.cid), schemas.PanelRecord,
                       lambda r: self.records.__setitem__((r.job, r.panel_index), r))
         bus.subscribe(keys.health_all(self.cid), schemas.ServiceHealth, lambda h: self.health.__setitem__(h.service, h))
-        self.wait(lambda: re.search(r"all \d+ services ready", self.log()) is not None, UP_TIMEOUT_S,
+        self.wait(lambda: re.search(r"all \d+ services ready", self.log()[self._log_from:]) is not None, UP_TIMEOUT_S,
                   "every service alive and ready")
         # one frame of each camera before any job, as bench/job.py does: the simulator's renderer sets up its frame
         # buffers on the first (seconds of wall on a loaded machine), which localize's 10 s must not pay for
@@ -338,15 +351,43 @@ class Cell:
     def __exit__(self, *exc: object) -> None:
         if self.bus is not None:
             self.bus.close()
-        if self.proc is not None and self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait()
+        for proc in (self.proc, self.sim):
+            if proc is not None and proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+                try:
+                    proc.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                    proc.wait()
         self.egm.close()
         self.rdt.close()
+
+    def power_cut(self) -> None:
+        """The cell's computer loses power: every cell service, the router and the launcher SIGKILLed at once (the
+        simulated controller, apart, goes on holding the robot where its last target left it)."""
+        assert self.proc is not None and self.sim_apart
+        if self.bus is not None:
+            self.bus.close()
+            self.bus = None
+        # the launcher starts each service in a session of its own: every descendant, found before any dies
+        pids, todo = [], [self.proc.pid]
+        while todo:
+            pid = todo.pop()
+            pids.append(pid)
+            todo += _children(pid)
+        for pid in pids:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        self.proc.wait()
+        with self.lock:
+            self.state = None
+
+    def power_back(self) -> Cell:
+        """The computer starts again and runs ``cell up --no-sim``, as the README says."""
+        self._log_from = len(self.log())
+        return self._up()
 
     def log(self) -> str:
         return self.log_path.read_text(errors="replace")
