@@ -42,8 +42,9 @@ import sys
 import time
 from collections import deque
 
-from abb_robot_client._egm_protobuf import egm_pb2
 from google.protobuf.message import DecodeError
+
+from services.common.egm_proto import egm_pb2
 
 BIN_S = 1e-5  # histogram resolution of latencies and send lateness [s]
 BINS = 20000  # 0 .. 200 ms; anything longer lands in the last bin (the exact max is kept apart)

@@ -36,9 +36,10 @@ import schemas
 from schemas import keys
 from services.common import config as config_mod
 from services.common.bus import Bus
+from services.common.rdt import Command, request
 from services.ft.compliance import AdmittanceLaw
 from services.ft.load import Load, to_message
-from services.ft.rdt import Command, NetFtBackend, request
+from services.ft.rdt import NetFtBackend
 from services.ft.service import FtCore, Published, run_samples
 from services.sim_robot.rdt import RdtServer
 

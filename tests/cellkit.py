@@ -41,7 +41,7 @@ def egm_robot(seq: int, t: float, q_deg, motors_on: bool = True, rapid_running: 
               mci: str = "running") -> bytes:
     """An EgmRobot as a controller sends it, built from ABB's protobuf (abb-robot-client's copy of egm.proto), not
     the simulator's encoder: header, feedback and planned joints [deg] at robot time ``t`` [s], the states."""
-    from abb_robot_client._egm_protobuf import egm_pb2
+    from services.common.egm_proto import egm_pb2
 
     msg = egm_pb2.EgmRobot()
     msg.header.seqno, msg.header.tm, msg.header.mtype = seq & 0xFFFFFFFF, int(t * 1000), egm_pb2.EgmHeader.MSGTYPE_DATA

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from abb_robot_client._egm_protobuf import egm_pb2
 
 import schemas
 from services.common import config
+from services.common.egm_proto import egm_pb2
 from services.egm_gateway.egm import MalformedPacket, parse_robot
 from services.egm_gateway.service import REORDER_WINDOW, Gateway
 from services.sim_robot.egm_controller import parse_sensor_message

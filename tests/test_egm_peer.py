@@ -10,10 +10,10 @@ import time
 
 import numpy as np
 import pytest
-from abb_robot_client._egm_protobuf import egm_pb2
 
 import schemas
 from schemas import keys
+from services.common.egm_proto import egm_pb2
 from tests import cellkit
 
 pytestmark = pytest.mark.slow

@@ -13,6 +13,7 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
+from services.common import rdt as wire
 from services.ft import rdt
 from services.ft.backend import FtSample, SensorError
 from services.ft.rdt import NetFtBackend
@@ -73,7 +74,7 @@ def read(client: NetFtBackend) -> FtSample:
 def test_parse_record_field_by_field() -> None:
     """A record's three uint32 and six int32 big-endian fields decode, the high bit of status included."""
     data = bytes.fromhex("00000007 000003e8 80000001 000f4240 fff0bdc0 00000000 7fffffff 80000000 ffffffff")
-    rec = rdt.parse_record(data)
+    rec = wire.parse_record(data)
     assert (rec.rdt_sequence, rec.ft_sequence, rec.status) == (7, 1000, 0x80000001)
     assert rec.counts == (1_000_000, -1_000_000, 0, 2**31 - 1, -(2**31), -1)
 
@@ -81,23 +82,23 @@ def test_parse_record_field_by_field() -> None:
 @pytest.mark.parametrize("length", [0, 8, 35, 37, 72])
 def test_parse_rejects_wrong_lengths(length: int) -> None:
     """Anything but 36 bytes is a MalformedRecord."""
-    with pytest.raises(rdt.MalformedRecord):
-        rdt.parse_record(bytes(length))
+    with pytest.raises(wire.MalformedRecord):
+        wire.parse_record(bytes(length))
 
 
 def test_request_bytes() -> None:
     """Start streaming is 0x1234 0x0002 and a big-endian sample count."""
-    assert rdt.request(rdt.Command.START_REALTIME, 0) == bytes.fromhex("1234 0002 00000000")
-    assert rdt.request(rdt.Command.STOP_STREAMING, 5) == bytes.fromhex("1234 0000 00000005")
+    assert wire.request(wire.Command.START_REALTIME, 0) == bytes.fromhex("1234 0002 00000000")
+    assert wire.request(wire.Command.STOP_STREAMING, 5) == bytes.fromhex("1234 0000 00000005")
 
 
 def test_status_word_decoding() -> None:
     """Named bits decode; the error summary and board bits make a sample untrustworthy, a threshold bit does not."""
-    assert rdt.decode_status(0) == []
-    assert rdt.decode_status((1 << 31) | (1 << 4)) == ["power supply too high", "Net F/T error (summary)"]
-    assert rdt.decode_status(1 << 20) == ["bit 20"]
-    assert rdt.status_is_error(1 << 31) and rdt.status_is_error(1 << 7)
-    assert not rdt.status_is_error(1 << 16) and not rdt.status_is_error(0)
+    assert wire.decode_status(0) == []
+    assert wire.decode_status((1 << 31) | (1 << 4)) == ["power supply too high", "Net F/T error (summary)"]
+    assert wire.decode_status(1 << 20) == ["bit 20"]
+    assert wire.status_is_error(1 << 31) and wire.status_is_error(1 << 7)
+    assert not wire.status_is_error(1 << 16) and not wire.status_is_error(0)
 
 
 def test_sequence_difference_wraps() -> None:

@@ -71,7 +71,7 @@ def test_session_ends_without_answers(sim) -> None:
         ok, state = client.receive_from_robot(timeout=0.1)
         if ok:
             latest = state
-    from abb_robot_client._egm_protobuf import egm_pb2
+    from services.common.egm_proto import egm_pb2
 
     assert latest is not None and latest.robot_message.mciState.state == egm_pb2.EgmMCIState.MCI_STOPPED
     assert not truth[-1].egm_session

@@ -8,10 +8,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from abb_robot_client._egm_protobuf import egm_pb2
 from google.protobuf.message import DecodeError
 
 import schemas
+from services.common.egm_proto import egm_pb2
 
 _MCI = {
     egm_pb2.EgmMCIState.MCI_UNDEFINED: schemas.EgmState.UNDEFINED,

@@ -19,8 +19,6 @@ of the sensor frame, else the fit is refused (rank < 10).
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +26,7 @@ import msgspec
 import numpy as np
 
 import schemas
+from services.common.files import write_atomic
 from services.ft.backend import FtError
 
 G_WORLD = np.array([0.0, 0.0, -9.81])  # [m/s^2]
@@ -166,17 +165,7 @@ class LoadStore:
 
     def _write(self, path: Path, data_obj: object) -> None:
         self.directory.mkdir(parents=True, exist_ok=True)
-        data = json.dumps(data_obj, indent=2)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp", dir=self.directory)
-        try:
-            with os.fdopen(fd, "w") as f:
-                f.write(data + "\n")
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        write_atomic(path, (json.dumps(data_obj, indent=2) + "\n").encode())
 
     def load(self, payload: str) -> schemas.LoadEstimate:
         path = self._path(payload)

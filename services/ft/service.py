@@ -41,6 +41,7 @@ from schemas import keys
 from services.common.bus import Bus, BusError
 from services.common.config import CellConfig
 from services.common.frames import inverse
+from services.common.rdt import ERROR_MASK, status_is_error
 from services.common.realtime import RealtimeThreads
 from services.common.service import Health
 from services.ft.backend import FtBackend, FtBatch, FtError, FtSample
@@ -48,7 +49,7 @@ from services.ft.compliance import AdmittanceLaw, ComplianceError
 from services.ft.guard import Guard
 from services.ft.load import G_WORLD, IdentificationError, Load, LoadStore, PayloadNotFound, fit_load, from_message, to_message
 from services.ft.modal import ModeTracker
-from services.ft.rdt import ERROR_MASK, NetFtBackend, status_is_error
+from services.ft.rdt import NetFtBackend
 
 log = logging.getLogger("ft")
 

@@ -11,8 +11,9 @@ import socket
 from dataclasses import dataclass
 
 import numpy as np
-from abb_robot_client._egm_protobuf import egm_pb2
 from google.protobuf.message import DecodeError
+
+from services.common.egm_proto import egm_pb2
 
 
 @dataclass

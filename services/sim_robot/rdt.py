@@ -3,9 +3,7 @@
 A client sends an 8-byte request to the sensor's port (49152 on the box); a start request is
 answered with 36-byte records sent to the requester's address at the sensor's output rate.
 
-Request, big-endian: ``uint16 header = 0x1234, uint16 command, uint32 sample_count`` (0 = infinite).
-Record, big-endian: ``uint32 rdt_sequence, uint32 ft_sequence, uint32 status, int32 Fx Fy Fz Tx Ty Tz``,
-forces and torques in counts (value [N] or [N m] times counts per force or torque).
+The wire (request, record, commands) is ``services/common/rdt.py``, the definition the client (services/ft) uses.
 
 Where the simulator is simpler than the box:
 
@@ -19,36 +17,17 @@ from __future__ import annotations
 
 import select
 import socket
-import struct
 import threading
 import time
 from collections.abc import Callable
-from enum import IntEnum
 
 import numpy as np
 
+from services.common.rdt import HEADER, REQUEST, Command, encode_record
 from services.common.realtime import fifo_this_thread
-
-HEADER = 0x1234
-REQUEST = struct.Struct(">HHI")  # header, command, sample_count
-RECORD = struct.Struct(">III6i")  # rdt_sequence, ft_sequence, status, Fx Fy Fz Tx Ty Tz [counts]
-INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
-UINT32_MASK = 0xFFFFFFFF
 
 _POLL_S = 0.05  # longest wait between checks of the stop event [s]
 _MAX_REQUESTS_PER_WAKE = 64  # a request flood cannot starve the stream
-
-
-class Command(IntEnum):
-    """RDT request commands (ATI 9620-05-NET FT manual, RDT chapter)."""
-
-    STOP_STREAMING = 0x0000
-    START_REALTIME = 0x0002
-    START_BUFFERED = 0x0003
-    RESET_THRESHOLD_LATCH = 0x0041
-    SET_SOFTWARE_BIAS = 0x0042
-
-
 _STARTS = (Command.START_REALTIME, Command.START_BUFFERED)
 _KNOWN = frozenset(int(c) for c in Command)
 
@@ -56,13 +35,6 @@ _KNOWN = frozenset(int(c) for c in Command)
 def wrench_to_counts(wrench: np.ndarray, counts_per_force: float, counts_per_torque: float) -> np.ndarray:
     """Counts of ``[Fx, Fy, Fz, Tx, Ty, Tz]`` [N, N m], as floats: neither rounded nor saturated yet."""
     return np.asarray(wrench, dtype=float) * np.array([counts_per_force] * 3 + [counts_per_torque] * 3)
-
-
-def encode_record(rdt_sequence: int, ft_sequence: int, status: int, counts: np.ndarray) -> bytes:
-    """One 36-byte RDT record; counts are rounded to the nearest integer and saturated to int32 (NaN sends 0)."""
-    finite = np.nan_to_num(np.asarray(counts, dtype=float), nan=0.0, posinf=INT32_MAX, neginf=INT32_MIN)
-    saturated = np.clip(np.rint(finite), INT32_MIN, INT32_MAX).astype(np.int64)
-    return RECORD.pack(rdt_sequence & UINT32_MASK, ft_sequence & UINT32_MASK, status & UINT32_MASK, *saturated.tolist())
 
 
 class RdtServer:

@@ -15,9 +15,10 @@ from pathlib import Path
 import msgspec
 import numpy as np
 
+from services.common.files import write_atomic
 from services.common.frames import inverse
 from services.vision import pose
-from services.vision.calibration_file import pretty_json, write_atomic
+from services.vision.calibration_file import pretty_json
 from services.vision.detector import Detections
 from services.vision.errors import VisionError
 

@@ -89,7 +89,7 @@ def test_vacuum_faults_are_taken_by_the_tick_loop_and_mended(sim: SimController)
 
 def _robot_message(sim: SimController):
     """The EgmRobot the simulated controller sends now, decoded with ABB's protobuf."""
-    from abb_robot_client._egm_protobuf import egm_pb2
+    from services.common.egm_proto import egm_pb2
 
     sent: list[bytes] = []
     sim.egm.send = sent.append  # type: ignore[method-assign]
@@ -105,7 +105,7 @@ def test_a_controller_stop_brakes_the_robot_ends_egm_and_a_restart_starts_a_new_
     """The controller's own stop: the robot brakes where it is and takes no more targets, its packets say motors
     off (or on, for a RAPID stop), RAPID stopped and the EGM motion stopped, RWS says the same; the restart switches
     the motors on, runs RAPID and starts the EGM sequence again."""
-    from abb_robot_client._egm_protobuf import egm_pb2
+    from services.common.egm_proto import egm_pb2
 
     sim.servo.set_target(sim.servo.q + np.radians([20.0, 0, 0, 0, 0, 0]))
     for _ in range(100):
