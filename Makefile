@@ -31,6 +31,7 @@ test: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check schemas services tests bench
+	$(BIN)/lint-imports
 	$(BIN)/mypy schemas services
 
 bench: $(STAMP)

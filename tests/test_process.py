@@ -10,7 +10,8 @@ import schemas
 from schemas import ProcessCommandKind as Cmd
 from services.common import config
 from services.common.bus import QueryTimeout
-from services.process.service import COMMANDS, JOBS, PACKML, Process
+from services.process import jobs, machine
+from services.process.service import PACKML, Process
 from tests import cellkit
 
 
@@ -56,7 +57,8 @@ def finish(p: Process, goal: schemas.MoveJoints, state=schemas.GoalState.SUCCEED
 
 def test_tables_are_complete() -> None:
     """Every state a command leads from or to has a PackML name (the machine validates the rest on import)."""
-    states = {p for p, _ in COMMANDS} | {t for t in COMMANDS.values() if not t.startswith("<")}
+    commands = {(s, t): d for (s, t), d in machine.TABLE.items() if t in machine.COMMANDS}
+    states = {p for p, _ in commands} | {t for t in commands.values() if not t.startswith("<")}
     assert states <= set(PACKML)
     assert {"idle", "held", "fault", "stopped", "complete", "home", "approach"} <= set(PACKML)
 
@@ -76,7 +78,7 @@ def test_job_runs_its_steps_to_complete(proc) -> None:
     """start sends each step's goal in turn; each success advances the step; the last one completes."""
     assert cmd(proc, Cmd.START).accepted
     n = 0
-    for _step in JOBS["skeleton"]:
+    for _step in jobs.SKELETON:
         goal = proc.fake.next_move(n)
         n = len(proc.fake.goals)
         finish(proc, goal)

@@ -32,6 +32,7 @@ from services.common.config import CellConfig
 from services.common.frames import matrix_to_pose
 from services.common.service import Health
 from services.process import jobs, machine
+from services.process.errors import Interrupted, StepFailed
 from services.process.jobs import Job, JobError, PlanStep
 from services.process.machine import FAULT, HELD, IDLE, REWINDING, STEPS, TELEOP, Refused
 from services.process.store import Change, JobRow, Snapshot, Store, panel_statement
@@ -40,8 +41,6 @@ from services.process.vacuum import CARRIED, VacuumWatch
 log = logging.getLogger("process")
 
 # kept for the walking skeleton's users: the skeleton job, and the commands table as (state, command) -> target
-JOBS: dict[str, list[PlanStep]] = {"skeleton": list(jobs.SKELETON)}
-COMMANDS: dict[tuple[str, Cmd], str] = {(s, Cmd(t)): d for (s, t), d in machine.TABLE.items() if t in machine.COMMANDS}
 PACKML = machine.PACKML
 
 MAX_STATUSES = 64
@@ -51,14 +50,6 @@ AT_POSE_RAD = 0.01  # rewind: the robot is at a recorded pose when every joint i
 VACUUM_STEPS = ("grip", "release")  # rewinding back across these would change what the gripper holds
 HOLDING = ("transport", "pre_place", "place", "release")  # steps that begin with the panel held (and attached)
 GUARD_INHERITED = ("grip", "release")  # steps that run under the guard an earlier step armed (contact, place)
-
-
-class Interrupted(Exception):
-    """The worker's generation is over (pause, abort, fault, teleop): stop quietly, the step stays current."""
-
-
-class StepFailed(Exception):
-    """A step cannot go on: the process faults with this reason."""
 
 
 class Process:
@@ -72,7 +63,6 @@ class Process:
         self.store = store if store is not None else Store(self.pc.path("db"))
         self.lock = threading.RLock()
         self.news = threading.Condition(self.lock)  # anything a waiting step may be waiting for
-        self.status_event = self.news  # (the skeleton's name)
         self.goal_gate = threading.Lock()  # a goal is sent, or a halt, never one racing the other
         self.state_name = IDLE
         self.job: Job | None = None
@@ -133,10 +123,6 @@ class Process:
                 log.warning("after restart: %s", exc)
 
     # ---- views ---------------------------------------------------------------------------------
-
-    @property
-    def phase(self) -> str:
-        return self.state_name
 
     @property
     def plan(self) -> list[PlanStep]:
@@ -486,9 +472,7 @@ class Process:
                 error = ""
             except Interrupted:
                 error = None
-            except StepFailed as exc:
-                error = f"step {step.name}: {exc}"
-            except BusError as exc:
+            except (StepFailed, BusError) as exc:
                 error = f"step {step.name}: {exc}"
             with self.lock:
                 self._account(step, t0)

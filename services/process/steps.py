@@ -20,6 +20,7 @@ from schemas import keys
 from services.common.bus import BusError
 from services.common.frames import matrix_to_pose, pose_to_matrix
 from services.common.transport import default_transport
+from services.process.errors import Interrupted, StepFailed
 from services.process.jobs import PlanStep
 
 if TYPE_CHECKING:
@@ -33,12 +34,6 @@ REACH_M = 2.3  # a transport waypoint farther than this from the base axis is ou
 PLAN_TIMEOUT_S = 60.0  # planning runs the controller along the whole path
 OVERHEAD_VIEW_MARGIN_M = 0.3  # home: the robot counts as out of the overhead camera's view this far outside it
 RELEASE_BACK_OFF_S = 3.0  # release: longest wait for the cups to back off the seated panel [s]
-
-
-def _errors():  # the service's exceptions, imported late (service imports this module lazily too)
-    from services.process.service import Interrupted, StepFailed
-
-    return Interrupted, StepFailed
 
 
 PBVS_AXES = [True, True, False, False, False, True]  # x, y, rz of the reference board: compliance owns the push axis
@@ -89,7 +84,7 @@ class Context:
         self.jp = job.panels[step.panel] if job is not None and step.panel >= 0 else None
         self.record: dict[str, Any] = proc.record(step.panel)
         self.context: dict[str, Any] = self.record.setdefault("context", {}) if self.record else {}
-        self.Interrupted, self.StepFailed = _errors()
+        self.Interrupted, self.StepFailed = Interrupted, StepFailed  # the steps raise ctx.StepFailed
 
     # ---- checks and queries -----------------------------------------------------------------------
 
@@ -450,11 +445,6 @@ def pre_place(ctx: Context) -> None:
     ctx.move_tool(raised(ctx.T_world_place(), ctx.pc.pre_place_height_m), ctx.pc.held_speed_scale, ctx.nests_here())
 
 
-def pbvs_law_available() -> bool:
-    """Vision's PBVS law publishes the 'pbvs' twist when PbvsTrack carries a gain."""
-    return "gain" in schemas.PbvsTrack.__struct_fields__
-
-
 def _moving_board(ctx: Context) -> str:
     """The held panel's board the gripper camera looks at: the one nearest its optical axis (the 4x4 by the edge)."""
     assert ctx.jp is not None
@@ -507,12 +497,12 @@ def place(ctx: Context) -> None:
     tracking = False
     seq0 = ctx.proc.pbvs.frame_seq if ctx.proc.pbvs is not None else 0
     if reference and moving:
-        if ctx.pc.pbvs_gain > 0 and pbvs_law_available():
+        if ctx.pc.pbvs_gain > 0:
             tracking = start_pbvs(ctx, moving, reference)
             if tracking:
                 sources.append("pbvs")
         else:
-            ctx.note("PBVS off: process.pbvs_gain is 0" if pbvs_law_available() else "PBVS off: vision has no PBVS law")
+            ctx.note("PBVS off: process.pbvs_gain is 0")
     ctx.guard(True)
 
     def fresh() -> schemas.PbvsError | None:
