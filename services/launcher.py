@@ -57,15 +57,17 @@ _COLORS = ["36", "33", "35", "32", "34", "31", "96"]
 
 
 class Launcher:
-    def __init__(self, services: list[str], env: dict[str, str], stream=sys.stdout) -> None:
+    def __init__(self, services: list[str], env: dict[str, str], stream=sys.stdout,
+                 clock: Callable[[], float] = time.monotonic) -> None:
         self.services = services
         self.env = env
         self.stream = stream
+        self.clock = clock  # what runs and backoffs are measured on [s]
         self.procs: dict[str, subprocess.Popen[bytes]] = {}
         self.out_lock = threading.Lock()
         self.started_at: dict[str, float] = {}
         self.crashes: dict[str, int] = {}  # crashes in a row, by service
-        self.due: dict[str, float] = {}  # when an exited service is started again (monotonic [s])
+        self.due: dict[str, float] = {}  # when an exited service is started again (on self.clock [s])
         self.restarts: dict[str, int] = {}
         self.color = stream.isatty() if hasattr(stream, "isatty") else False
 
@@ -89,7 +91,7 @@ class Launcher:
                                 start_new_session=True)
         _set_priority(proc.pid, NICE.get(name, 0))
         self.procs[name] = proc
-        self.started_at[name] = time.monotonic()
+        self.started_at[name] = self.clock()
         threading.Thread(target=self._pump, args=(name, proc), daemon=True).start()
 
     def _pump(self, name: str, proc: subprocess.Popen[bytes]) -> None:
@@ -99,7 +101,7 @@ class Launcher:
 
     def supervise(self) -> None:
         """Start again every service that has exited, once its backoff has passed (call it every few 100 ms)."""
-        now = time.monotonic()
+        now = self.clock()
         for name, proc in list(self.procs.items()):
             if proc.poll() is None:
                 continue

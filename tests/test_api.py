@@ -129,6 +129,29 @@ def seq_is(seq: int) -> Callable[[Any], bool]:
     return lambda data: bool(data["seq"] == seq)
 
 
+class ManualClock:
+    """A clock the test moves [s]."""
+
+    def __init__(self, t: float = 1000.0) -> None:
+        self.t = t
+
+    def __call__(self) -> float:
+        return self.t
+
+
+class RobotTime:
+    """A link's clock that reads the stamp of the latest joint state the link stored [s] (0 before any): the link
+    stores each one before it reads its clock for the decimation, so that runs on the robot's time, which the
+    test's messages set, however fast they are delivered."""
+
+    def __init__(self) -> None:
+        self.link: CellLink | None = None
+
+    def __call__(self) -> float:
+        joints = self.link.joints if self.link is not None else None
+        return joints.stamp if joints is not None else 0.0
+
+
 PACKML = {"home": "Idle", "localize": "Execute", "held": "Held", "stopped": "Stopped"}
 
 
@@ -184,6 +207,7 @@ class Api:
     settings: Settings
     link: CellLink
     client: TestClient
+    clock: Callable[[], float]  # the link's
 
 
 @pytest.fixture(scope="module")
@@ -203,8 +227,9 @@ def cell_config(endpoint: str, cell_id: str) -> CellConfig:
 
 
 @contextlib.contextmanager
-def api_on(cfg: CellConfig, **overrides: Any) -> Iterator[Api]:
-    """The API's link and app on ``cfg``'s cell (development mode, files in a temporary directory), with a TestClient."""
+def api_on(cfg: CellConfig, clock: Callable[[], float] = time.monotonic, **overrides: Any) -> Iterator[Api]:
+    """The API's link (on ``clock``) and app on ``cfg``'s cell (development mode, files in a temporary directory),
+    with a TestClient."""
     with tempfile.TemporaryDirectory(prefix="apitest") as tmp:
         settings = dataclasses.replace(
             Settings.from_config(cfg, environ={}), command_timeout_s=0.3, query_timeout_s=0.5, snapshot_timeout_s=1.0,
@@ -212,11 +237,11 @@ def api_on(cfg: CellConfig, **overrides: Any) -> Iterator[Api]:
         )  # fmt: skip
         with Bus(cfg, "api") as bus:
             recorder = api_service.recorder_of(settings)
-            link = CellLink(bus, settings, recorder=recorder, cameras=[c.name for c in cfg.description.cameras])
+            link = CellLink(bus, settings, clock=clock, recorder=recorder, cameras=[c.name for c in cfg.description.cameras])
             bus.declare_alive()
             try:
                 with TestClient(create_app(link, settings, cfg)) as client:
-                    yield Api(cfg, settings, link, client)
+                    yield Api(cfg, settings, link, client, clock)
             finally:
                 if recorder is not None:
                     recorder.close()
@@ -224,8 +249,8 @@ def api_on(cfg: CellConfig, **overrides: Any) -> Iterator[Api]:
 
 @pytest.fixture(scope="module")
 def bare(endpoint: str) -> Iterator[Api]:
-    """A cell where only the API runs."""
-    with api_on(cell_config(endpoint, "apitest_bare")) as api:
+    """A cell where only the API runs; its link's clock is a :class:`ManualClock`."""
+    with api_on(cell_config(endpoint, "apitest_bare"), clock=ManualClock()) as api:
         yield api
 
 
@@ -287,17 +312,31 @@ def services_of(client: TestClient) -> dict[str, Any]:
 
 
 def test_health_lists_alive_services(bare: Api) -> None:
-    """Every expected service is listed; alive follows liveliness, health carries the last message and its age."""
-    probe = {"loop_hz": 2.0, "counters": {"transitions": 3.0}}
-    with Bus(bare.cfg, "process") as bus, Health(bus, lambda: probe, period=0.2):
-        wait_until(lambda: services_of(bare.client)["process"]["health"], "the process's health in GET /health")
+    """Every expected service is listed; alive follows liveliness, health carries the last message and its age (on
+    the link's clock), and a health older than health_stale_s is not ok."""
+    assert isinstance(bare.clock, ManualClock)
+    probe: dict[str, Any] = {"loop_hz": 2.0, "counters": {"transitions": 3.0}}
+    with Bus(bare.cfg, "process") as bus:
+        health = Health(bus, lambda: probe, period=0.2)
+        with health:
+            wait_until(lambda: services_of(bare.client)["process"]["health"], "the process's health in GET /health")
+        # its thread has stopped; one last message, seen last at the link (one publisher keeps its order)
+        probe["counters"] = {"transitions": 4.0}
+        health.publish_now()
+        last = wait_until(lambda: (s := services_of(bare.client)["process"])["health"]["counters"]["transitions"] == 4.0
+                          and s, "the last health at the link")
+        assert last["age_s"] == 0.0  # the clock has not moved since it arrived
+        bare.clock.t += 0.75
         body = bare.client.get("/api/v1/health").json()
+        bare.clock.t += bare.settings.health_stale_s
+        stale = services_of(bare.client)["process"]
     by_name = {s["service"]: s for s in body["services"]}
     assert set(EXPECTED_SERVICES) <= by_name.keys()
     assert by_name["process"]["alive"] and by_name["process"]["ok"]
     assert by_name["process"]["health"]["loop_hz"] == 2.0
-    assert by_name["process"]["health"]["counters"] == {"transitions": 3.0}
-    assert 0.0 <= by_name["process"]["age_s"] < 1.0
+    assert by_name["process"]["health"]["counters"] == {"transitions": 4.0}
+    assert by_name["process"]["age_s"] == 0.75
+    assert stale["alive"] and not stale["ok"] and stale["age_s"] == 0.75 + bare.settings.health_stale_s
     assert by_name["api"]["alive"]  # its own token
     assert not by_name["motion"]["alive"] and not by_name["motion"]["ok"] and by_name["motion"]["health"] is None
     assert body["ok"] is False  # motion, vision, ... are not running
@@ -363,20 +402,30 @@ def test_command_without_process_is_503(bare: Api) -> None:
 
 
 def test_command_unanswered_is_504(bare: Api) -> None:
-    """A process that does not answer within the deadline is a 504 problem, after about the deadline."""
-    release = threading.Event()
+    """A process that does not answer within the deadline is a 504 problem: not before the deadline, and before
+    the process's answer (it answers only once the API has)."""
+    release, order = threading.Event(), []
+
+    def answer_late(_cmd: ProcessCommand) -> CommandReply:
+        release.wait(30 * bare.settings.command_timeout_s)  # an API waiting for this would answer 200
+        order.append("process")
+        return CommandReply(accepted=True, state="localize")
+
     with Bus(bare.cfg, "process") as silent:
-        silent.queryable(keys.process_command(bare.cfg.cell_id), ProcessCommand, lambda _cmd: release.wait(2.0))
+        silent.queryable(keys.process_command(bare.cfg.cell_id), ProcessCommand, answer_late)
         silent.declare_alive()
         wait_until(lambda: "process" in bare.link.alive, "the silent process's token")
         t0 = time.monotonic()
         try:
-            assert_problem(bare.client.post("/api/v1/process/commands", json={"command": "start"}), 504)
+            response = bare.client.post("/api/v1/process/commands", json={"command": "start"})
+            order.append("api")
+            elapsed = time.monotonic() - t0
         finally:
             release.set()
-        elapsed = time.monotonic() - t0
     wait_until(lambda: "process" not in bare.link.alive, "the silent process's token to go")
-    assert 0.8 * bare.settings.command_timeout_s <= elapsed < bare.settings.command_timeout_s + 1.0
+    assert_problem(response, 504)
+    assert order[0] == "api"
+    assert elapsed >= 0.8 * bare.settings.command_timeout_s  # a lower bound: a slow machine only lengthens it
 
 
 def test_events_keep_the_last_200(client: TestClient, process: FakeProcess) -> None:
@@ -540,26 +589,30 @@ def test_ws_bad_message_is_an_error_problem(client: TestClient) -> None:
         assert reader.next("subscribed") == {"topics": ["events"]}
 
 
-def test_ws_joint_state_is_decimated(
-    client: TestClient, robot: Callable[[JointState], None], settings: Settings, link: CellLink
-) -> None:
-    """Joint state published at 250 Hz for 1 s reaches a WebSocket client at most at ws_rate_hz."""
-    period, n = 0.004, 250
-    first = next(_seqs)
-    seqs = [first, *(next(_seqs) for _ in range(n - 1))]
-    with client.websocket_connect("/api/v1/ws") as ws:
-        reader = WsReader(ws)
-        ws.send_json({"subscribe": ["joints"]})
-        reader.next("subscribed")
-        t0 = time.monotonic()
-        for i, seq in enumerate(seqs, start=1):
-            robot(joint_state(seq))
-            time.sleep(max(0.0, t0 + i * period - time.monotonic()))
-        elapsed = time.monotonic() - t0
-        received = [m["data"]["seq"] for m in reader.drain() if m["topic"] == "joints" and m["data"]["seq"] >= first]
-    # the latest is kept for REST (it may still be on its way through the router)
-    wait_until(lambda: link.joints is not None and link.joints.seq == seqs[-1], "the latest joint state at the link")
-    assert 0.25 * settings.ws_rate_hz * elapsed <= len(received) <= settings.ws_rate_hz * elapsed + 2
+def test_ws_joint_state_is_decimated(endpoint: str) -> None:
+    """Joint state published at 250 Hz for 1 s reaches a WebSocket client at ws_rate_hz (50 Hz here), not more:
+    1 s of the robot's time, which is the link's clock here (:class:`RobotTime`), so it holds however fast the
+    messages are delivered."""
+    clock = RobotTime()
+    with (
+        api_on(cell_config(endpoint, "apitest_decimated"), clock=clock, ws_rate_hz=50.0) as api,
+        Bus(api.cfg, "egm_gateway") as robot_bus,
+    ):
+        clock.link, link, rate_hz = api.link, api.link, api.settings.ws_rate_hz
+        put = robot_bus.publisher(keys.robot_state_decimated(api.cfg.cell_id), express=True, drop=False).put
+        wait_until(lambda: put(joint_state(next(_seqs))) or link.joints, "a first joint state at the link")
+        period, n = 0.004, 250  # joint_state(seq) is stamped seq * period: 250 Hz of robot time
+        seqs = [next(_seqs) for _ in range(n)]
+        with api.client.websocket_connect("/api/v1/ws") as ws:
+            reader = WsReader(ws)
+            ws.send_json({"subscribe": ["joints"]})
+            reader.next("subscribed")
+            for seq in seqs:
+                put(joint_state(seq))
+            # the latest is kept for REST
+            wait_until(lambda: link.joints is not None and link.joints.seq == seqs[-1], "the latest joint state at the link")
+            received = [m["data"]["seq"] for m in reader.drain() if m["topic"] == "joints" and m["data"]["seq"] >= seqs[0]]
+    assert n * period * rate_hz - 1 <= len(received) <= n * period * rate_hz + 2, received
     assert received == sorted(received)
 
 
@@ -572,11 +625,10 @@ def test_slow_ws_client_does_not_block_the_bus(cell: Api, process: FakeProcess) 
     try:
         slow = link.connect(loop)
         n = 10 * queue_size
-        t0 = time.monotonic()
         for i in range(n):
             process.publish_event(f"s{i}")  # congestion control BLOCK: this would stall if the link did
-        publish_s = time.monotonic() - t0
         wait_until(lambda: link.events(1)[0].text == f"s{n - 1}", "the last event at the link")
+        at_link = [e.text for e in link.events()]
 
         async def queued() -> list[dict[str, Any]]:
             await asyncio.sleep(0.05)  # let the offers already scheduled run
@@ -588,7 +640,7 @@ def test_slow_ws_client_does_not_block_the_bus(cell: Api, process: FakeProcess) 
         loop.call_soon_threadsafe(loop.stop)
         thread.join(timeout=2.0)
         loop.close()
-    assert publish_s < 1.0
+    assert at_link == [f"s{i}" for i in range(n - cell.settings.events_kept, n)]  # the link lost none of them
     assert len(held) == queue_size
     texts = [m["data"]["text"] for m in held if m["topic"] == "events"]
     assert len(texts) >= queue_size - 5  # a few health updates may be among them

@@ -99,19 +99,33 @@ def test_query_replies_and_errors(cell) -> None:
 
 
 def test_slow_queryable_is_a_timeout(cell) -> None:
-    """A handler slower than the caller's deadline gives the caller a QueryTimeout at about the deadline."""
+    """A handler slower than the caller's deadline gives the caller a QueryTimeout at its deadline: not sooner, and
+    while the handler is still working (its reply, held until the caller has given up, is not waited for)."""
     cfg, a, b = cell
     key = keys.process_command(cfg.cell_id)
     from concurrent.futures import ThreadPoolExecutor
 
+    entered, release = threading.Event(), threading.Event()
+
+    def slow(_c: schemas.ProcessCommand) -> schemas.CommandReply:
+        entered.set()
+        release.wait(10.0)
+        return schemas.CommandReply(accepted=True, state="x")
+
+    deadline_s = 0.3
     with ThreadPoolExecutor(1) as pool:
-        a.queryable(key, schemas.ProcessCommand, lambda c: (time.sleep(1.0), schemas.CommandReply(accepted=True, state="x"))[1],
-                    executor=pool)
+        a.queryable(key, schemas.ProcessCommand, slow, executor=pool)
         time.sleep(0.2)
         t0 = time.monotonic()
-        with pytest.raises(QueryTimeout):
-            b.query(key, schemas.ProcessCommand(command=schemas.ProcessCommandKind.START), schemas.CommandReply, 0.3)
-        assert time.monotonic() - t0 < 0.9
+        try:
+            with pytest.raises(QueryTimeout):
+                b.query(key, schemas.ProcessCommand(command=schemas.ProcessCommandKind.START), schemas.CommandReply,
+                        deadline_s)
+            elapsed = time.monotonic() - t0
+        finally:
+            release.set()
+    assert entered.is_set()  # the query reached the handler: not the at-once end of a query nobody serves
+    assert elapsed >= 0.8 * deadline_s  # a lower bound: a slow machine only lengthens it
 
 
 def test_liveliness_follows_the_token(cell) -> None:
@@ -185,12 +199,16 @@ def test_a_reply_is_returned_before_its_query_is_finished(cell) -> None:
         kept.append(query)
 
     queryable = a.session.declare_queryable(key, on_query)
+    deadline_s = 10.0
     try:
         time.sleep(0.2)
         t0 = time.monotonic()
-        reply = b.query(key, schemas.ProcessCommand(command=schemas.ProcessCommandKind.START), schemas.CommandReply, 6)
+        reply = b.query(key, schemas.ProcessCommand(command=schemas.ProcessCommandKind.START), schemas.CommandReply,
+                        deadline_s)
         assert reply.accepted and reply.state == "idle" and len(kept) == 1
-        assert time.monotonic() - t0 < 3, "the reply was held until the deadline"
+        # A held reply comes out when Zenoh's timer ends the query, so never before the deadline; this fails only
+        # then, or if a loopback reply took longer than the caller's own deadline (the answer, too late to use).
+        assert time.monotonic() - t0 < deadline_s, "the reply was held until the deadline"
     finally:
         for query in kept:
             query.drop()

@@ -170,12 +170,49 @@ def test_launcher_restarts_a_killed_service(tmp_path: Path) -> None:
     assert text.count("vision restarted (pid") == 2
 
 
-def test_restart_backoff_grows_and_is_bounded() -> None:
-    """The backoff doubles with each crash in a row, from BACKOFF_S, and never exceeds BACKOFF_MAX_S."""
-    delays = [launcher.backoff(n) for n in range(1, 20)]
+class _Clock:
+    """The launcher's clock, moved by the test [s]."""
+
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def test_restart_backoff_grows_and_is_bounded(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The launcher starts a crashing service again BACKOFF_S after its first crash, twice as long after each crash
+    in a row, never more than BACKOFF_MAX_S after; one that ran STABLE_S before crashing waits BACKOFF_S again.
+    Measured on the launcher's clock, which the test moves, around a service that exits at once."""
+    monkeypatch.setitem(launcher.SERVICES, "crasher", ["/bin/sh", "-c", "exit 3"])
+    clock, step = _Clock(), 1 / 16  # binary fractions: the sums of steps are exact
+    cell = launcher.Launcher(["crasher"], {}, stream=io.StringIO(), clock=clock)
+    cell.start()
+
+    def restart_delay(ran_s: float) -> float:
+        """Clock time from the launcher seeing the service's exit (after it ran ``ran_s``) to starting it again."""
+        crashed = cell.procs["crasher"]
+        crashed.wait(timeout=10)
+        clock.t += ran_s
+        cell.supervise()  # sees the exit
+        seen = clock.t
+        for _ in range(int(2 * launcher.BACKOFF_MAX_S / step)):
+            if cell.procs["crasher"] is not crashed:
+                return clock.t - seen
+            clock.t += step
+            cell.supervise()
+        raise AssertionError(f"not started again within {2 * launcher.BACKOFF_MAX_S} s of the launcher's clock")
+
+    try:
+        delays = [restart_delay(0.0) for _ in range(8)]
+        after_a_stable_run = restart_delay(launcher.STABLE_S)
+    finally:
+        cell.stop()
     assert delays[0] == launcher.BACKOFF_S
-    assert all(b == min(2 * a, launcher.BACKOFF_MAX_S) for a, b in zip(delays, delays[1:], strict=False))
-    assert max(delays) == launcher.BACKOFF_MAX_S
+    assert all(b == min(2 * a, launcher.BACKOFF_MAX_S) for a, b in zip(delays, delays[1:], strict=False)), delays
+    assert delays[-2:] == [launcher.BACKOFF_MAX_S] * 2, delays
+    assert after_a_stable_run == launcher.BACKOFF_S
+    assert cell.restarts == {"crasher": 9}
 
 
 def test_a_router_port_in_use_is_a_clear_error(tmp_path: Path) -> None:

@@ -19,14 +19,17 @@ INT32_MAX, INT32_MIN = 2**31 - 1, -(2**31)
 
 
 class Source:
-    """The wrench [N, N m] and status the simulated sensor reports; slow_s delays each sample [s]."""
+    """The wrench [N, N m] and status the simulated sensor reports; slow_s delays each sample [s]; sampled_at holds
+    the perf_counter of each call [s]."""
 
     def __init__(self) -> None:
         self.wrench = np.zeros(6)
         self.status = 0
         self.slow_s = 0.0
+        self.sampled_at: list[float] = []
 
     def __call__(self) -> tuple[np.ndarray, int]:
+        self.sampled_at.append(time.perf_counter())
         if self.slow_s:
             time.sleep(self.slow_s)
         return self.wrench.copy(), self.status
@@ -143,18 +146,25 @@ def test_torque_uses_its_own_scale(source: Source) -> None:
         sock.close()
 
 
-def test_sequences(raw: socket.socket) -> None:
+def test_sequences(server: RdtServer, raw: socket.socket) -> None:
     """rdt_sequence counts a stream's records from 1; ft_sequence increases, and advances while nothing is sent."""
+    t_request = time.perf_counter()
     raw.send(request(0x0002, 20))
     records = receive(raw, 20)
+    t_received = time.perf_counter()
     assert [r[0] for r in records] == list(range(1, 21))
     ft = [r[1] for r in records]
     assert all(b > a for a, b in zip(ft, ft[1:], strict=False))
     time.sleep(0.05)
+    t_again = time.perf_counter()
     raw.send(request(0x0002, 1))
     rdt_seq, ft_later, _, _ = receive(raw, 1)[0]
+    t_end = time.perf_counter()
     assert rdt_seq == 1
-    assert 45 <= ft_later - ft[-1] < 1000  # >= 50 samples at 1 kHz in the 50 ms sleep, minus scheduling slack
+    # ft_sequence is the sample index at rate_hz: record 20 was made between t_request and t_received, the later
+    # one between t_again and t_end; bounds that a slow machine only widens
+    gap = ft_later - ft[-1]
+    assert server.rate_hz * (t_again - t_received) - 1 < gap < server.rate_hz * (t_end - t_request) + 1
 
 
 def test_stop_stops_the_stream(server: RdtServer, sensor) -> None:
@@ -187,17 +197,25 @@ def test_buffered_start_streams_like_realtime(raw: socket.socket) -> None:
 
 
 def test_records_are_paced_at_rate_hz(source: Source) -> None:
-    """At rate_hz = 500, 26 records span at least 25 periods, and ft_sequence spans the elapsed samples."""
-    with RdtServer(source, port=0, rate_hz=500.0) as srv:
+    """At rate_hz = 500, 26 records span at least 25 periods, and ft_sequence spans the elapsed samples.
+
+    Bounds from the order of events, which a slow machine only widens: each record's ft_sequence is read after the
+    request (or the previous record's sample) and before its own sample (Source.sampled_at); sample k is due at
+    k / rate_hz from the server's start.
+    """
+    rate = 500.0
+    with RdtServer(source, port=0, rate_hz=rate) as srv:
         sock = raw_client(srv)
+        t_request = time.perf_counter()
         sock.send(request(0x0002, 26))
-        first = receive(sock, 1)[0]
-        t_first = time.perf_counter()
-        last = receive(sock, 25)[-1]
-        elapsed_s = time.perf_counter() - t_first
+        ft = [r[1] for r in receive(sock, 26)]
+        t_received = time.perf_counter()
         sock.close()
-    assert elapsed_s >= 24 / 500.0
-    assert abs((last[1] - first[1]) - elapsed_s * 500.0) <= 3 + 0.1 * elapsed_s * 500.0
+    sampled = source.sampled_at
+    assert len(sampled) == 26
+    assert all(b > a for a, b in zip(ft, ft[1:], strict=False))  # one record per sample: 25 periods or more
+    assert t_received - t_request > 24 / rate  # they took as long (the first's period may have begun before)
+    assert rate * (sampled[-2] - sampled[0]) - 1 < ft[-1] - ft[0] < rate * (sampled[-1] - t_request) + 1
 
 
 def test_status_word_gets_through(source: Source, raw: socket.socket) -> None:
@@ -293,17 +311,16 @@ def test_late_samples_are_counted_as_missed(source: Source, server: RdtServer, r
     assert server.stats["missed"] == gaps
 
 
-def test_stop_is_prompt_and_closes_the_port(source: Source) -> None:
-    """stop() while streaming returns within 1 s, and the server answers nothing afterwards."""
+def test_stop_while_streaming_closes_the_port(source: Source) -> None:
+    """stop() while streaming ends the server's thread (it raises TimeoutError if the thread is still running at
+    its deadline), and the server answers nothing afterwards. (How soon: bench/sim_rdt.py.)"""
     srv = RdtServer(source, port=0)
     srv.start()
     sock = raw_client(srv)
     try:
         sock.send(request(0x0002))
         receive(sock, 2)
-        t = time.perf_counter()
-        srv.stop()
-        assert time.perf_counter() - t < 1.0
+        srv.stop(timeout_s=10.0)
         drain(sock)
         try:
             sock.send(request(0x0002, 1))
