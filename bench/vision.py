@@ -11,7 +11,14 @@ calibration error, default blur and noise), detected with the *nominal* camera v
   reference board's frame and of the rotation [deg] (mean, std, max |.|) — what PBVS uses; goal 0.1 mm in x, y and
   0.02°. And the absolute pose error of the panel board in the camera frame.
 
+- ``--independent``: instead, the issue-17 table on frames of ``tests/renderer.py`` (OpenCV's own board images
+  through the camera model, blur σ 0.7 px, 15 % vignetting, noise σ 2 unless the case says): per case the error of
+  the board's position in the camera frame across (x, y) and along (z) the line of sight [mm], median and max over
+  ``--frames`` seeds, and the range bias in ppm; the gripper camera at 0.3-0.6 m, the overhead at 2.5 and 3.2 m,
+  blur σ 0.5-1.5 px, a lighting gradient and 2 px of motion blur. No timing: the rates are the default run's.
+
     .venv/bin/python bench/vision.py [--frames 20]
+    .venv/bin/python bench/vision.py --independent [--frames 5]
 """
 
 from __future__ import annotations
@@ -145,7 +152,57 @@ def main(frames: int) -> dict[str, object]:
         sim.close()
 
 
+def independent(frames: int) -> dict[str, object]:
+    """Board position errors on tests/renderer.py's frames (see the module docstring)."""
+    from tests.renderer import Board, Camera, Look, render
+
+    cfg = config_mod.load(environ={})
+    boards = {b.name: b for p in cfg.description.panels for b in p.boards}
+    cases: list[tuple[str, str, str, float, Look]] = []
+    for z in (0.3, 0.45, 0.6):
+        cases.append((f"gripper 4x4 at {z} m", "gripper", "tip_4x4", z, Look()))
+    for sigma in (0.5, 1.0, 1.5):
+        cases.append((f"gripper 4x4 at 0.45 m, blur {sigma} px", "gripper", "tip_4x4", 0.45, Look(blur_sigma_px=sigma)))
+    cases.append(("gripper 4x4 at 0.45 m, gradient 40 %", "gripper", "tip_4x4", 0.45, Look(gradient=0.4)))
+    cases.append(("gripper 4x4 at 0.45 m, motion 2 px", "gripper", "tip_4x4", 0.45, Look(motion_px=2.0, motion_deg=30)))
+    for name in ("tip_4x4", "tip_3x8"):
+        for z in (2.5, 3.2):
+            cases.append((f"overhead {name} at {z} m", "overhead", name, z, Look()))
+    out: dict[str, object] = {"renderer": "tests/renderer.py (OpenCV GridBoard.generateImage, 28 px/mm)",
+                              "frames": frames, "opencv": cv2.__version__}
+    table = {}
+    for label, cam_name, board_name, z, look in cases:
+        spec, cam = boards[board_name], cfg.cell().camera(cam_name)
+        camera = Camera(cam.width, cam.height, np.asarray(cam.K(), float), np.asarray(cam.distortion, float))
+        board = Board(spec.cols, spec.rows, spec.marker_length, spec.gap, spec.first_id)
+        detector = BoardDetector([spec], CameraCalibration.nominal(cam), VisionConfig())
+        T = PoseSpec(xyz=[-0.05, -0.04, z] if cam_name == "gripper" else [0.3, -0.2, z],
+                     rpy_deg=[4.0, -3.0, 12.0] if cam_name == "gripper" else [2.0, -1.0, 30.0]).matrix()
+        errors, missed = [], 0
+        for seed in range(frames):
+            found = detector.detect(render(camera, [(board, T)], look, np.random.default_rng(seed))).poses.get(board_name)
+            if found is None:
+                missed += 1
+                continue
+            errors.append((found.T_camera_board[:3, 3] - T[:3, 3]) * 1e3)
+        e = np.asarray(errors).reshape(-1, 3)
+        lateral = np.linalg.norm(e[:, :2], axis=1) if len(e) else np.zeros(0)
+        table[label] = {
+            "found": len(e), "missed": missed,
+            "lateral_mm": {"median": round(float(np.median(lateral)), 4), "max": round(float(lateral.max()), 4)}
+            if len(e) else None,
+            "depth_mm": {"median": round(float(np.median(e[:, 2])), 4), "max_abs": round(float(np.abs(e[:, 2]).max()), 4)}
+            if len(e) else None,
+            "depth_bias_ppm": round(1e3 * float(np.median(e[:, 2])) / z) if len(e) else None,
+        }
+    out["cases"] = table
+    out["goal_depth_bias_ppm"] = 50
+    return out
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=20)
-    print(json.dumps(main(parser.parse_args().frames), indent=2))
+    parser.add_argument("--independent", action="store_true", help="the issue-17 table on tests/renderer.py's frames")
+    args = parser.parse_args()
+    print(json.dumps(independent(args.frames) if args.independent else main(args.frames), indent=2))
