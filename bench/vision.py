@@ -154,6 +154,10 @@ def main(frames: int) -> dict[str, object]:
 
 def independent(frames: int) -> dict[str, object]:
     """Board position errors on tests/renderer.py's frames (see the module docstring)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the renderer lives with the tests
     from tests.renderer import Board, Camera, Look, render
 
     cfg = config_mod.load(environ={})
