@@ -81,6 +81,18 @@ def served(cfg, settings: Settings) -> Iterator[tuple[str, CellLink]]:  # type: 
             thread.join(timeout=5.0)
 
 
+def open_live(browser, url: str):  # type: ignore[no-untyped-def]
+    """A 1280 x 1600 page on ``url`` once its WebSocket says live, and the list its JS errors go to."""
+    from playwright import sync_api
+
+    page = browser.new_page(viewport={"width": 1280, "height": 1600})
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    page.goto(url)
+    sync_api.expect(page.locator("#link")).to_have_text("live", timeout=10_000)
+    return page, errors
+
+
 def test_operator_page_runs_a_job_and_jogs(endpoint: str, chromium: str) -> None:  # noqa: F811
     """Click Start: the page shows the new state and its PackML name; hold a jog button: TeleopInput samples
     with the deadman held reach motion while it is held; release it: a last sample with the deadman released."""
@@ -168,12 +180,8 @@ def test_operator_page_creates_starts_and_shows_a_jobs_records(endpoint: str, ch
             with sync_api.sync_playwright() as pw:
                 browser = pw.chromium.launch(executable_path=chromium, headless=True, args=["--no-sandbox"])
                 try:
-                    page = browser.new_page(viewport={"width": 1280, "height": 1600})
-                    errors: list[str] = []
-                    page.on("pageerror", lambda exc: errors.append(str(exc)))
-                    page.goto(url)
+                    page, errors = open_live(browser, url)
                     expect = sync_api.expect
-                    expect(page.locator("#link")).to_have_text("live", timeout=10_000)
                     page.click("#job-new summary")
                     page.fill("#job-panels", '[{"panel": "tip", "nest": "assembly_q"}]')
                     page.click("#job-create")
@@ -242,12 +250,8 @@ def test_operator_page_draws_the_cell_in_3d(endpoint: str, chromium: str, tmp_pa
                 browser = pw.chromium.launch(executable_path=chromium, headless=True,
                                              args=["--no-sandbox", "--enable-unsafe-swiftshader"])  # fmt: skip
                 try:
-                    page = browser.new_page(viewport={"width": 1280, "height": 1600})
-                    errors: list[str] = []
-                    page.on("pageerror", lambda exc: errors.append(str(exc)))
-                    page.goto(url)
+                    page, errors = open_live(browser, url)
                     expect = sync_api.expect
-                    expect(page.locator("#link")).to_have_text("live", timeout=10_000)
                     status, canvas = page.locator("#view3d-status"), page.locator("#view3d")
                     expect(status).to_have_attribute("data-webgl", "ok", timeout=10_000)
 

@@ -55,6 +55,14 @@ def _serve(cfg: Any, env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
                             env=dict(os.environ, PYTHONPATH=str(ROOT), PYTHONUNBUFFERED="1", **env))
 
 
+def _stop(child: subprocess.Popen[bytes]) -> None:
+    child.terminate()
+    try:
+        child.wait(10)
+    except subprocess.TimeoutExpired:
+        child.kill()
+
+
 def endpoints(url: str) -> list[Any]:
     """GetEndpoints (no session, no user), its client's thread stopped after."""
     c = Client(url, timeout=2)
@@ -91,11 +99,7 @@ def cell(endpoint: str, tmp_path_factory) -> Iterator[Cell]:  # noqa: F811
         yield cell
         process = cell.process  # a test may have replaced it
     finally:
-        child.terminate()
-        try:
-            child.wait(10)
-        except subprocess.TimeoutExpired:
-            child.kill()
+        _stop(child)
         process.close()
 
 
@@ -289,11 +293,7 @@ def test_pinned_client_certificates(endpoint: str, tmp_path: Path) -> None:  # n
                     c.connect()
                 c.disconnect()
     finally:
-        child.terminate()
-        try:
-            child.wait(10)
-        except subprocess.TimeoutExpired:
-            child.kill()
+        _stop(child)
 
 
 # ---- a second implementation: node-opcua --------------------------------------------------------------------
