@@ -806,37 +806,12 @@ class NoSimBench:
         latency from the process publishing a state to each client's notification of it)."""
         args, cfg = self.args, self.cfg
         url = f"opc.tcp://127.0.0.1:{cfg.opcua.port}{cfg.opcua.endpoint_path}"
-        published: list[tuple[float, str]] = []  # (the process's stamp, its state) of each change
-        lock = threading.Lock()
-
-        def on_state(st: schemas.ProcessState) -> None:
-            with lock:
-                if not published or published[-1][1] != st.state:
-                    published.append((st.stamp, st.state))
-
         with tempfile.TemporaryDirectory(prefix="ua-") as d, Bus(cfg, "bench-ua") as bus:
-            bus.subscribe(keys.process_state(cfg.cell_id), schemas.ProcessState, on_state)
+            published = _state_changes(bus, cfg)
             out_file = Path(d) / "notified.json"
-            clients = subprocess.Popen([sys.executable, str(ROOT / "bench" / "_uaclients.py"), url, str(args.ua_clients),
-                                        str(out_file)], stdout=subprocess.PIPE, text=True)
-            ready = clients.stdout.readline() if clients.stdout else ""
-            if not ready.startswith("ready"):
-                clients.kill()
-                raise BenchError(f"the OPC UA clients did not connect: {ready.strip()}")
-            time.sleep(2.0)
-            m = Measure(self)
-            m.start()
-            time.sleep(args.still_seconds)
-            fig = m.stop()
-            clients_cpu0 = _proc_cpu_s(clients.pid)
-            jobs = _skeleton_jobs(op, args.ua_jobs)
-            clients_cpu = _proc_cpu_s(clients.pid) - clients_cpu0
-            clients.terminate()
-            try:
-                clients.wait(20)
-            except subprocess.TimeoutExpired:
-                clients.kill()
-            notified = json.loads(out_file.read_text()) if out_file.exists() else {"clients": [], "errors": ["no output"]}
+            fig, jobs, _jobs_s, clients_cpu, notified = self._watched(
+                op, "OPC UA", [sys.executable, str(ROOT / "bench" / "_uaclients.py"), url, str(args.ua_clients),
+                               str(out_file)], None, out_file)
         lat = _latencies_ms(published, [client[1:] for client in notified["clients"]])  # the first: at subscription
         fig["opcua"] = {
             "clients": args.ua_clients, "security": "Basic256Sha256 SignAndEncrypt", "publishing_interval_ms": 100,
@@ -855,6 +830,34 @@ class NoSimBench:
         return fig
 
 
+    def _watched(self, op: Operator, what: str, argv: list[str], env: dict[str, str] | None,
+                 out_file: Path) -> tuple[dict[str, Any], list[dict[str, Any]], float, float, dict[str, Any]]:
+        """The watchers' process started (it prints ``ready``), the cell standing still measured while they watch,
+        then the skeleton jobs: (the still window's figures, the jobs, their wall time [s], the watchers' CPU over
+        the jobs [s], what the watchers wrote to ``out_file`` when stopped)."""
+        clients = subprocess.Popen(argv, stdout=subprocess.PIPE, text=True, env=env)
+        ready = clients.stdout.readline() if clients.stdout else ""
+        if not ready.startswith("ready"):
+            clients.kill()
+            raise BenchError(f"the {what} clients did not connect: {ready.strip()}")
+        time.sleep(2.0)
+        m = Measure(self)
+        m.start()
+        time.sleep(self.args.still_seconds)
+        fig = m.stop()
+        clients_cpu0 = _proc_cpu_s(clients.pid)
+        t_jobs = time.monotonic()
+        jobs = _skeleton_jobs(op, self.args.ua_jobs)
+        jobs_s = time.monotonic() - t_jobs
+        clients_cpu = _proc_cpu_s(clients.pid) - clients_cpu0
+        clients.terminate()
+        try:
+            clients.wait(20)
+        except subprocess.TimeoutExpired:
+            clients.kill()
+        doc = json.loads(out_file.read_text()) if out_file.exists() else {"clients": [], "errors": ["no output"]}
+        return fig, jobs, jobs_s, clients_cpu, doc
+
     def _foxglove(self, op: Operator) -> dict[str, Any]:
         """``--fox-clients`` Foxglove clients (Foxglove's ws-protocol client, a node process of their own) subscribed to
         every channel viz advertises: the cell standing still as in ``still`` (their cost, beside the ``still`` just
@@ -864,41 +867,13 @@ class NoSimBench:
         modules = Path.home() / ".cache" / "panel-cell" / "foxglove-ws-client-0.8.0" / "node_modules"
         if not (modules / "@foxglove" / "ws-protocol").is_dir():
             raise BenchError(f"no Foxglove client in {modules}: run tests/test_viz.py once (it installs it)")
-        published: list[tuple[float, str]] = []
-        lock = threading.Lock()
-
-        def on_state(st: schemas.ProcessState) -> None:
-            with lock:
-                if not published or published[-1][1] != st.state:
-                    published.append((st.stamp, st.state))
-
+        viz_cpu0 = _proc_cpu_s(self.roots["viz"])
         with tempfile.TemporaryDirectory(prefix="fox-") as d, Bus(cfg, "bench-fox") as bus:
-            bus.subscribe(keys.process_state(cfg.cell_id), schemas.ProcessState, on_state)
+            published = _state_changes(bus, cfg)
             out_file = Path(d) / "watched.json"
-            clients = subprocess.Popen(["node", str(ROOT / "bench" / "_foxclients.js"), f"ws://127.0.0.1:{cfg.viz.port}",
-                                        str(args.fox_clients), str(out_file)], stdout=subprocess.PIPE, text=True,
-                                       env=dict(os.environ, NODE_PATH=str(modules)))
-            ready = clients.stdout.readline() if clients.stdout else ""
-            if not ready.startswith("ready"):
-                clients.kill()
-                raise BenchError(f"the Foxglove clients did not connect: {ready.strip()}")
-            time.sleep(2.0)
-            viz_cpu0 = _proc_cpu_s(self.roots["viz"])
-            m = Measure(self)
-            m.start()
-            time.sleep(args.still_seconds)
-            fig = m.stop()
-            clients_cpu0 = _proc_cpu_s(clients.pid)
-            t_jobs = time.monotonic()
-            jobs = _skeleton_jobs(op, args.ua_jobs)
-            jobs_s = time.monotonic() - t_jobs
-            clients_cpu = _proc_cpu_s(clients.pid) - clients_cpu0
-            clients.terminate()
-            try:
-                clients.wait(20)
-            except subprocess.TimeoutExpired:
-                clients.kill()
-            watched = json.loads(out_file.read_text()) if out_file.exists() else {"clients": [], "errors": ["no output"]}
+            fig, jobs, jobs_s, clients_cpu, watched = self._watched(
+                op, "Foxglove", ["node", str(ROOT / "bench" / "_foxclients.js"), f"ws://127.0.0.1:{cfg.viz.port}",
+                                 str(args.fox_clients), str(out_file)], dict(os.environ, NODE_PATH=str(modules)), out_file)
         # /process/state repeats the current state; a watcher sees a change when the state differs from the last
         changes = [[ts for i, ts in enumerate(c["states"]) if i and ts[1] != c["states"][i - 1][1]]
                    for c in watched["clients"]]
@@ -912,11 +887,25 @@ class NoSimBench:
                             "client first receiving it on /process/state (node's hrtime: the same CLOCK_MONOTONIC); "
                             "repeats of a state and each client's first state left out",
             "clients_cpu_cores_during_jobs": round(clients_cpu / max(jobs_s, 1e-9), 4),
-            "viz_cpu_s_over_still_and_jobs": round(_proc_cpu_s(self.roots["viz"]) - viz_cpu0, 2),
+            "viz_cpu_s_from_connect_to_jobs_end": round(_proc_cpu_s(self.roots["viz"]) - viz_cpu0, 2),
             "client0_topics": {t: {"messages": n, "bytes": b} for t, (n, b) in sorted(topics.items())},
         }
         fig["goals"] = scenario_goals("still", fig)
         return fig
+
+
+def _state_changes(bus: Bus, cfg: CellConfig) -> list[tuple[float, str]]:
+    """(the process's stamp, its state) of each change the process publishes from now on (filled by the bus)."""
+    published: list[tuple[float, str]] = []
+    lock = threading.Lock()
+
+    def on_state(st: schemas.ProcessState) -> None:
+        with lock:
+            if not published or published[-1][1] != st.state:
+                published.append((st.stamp, st.state))
+
+    bus.subscribe(keys.process_state(cfg.cell_id), schemas.ProcessState, on_state)
+    return published
 
 
 def _skeleton_jobs(op: Operator, n: int) -> list[dict[str, Any]]:
