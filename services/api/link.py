@@ -41,6 +41,7 @@ from schemas import (
 from services.api.recorder import PANELS_TOPIC, Recorder
 from services.api.settings import Settings
 from services.common.bus import Bus, BusError, QueryTimeout
+from services.common.loop import Decimator
 from services.common.scene3d import CellScene
 
 R = TypeVar("R")
@@ -52,24 +53,6 @@ _json = msgspec.json.Encoder()
 
 class ServiceDown(BusError):
     """The service a request needs has no liveliness token, or nothing answers on its key."""
-
-
-class Decimator:
-    """Lets a message through at most every ``period`` [s] on average (on the clock it is given).
-
-    Due times advance by the period (not from the last message), so a 250 Hz stream decimated to
-    50 Hz gives 50 Hz, not the 41.7 Hz of "every 6th"; after a gap it restarts from now.
-    """
-
-    def __init__(self, period: float) -> None:
-        self.period = period
-        self._due = -float("inf")
-
-    def __call__(self, now: float) -> bool:
-        if now < self._due:
-            return False
-        self._due = max(self._due + self.period, now - 0.5 * self.period)
-        return True
 
 
 class ServiceStatus(msgspec.Struct, kw_only=True):

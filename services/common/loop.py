@@ -67,3 +67,21 @@ class RateMeter:
             self.rate_hz = self._count / (now - self._t0)
             self._count = 0
             self._t0 = now
+
+
+class Decimator:
+    """Lets a message through at most every ``period`` [s] on average (on the clock it is given).
+
+    Due times advance by the period (not from the last message), so a 250 Hz stream decimated to
+    50 Hz gives 50 Hz, not the 41.7 Hz of "every 6th"; after a gap it restarts from now.
+    """
+
+    def __init__(self, period: float) -> None:
+        self.period = period
+        self._due = -float("inf")
+
+    def __call__(self, now: float) -> bool:
+        if now < self._due:
+            return False
+        self._due = max(self._due + self.period, now - 0.5 * self.period)
+        return True

@@ -26,27 +26,13 @@ from schemas import keys
 from services.common import foxglove_scene as fx
 from services.common.bus import Bus, Subscription
 from services.common.config import CellConfig
+from services.common.loop import Decimator
 from services.common.scene3d import CellScene
 from services.common.service import Health
 
 log = logging.getLogger("viz")
 STATIC_REPEAT_S = 5.0  # the cell's fixed shapes and transforms are sent again this often (late or seeking clients)
 _json = msgspec.json.Encoder()
-
-
-class Throttle:
-    """True at most once per ``period`` [s]."""
-
-    def __init__(self, rate_hz: float) -> None:
-        self.period = 1.0 / rate_hz
-        self._last = -float("inf")
-
-    def __call__(self) -> bool:
-        now = time.monotonic()
-        if now - self._last < self.period:
-            return False
-        self._last = now
-        return True
 
 
 class Viz:
@@ -70,7 +56,7 @@ class Viz:
         self.json = {topic: foxglove.Channel(topic, schema=msgspec.json.decode(fx.json_schema(kind)), context=ctx)
                      for topic, kind in fx.JSON_TOPICS.items()}
         settings = config.viz
-        self._tf_due, self._wrench_due = Throttle(settings.tf_hz), Throttle(settings.wrench_hz)
+        self._tf_due, self._wrench_due = Decimator(1.0 / settings.tf_hz), Decimator(1.0 / settings.wrench_hz)
         self._lock = threading.Lock()
         self._scene = schemas.SceneState(stamp=0.0)
         self._located: schemas.PanelPose | None = None
@@ -82,7 +68,7 @@ class Viz:
     # ---- bus in ------------------------------------------------------------------------------
 
     def on_joints(self, js: schemas.JointState) -> None:
-        if not self._tf_due():
+        if not self._tf_due(time.monotonic()):
             return
         now = time.time_ns()
         self.tf.log(fx.transforms([*self.view.transforms(js.position), *self._static_transforms], now), log_time=now)
@@ -91,7 +77,7 @@ class Viz:
 
     def on_wrench(self, wrench: schemas.Wrench) -> None:
         channel = self.json["/ft/wrench"]
-        if not self._wrench_due():
+        if not self._wrench_due(time.monotonic()):
             return
         now = time.time_ns()
         channel.log(_json.encode(wrench), log_time=now)
