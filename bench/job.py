@@ -13,6 +13,7 @@ nominal relative pose (what PBVS to the previous panel's board aligns).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import tempfile
 import threading
@@ -145,22 +146,27 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
                     raise
                 time.sleep(0.5)
         t0 = time.monotonic()
-        watcher = PackmlWatcher(f"opc.tcp://127.0.0.1:{cfg.opcua.port}{cfg.opcua.endpoint_path}") if api else None
-        job_id = _create_by_api(base, cfg) if api else _start_by_bus(bus, cid)
-        if watcher is not None:
-            watcher.start(job_id)
-        final = ""
-        while time.monotonic() < t0 + timeout:
-            with lock:
-                last = states[-1][1] if states else None
-            if last is not None and last.state in (until, "complete", "fault", "stopped"):
-                final = last.state
-                break
-            time.sleep(0.5)
-        wall = time.monotonic() - t0
-        seen_by_api = _api_view(base, work / "recordings", job_id) if api else None
-        if watcher is not None and seen_by_api is not None:
-            seen_by_api["opcua"] = watcher.close()
+        # the OPC UA client's thread is not a daemon: it is disconnected whatever ends the run (a timeout, a refusal),
+        # or the run's process could never exit
+        with contextlib.ExitStack() as stack:
+            watcher = None
+            if api:
+                watcher = stack.enter_context(PackmlWatcher(f"opc.tcp://127.0.0.1:{cfg.opcua.port}{cfg.opcua.endpoint_path}"))
+            job_id = _create_by_api(base, cfg) if api else _start_by_bus(bus, cid)
+            if watcher is not None:
+                watcher.start(job_id)
+            final = ""
+            while time.monotonic() < t0 + timeout:
+                with lock:
+                    last = states[-1][1] if states else None
+                if last is not None and last.state in (until, "complete", "fault", "stopped"):
+                    final = last.state
+                    break
+                time.sleep(0.5)
+            wall = time.monotonic() - t0
+            seen_by_api = _api_view(base, work / "recordings", job_id) if api else None
+            if watcher is not None and seen_by_api is not None:
+                seen_by_api["opcua"] = watcher.seen()
         with lock:
             last_truth = truth["last"]
             trail = [(round(t - t0, 1), s.state, s.step_index, s.reason) for t, s in states]
@@ -219,25 +225,29 @@ class PackmlWatcher:
         from asyncua.sync import Client
 
         self.client = Client(url, timeout=10)
-        end = time.monotonic() + 60
-        while True:  # the server comes up after its liveliness token (the nodeset import takes a second)
-            try:
-                self.client.connect()
-                break
-            except Exception:  # noqa: BLE001 - not serving yet
-                if time.monotonic() > end:
-                    raise
-                time.sleep(0.5)
-        self.states: list[str] = []
-        pns = self.client.get_namespace_index("http://opcfoundation.org/UA/PackML/")
-        self.ns = self.client.get_namespace_index("urn:panel-cell")
-        self.root = self.client.nodes.objects.get_child([f"{self.ns}:PanelCell"])
-        self.admin = self.root.get_child([f"{pns}:Admin"])
-        self.pns = pns
-        self.execute = self.root.get_child([f"{pns}:BaseStateMachine", f"{pns}:MachineState", f"{pns}:ExecuteState",
-                                            "0:CurrentState"])
-        self.sub = self.client.create_subscription(100, self)
-        self.sub.subscribe_data_change(self.execute)
+        try:
+            end = time.monotonic() + 60
+            while True:  # the server comes up after its liveliness token (the nodeset import takes a second)
+                try:
+                    self.client.connect()
+                    break
+                except Exception:  # noqa: BLE001 - not serving yet
+                    if time.monotonic() > end:
+                        raise
+                    time.sleep(0.5)
+            self.states: list[str] = []
+            pns = self.client.get_namespace_index("http://opcfoundation.org/UA/PackML/")
+            self.ns = self.client.get_namespace_index("urn:panel-cell")
+            self.root = self.client.nodes.objects.get_child([f"{self.ns}:PanelCell"])
+            self.admin = self.root.get_child([f"{pns}:Admin"])
+            self.pns = pns
+            self.execute = self.root.get_child([f"{pns}:BaseStateMachine", f"{pns}:MachineState", f"{pns}:ExecuteState",
+                                                "0:CurrentState"])
+            self.sub = self.client.create_subscription(100, self)
+            self.sub.subscribe_data_change(self.execute)
+        except BaseException:
+            self.client.disconnect()  # its thread stopped, else the process never exits
+            raise
 
     def datachange_notification(self, node: Any, val: Any, data: Any) -> None:
         self.states.append(val.Text)
@@ -247,14 +257,23 @@ class PackmlWatcher:
 
         self.root.call_method(f"{self.ns}:StartJob", ua.Variant(job_id, ua.VariantType.String))
 
-    def close(self) -> dict[str, Any]:
+    def seen(self) -> dict[str, Any]:
+        """The states notified so far, the panels PackML counts and the job the server names."""
         self.client.load_data_type_definitions()
         counted = self.admin.get_child([f"{self.pns}:ProdProcessedCount"]).read_value()
-        out = {"execute_states": self.states, "placed_count": counted[0].Count,
-               "job": self.root.get_child([f"{self.ns}:JobId"]).read_value()}
-        self.sub.delete()
-        self.client.disconnect()
-        return out
+        return {"execute_states": list(self.states), "placed_count": counted[0].Count,
+                "job": self.root.get_child([f"{self.ns}:JobId"]).read_value()}
+
+    def __enter__(self) -> PackmlWatcher:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        try:
+            self.sub.delete()
+        except Exception:  # noqa: BLE001 - the server may be gone; the disconnect below still stops the client's thread
+            pass
+        finally:
+            self.client.disconnect()
 
 
 def _create_by_api(base: str, cfg: Any) -> str:
