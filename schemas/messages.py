@@ -241,6 +241,7 @@ class PayloadSelect(Message):
 
     payload: Annotated[str, _d("name of a saved identification, e.g. 'gripper'")]
     tare: Annotated[bool, _d("also re-zero the force and torque bias at the current pose (no contact!)")] = False
+    select: Annotated[bool, _d("false: only say whether the load is saved (and give it); nothing is selected or tared")] = True
 
 
 class VibrationMode(Message):

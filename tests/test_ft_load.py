@@ -204,3 +204,18 @@ def test_a_restarted_ft_carries_on_with_the_payload_in_use(tmp_path) -> None:
     assert again.payload == "gripper+tip" and again.load.mass == 95.0 and list(again.load.force_bias) == [1.0, 2.0, 3.0]
     (tmp_path / LoadStore.IN_USE).write_text("{not json")
     assert FtCore(cfg).payload.startswith("nominal")  # a damaged file is logged, and the configured payload used
+
+
+def test_a_load_is_looked_up_without_being_selected(tmp_path) -> None:
+    """PayloadSelect with ``select`` false (the process asking before a job) answers whether the load is saved, and
+    with it, but ft goes on compensating what it used before and writes nothing."""
+    from services.ft.service import select_payload
+
+    cfg = config.load(environ={"CELL__FT__DATA_DIR": str(tmp_path)})
+    LoadStore(tmp_path).save(to_message("gripper+tip", Load(95.0, np.array([0.0, 0.0, 0.25]), np.zeros(3), np.zeros(3))))
+    core = FtCore(cfg)
+    seen = select_payload(core, schemas.PayloadSelect(payload="gripper+tip", select=False))
+    assert seen.ok and seen.load is not None and seen.load.mass == 95.0
+    assert core.payload.startswith("nominal") and not (tmp_path / LoadStore.IN_USE).exists()
+    missing = select_payload(core, schemas.PayloadSelect(payload="gripper", select=False))
+    assert not missing.ok and "no identified load 'gripper'" in missing.reason and "gripper+tip" in missing.reason

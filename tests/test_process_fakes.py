@@ -59,6 +59,7 @@ class FakeCell:
         self.pressed = 0.0  # what the cups were last pressed with: kept while the robot holds, gone with a move [N]
         self.tracking: Any = None  # while vision tracks: publishes one PBVS error (a frame every 100 ms)
         self.camera_lost = False  # the gripper camera sends nothing
+        self.loads = {"gripper"}  # the loads ft has identified
 
     def attach(self, proc: Any) -> None:
         self.proc = proc
@@ -136,8 +137,8 @@ class FakeCell:
                 self._later(settled, 0.02)
             return schemas.ComplianceReply(accepted=True)
         if key == keys.ft_payload(c):
-            return schemas.IdentifyReply(ok=request.payload == "gripper", reason="" if request.payload == "gripper"
-                                         else f"no saved load {request.payload}")
+            known = request.payload in self.loads
+            return schemas.IdentifyReply(ok=known, reason="" if known else f"no identified load {request.payload!r}")
         if key == keys.io_query(c):
             tool = self.cell.description.tool
             if request.op == "write" and request.signal == tool.vacuum_output:

@@ -48,6 +48,25 @@ def until(proc: Process, state: str, what: str = "") -> None:
     cellkit.wait_until(lambda: proc.state_name == state, 20, what=what or f"state {state} (now {proc.state_name}: {proc.reason})")
 
 
+def test_a_job_on_a_cell_with_no_identified_gripper_is_refused_at_start(env) -> None:
+    """A fresh cell (ft has no identified load of the empty gripper) refuses to start a job that handles panels, with
+    what to do, and stays idle: not a fault at approach. A job without panels starts; once the load is identified
+    the assembly job starts."""
+    proc, fake = make(env)
+    fake.loads = set()
+    reply = cmd(proc, Cmd.START, job="assembly")
+    assert not reply.accepted and proc.state_name == m.IDLE
+    assert "no identified load 'gripper'" in reply.reason and "Identify it first" in reply.reason, reply.reason
+    asked = [r for _, r in fake.requests if isinstance(r, schemas.PayloadSelect)]
+    assert asked == [schemas.PayloadSelect(payload="gripper", select=False)]  # asked only: nothing selected, no tare
+    assert not any(isinstance(r, (schemas.MoveJoints, schemas.MoveTool)) for _, r in fake.requests)
+    assert cmd(proc, Cmd.START, job="skeleton").accepted
+    until(proc, m.COMPLETE)
+    fake.loads = {"gripper"}
+    assert cmd(proc, Cmd.START, job="assembly").accepted
+    until(proc, m.COMPLETE)
+
+
 def test_two_panel_job_runs_every_step_to_complete(env) -> None:
     """start runs both panels' cycles in order on the fake cell; panel records say placed, with step times."""
     proc, fake = make(env)

@@ -473,13 +473,16 @@ def identify(core: FtCore, move: Callable[[list[float], float, float], None], re
 
 
 def select_payload(core: FtCore, req: schemas.PayloadSelect) -> schemas.IdentifyReply:
-    """Use a saved load; with ``tare``, re-zero its biases from the wrench at the current pose."""
+    """Use a saved load; with ``tare``, re-zero its biases from the wrench at the current pose; with ``select`` false,
+    only look it up."""
     try:
         est = core.store.load(req.payload)
     except PayloadNotFound as exc:
         return schemas.IdentifyReply(ok=False, reason=str(exc))
     except FtError as exc:
         return schemas.IdentifyReply(ok=False, reason=str(exc))
+    if not req.select:
+        return schemas.IdentifyReply(ok=True, load=est)
     if req.tare:
         until = time.monotonic() + TARE_STILL_WAIT_S  # a move that just ended may still be settling in the servo
         while True:

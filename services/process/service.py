@@ -193,6 +193,12 @@ class Process:
 
     def command(self, cmd: schemas.ProcessCommand) -> schemas.CommandReply:
         then: Callable[[], None] | None = None
+        try:
+            self._check_loads(cmd)  # a query: outside the lock
+        except Refused as exc:
+            with self.lock:
+                self._event("command", f"{cmd.command.value} refused: {exc}")
+                return schemas.CommandReply(accepted=False, state=self.state_name, reason=str(exc))
         with self.lock:
             try:
                 then = self._command(cmd)
@@ -251,6 +257,32 @@ class Process:
         if target in (HELD, machine.STOPPED):
             return self._halt
         return None
+
+    def _check_loads(self, cmd: schemas.ProcessCommand) -> None:
+        """A new job that handles panels needs ft's identified load of the empty gripper (approach tares it before
+        contact): asked before the job starts, so a fresh cell is refused with what to do, not faulted at approach."""
+        if cmd.command not in (Cmd.START, Cmd.STEP):
+            return
+        with self.lock:
+            try:
+                if machine.target(self.state_name, cmd.command.value) == machine.RESUMED:
+                    return
+                job = self._created_job(cmd) if cmd.job_id else jobs.build(cmd.job, list(cmd.panels), self.pc, self.cell)
+            except (Refused, JobError):
+                return  # refused by _command, with the machine's or the job's own reason
+        if not any(step.panel >= 0 for step in job.plan):
+            return
+        gripper = self.pc.payload_gripper
+        try:
+            reply = self.bus.query(keys.ft_payload(self.config.cell_id), schemas.PayloadSelect(payload=gripper, select=False),
+                                   schemas.IdentifyReply, self.pc.service_timeout_s)
+        except BusError as exc:
+            raise Refused(f"ft did not say whether the load {gripper!r} is identified: {exc}") from None
+        if not reply.ok:
+            raise Refused(f"this job needs ft's identified load {gripper!r} (approach tares it before contact): "
+                          f"{reply.reason}. Identify it first, with the cell clear (the robot visits "
+                          f"{len(self.config.ft.identify_poses_deg)} poses): Identify on the operator page, POST "
+                          "/api/v1/ft/identify, or `cell up --identify`")
 
     def _created_job(self, cmd: schemas.ProcessCommand) -> Job:
         if cmd.job or cmd.panels:
