@@ -353,10 +353,38 @@ def test_process_state_is_503_before_any(bare: Api) -> None:
 
 def test_process_state_is_the_published_one(client: TestClient, process: FakeProcess) -> None:
     """GET /process returns the latest ProcessState the process service published."""
-    published = msgspec.to_builtins(process.publish_state())
+    published = msgspec.to_builtins(process.publish_state()) | {"stale": False, "stale_since": None}
     wait_until(lambda: client.get("/api/v1/process").json() == published, "GET /process to be the published state")
     response = client.get("/api/v1/process")
     assert response.status_code == 200 and response.json() == published
+
+
+def test_process_state_is_marked_stale_while_the_process_is_gone(endpoint: str) -> None:
+    """With the process service gone from the bus, GET /process still answers its last state, marked stale since the
+    moment its token went; a page connecting then gets it so marked; the process back makes it current again."""
+    with api_on(cell_config(endpoint, "apitest_stale")) as api:
+        fake = FakeProcess(api.cfg)
+        try:
+            wait_until(lambda: fake.publish_state() and api.link.process_state, "a first process state at the link")
+            assert api.client.get("/api/v1/process").json()["stale"] is False
+            before = time.time()
+            fake.bus.close()
+            wait_until(lambda: "process" not in api.link.alive, "the process's token to go")
+            after = time.time()
+            body = api.client.get("/api/v1/process").json()
+            assert body["stale"] is True and before <= body["stale_since"] <= after and body["state"] == "home"
+            with api.client.websocket_connect("/api/v1/ws") as ws:
+                first = WsReader(ws).next("process")
+                assert first["stale"] is True and first["stale_since"] == body["stale_since"]
+        finally:
+            fake.bus.close()
+        again = FakeProcess(api.cfg)
+        try:
+            wait_until(lambda: "process" in api.link.alive, "the process back")
+            body = api.client.get("/api/v1/process").json()
+            assert body["stale"] is False and body["stale_since"] is None
+        finally:
+            again.bus.close()
 
 
 def test_command_round_trips(client: TestClient, process: FakeProcess) -> None:
@@ -507,7 +535,7 @@ def test_openapi_has_examples(client: TestClient) -> None:
     doc = client.get("/api/v1/openapi.json").json()
     schemas_ = doc["components"]["schemas"]
     names = ("ProcessCommandRequest", "JobCreateIn",
-             "TeleopRequest", "TeleopInputRequest", "WaypointPose", "WaypointHere", "ProcessState",
+             "TeleopRequest", "TeleopInputRequest", "WaypointPose", "WaypointHere", "ProcessStateSeen",
              "Wrench", "PlanReply", "Problem", "BoardDetections")
     for name in names:
         assert schemas_[name].get("examples"), name
@@ -556,7 +584,7 @@ def test_ws_sends_latest_state_on_connect(
     wait_until(lambda: link.process_state == published and link.joints == state, "the link to have them")
     with client.websocket_connect("/api/v1/ws") as ws:
         reader = WsReader(ws)
-        assert reader.next("process") == msgspec.to_builtins(published)
+        assert reader.next("process") == msgspec.to_builtins(published) | {"stale": False, "stale_since": None}
         assert reader.next("joints") == msgspec.to_builtins(state)
 
 

@@ -14,7 +14,7 @@ import collections
 import threading
 import time
 from collections.abc import Callable, Iterable
-from typing import Any, Literal, TypeVar, get_args
+from typing import Annotated, Any, Literal, TypeVar, get_args
 
 import msgspec
 
@@ -69,6 +69,15 @@ class ServiceStatus(msgspec.Struct, kw_only=True):
 class HealthSnapshot(msgspec.Struct, kw_only=True):
     ok: bool  # every expected service is ok
     services: list[ServiceStatus]
+
+
+class ProcessStateSeen(ProcessState, kw_only=True):
+    """The process's latest state as the api holds it, and whether it is still the cell's: with the process service
+    gone from the bus it is its last word, not the cell's state now."""
+
+    stale: Annotated[bool, msgspec.Meta(description="the process service is not running: its last state, kept")] = False
+    stale_since: Annotated[float | None, msgspec.Meta(
+        description="UTC time the process service left the bus [s since the epoch]; null while it runs")] = None
 
 
 def ws_message(topic: str, data: Any) -> str:
@@ -134,6 +143,7 @@ class CellLink:
         self._events: collections.deque[ProcessEvent] = collections.deque(maxlen=settings.events_kept)
         self._health: dict[str, tuple[ServiceHealth, float]] = {}  # service -> (message, received at)
         self._alive: set[str] = set()
+        self._process_left: float | None = None  # UTC time the process service's token went [s]; None while present
         self._clients: tuple[WsClient, ...] = ()  # replaced, never mutated: read without the lock
         self._dropped_gone = 0  # drops of clients that have left
 
@@ -161,6 +171,13 @@ class CellLink:
     @property
     def process_state(self) -> ProcessState | None:
         return self._state
+
+    def process_seen(self) -> ProcessStateSeen | None:
+        """The latest state, marked stale (since when) while the process service is gone."""
+        state, since = self._state, self._process_left
+        if state is None:
+            return None
+        return ProcessStateSeen(**msgspec.structs.asdict(state), stale=since is not None, stale_since=since)
 
     @property
     def joints(self) -> JointState | None:
@@ -302,7 +319,8 @@ class CellLink:
         return {"scene": self._scene, "located": self._located}
 
     def _send_snapshot(self, client: WsClient, topics: frozenset[str]) -> None:
-        latest: dict[str, Any] = {"process": self._state, "joints": self._joints, "wrench": self._wrench, "motion": self._motion,
+        latest: dict[str, Any] = {"process": self.process_seen(), "joints": self._joints, "wrench": self._wrench,
+                                  "motion": self._motion,
                                   "links": self.links() if "links" in topics else None, "scene": self.scene()}
         if "health" in topics:
             latest["health"] = self.health()
@@ -402,4 +420,8 @@ class CellLink:
     def _on_alive(self, service: str, alive: bool) -> None:
         with self._lock:
             (self._alive.add if alive else self._alive.discard)(service)
+        if service == "process":
+            self._process_left = None if alive else time.time()
+            if not alive and self._state is not None:
+                self._fan_out("process", self.process_seen)  # the page shows the last state as such
         self._fan_out("health", self.health)

@@ -157,6 +157,8 @@ EXAMPLES |= {
     "MotionStatus": {"stamp": 12.3, "goal_id": "api-jog-3f2a", "state": "active", "mode": "jog", "progress": 0.0},
     "Pose": _POSE,
 }
+# the api's GET /process: the state as published, and whether the process service still runs
+EXAMPLES["ProcessStateSeen"] = EXAMPLES["ProcessState"] | {"stale": False, "stale_since": None}
 
 
 # ---- requests ------------------------------------------------------------------------------

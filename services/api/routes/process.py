@@ -15,7 +15,8 @@ from starlette.concurrency import run_in_threadpool
 import schemas
 from services.api import problems
 from services.api.deps import AuditDep, LinkDep, OperatorDep, ViewerDep
-from services.api.models import CommandReply, ProcessCommandRequest, ProcessEvents, ProcessState, Step, Steps, respond
+from services.api.link import ProcessStateSeen
+from services.api.models import CommandReply, ProcessCommandRequest, ProcessEvents, Step, Steps, bus_model, respond
 
 router = APIRouter(prefix="/process", tags=["process"])
 
@@ -32,10 +33,12 @@ def latest_state(link: LinkDep) -> schemas.ProcessState:
     return state
 
 
-@router.get("", response_model=ProcessState, responses=problems.responses(401, 403, 503))
+@router.get("", response_model=bus_model(ProcessStateSeen), responses=problems.responses(401, 403, 503))
 async def get_process(link: LinkDep, _user: ViewerDep) -> Response:
-    """The latest process state published by the process service (state, its PackML name, step, job, progress)."""
-    return respond(latest_state(link))
+    """The latest process state published by the process service (state, its PackML name, step, job, progress);
+    ``stale`` (with ``stale_since``) while the process service is gone: its last state, not the cell's now."""
+    latest_state(link)  # 503 before any
+    return respond(link.process_seen())
 
 
 @router.get("/steps", response_model=Steps, responses=problems.responses(401, 403, 503))
