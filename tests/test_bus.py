@@ -8,6 +8,7 @@ import logging
 import threading
 import time
 
+import msgspec
 import pytest
 import zenoh
 
@@ -246,3 +247,20 @@ def test_a_client_waits_for_a_router_that_comes_late() -> None:
         t.join(10)
         assert opened and not opened[0].peer
         opened[0].close()
+
+
+def test_a_child_session_never_takes_the_containers_fixed_listen_port() -> None:
+    """Two peer sessions of one container on a fixed listen port (compose's tcp/0.0.0.0:7448): the second cannot
+    listen there, so a child process's session (the simulator's cameras) listens on the same host, any port."""
+    port = cellkit.free_port()
+    env = cellkit.cell_env(CELL__BUS__LISTEN=json.dumps([f"tcp/127.0.0.1:{port}"]))
+    cfg = cellkit.load(env)
+    assert cfg.bus.for_child().listen == ["tcp/127.0.0.1:0"]
+    assert cellkit.load(cellkit.cell_env(CELL__BUS__LISTEN='["tcp/[::1]:7448#iface=lo"]')).bus.for_child().listen == [
+        "tcp/[::1]:0#iface=lo"]
+    with Bus(cfg, "vision"):  # a peer: it takes the fixed port
+        with pytest.raises(Exception, match="(?i)address already in use|can not create a new tcp listener"):
+            Bus(cfg, "sim_cameras").close()
+        child = msgspec.structs.replace(cfg, bus=cfg.bus.for_child())
+        with Bus(child, "sim_cameras") as b:
+            assert b.peer  # it listens (a peer), elsewhere

@@ -4,6 +4,7 @@ abb-robot-client's EGM and RWS classes, the NetFT package, and camera frames on 
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -122,9 +123,24 @@ def test_egm_packets_from_a_foreign_sender_do_not_stop_the_simulator(sim) -> Non
     assert len(truth) > n + 50
 
 
+def _child_named(parent: int, comm: str) -> int:
+    """The pid of ``parent``'s child process whose ``/proc/<pid>/comm`` is ``comm``."""
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = open(f"/proc/{entry}/stat").read()
+                name = open(f"/proc/{entry}/comm").read().strip()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == parent and name == comm:
+                return int(entry)
+    raise AssertionError(f"no child {comm!r} of {parent}")
+
+
 def test_camera_frames_are_published(tmp_path) -> None:
     """Streaming cameras publish mono8 frames of their configured size, stamped with robot time; every camera
-    answers a trigger query with a frame (the overhead camera streams nothing by default: trigger only)."""
+    answers a trigger query with a frame (the overhead camera streams nothing by default: trigger only). With its
+    camera process killed, sim_robot's health is not ok and names it."""
     env = cellkit.cell_env()
     cfg = cellkit.load(env)
     streaming = {c.name for c in cfg.description.cameras if c.rate_hz > 0}
@@ -139,7 +155,9 @@ def test_camera_frames_are_published(tmp_path) -> None:
     with cellkit.router(cfg), cellkit.bus(cfg) as bus:
         for cam in cfg.description.cameras:
             bus.subscribe(keys.camera_image(cfg.cell_id, cam.name), schemas.CameraFrame, on_frame)
-        with cellkit.services(["sim_robot"], env, tmp_path):
+        health: list[schemas.ServiceHealth] = []
+        bus.subscribe(keys.health(cfg.cell_id, "sim_robot"), schemas.ServiceHealth, health.append)
+        with cellkit.services(["sim_robot"], env, tmp_path) as procs:
             assert got.wait(30), f"frames from {sorted(frames)} only"
             time.sleep(1.0)
             assert set(frames) == streaming, "a trigger-only camera streamed"
@@ -147,6 +165,12 @@ def test_camera_frames_are_published(tmp_path) -> None:
                 shot = bus.query(keys.camera_trigger(cfg.cell_id, cam.name), schemas.CameraTrigger(publish=False),
                                  schemas.CameraFrame, 20)
                 frames[cam.name] = shot
+            os.kill(_child_named(procs["sim_robot"].pid, "sim-cameras"), signal.SIGKILL)
+            cellkit.wait_until(lambda: health and "the cameras process died" in health[-1].detail, 30,
+                               what=f"sim_robot's health to name the dead cameras: {health[-1:]}")
+            last = health[-1]
+            assert not last.ok and last.counters["cameras_alive"] == 0.0
+            assert procs["sim_robot"].poll() is None  # the simulator itself runs on: the fault is reported, not hidden
     for cam in cfg.description.cameras:
         f = frames[cam.name]
         assert (f.camera, f.width, f.height, f.encoding) == (cam.name, cam.width, cam.height, "mono8")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -64,6 +65,15 @@ class BusConfig(_Strict):
     multicast_scouting: bool = False
     connect_retry_ms: int = 50  # first retry period towards a missing peer/router [ms]
     connect_retry_max_ms: int = 250
+
+    def for_child(self) -> BusConfig:
+        """The bus of a session a service's child process opens (the simulator's cameras): ``listen`` on the same
+        hosts, any free port. A fixed port is the container's one (compose's ``tcp/0.0.0.0:7448``): a second session
+        in the same container taking it fails with 'Address already in use', and its process dies."""
+        return msgspec.structs.replace(self, listen=[_ANY_PORT.sub(":0", e) for e in self.listen])
+
+
+_ANY_PORT = re.compile(r":\d+(?=[?#]|$)")  # an endpoint's port: tcp/host:7448, tcp/[::]:7448#iface=eth0
 
 
 class LogConfig(_Strict):

@@ -10,6 +10,7 @@ runtime sees it.
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import signal
 import sys
@@ -27,9 +28,19 @@ from services.common.config import CellConfig, ConfigError
 
 Main = Callable[[CellConfig, threading.Event], None]
 
+PR_SET_NAME = 15  # prctl(2)
 EXIT_FAILED = 1  # main raised
 EXIT_CONFIG = 2  # the configuration is invalid
 EXIT_ALREADY_RUNNING = 3  # another instance of this singleton service is alive on the cell
+
+
+def name_process(name: str) -> None:
+    """Name the calling process in ``/proc/<pid>/comm`` (what ``ps``, ``top`` and the tests see): a service's child
+    processes are all ``python`` otherwise. Linux only; elsewhere nothing."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_NAME, ctypes.c_char_p(name.encode()[:15]), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
 
 
 def cli(service: str, main: Main, *, singleton: bool = True) -> None:

@@ -15,6 +15,7 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 from typing import TYPE_CHECKING, Any
 
+import msgspec
 import numpy as np
 
 import schemas
@@ -22,6 +23,7 @@ from schemas import keys
 from services.common import logs
 from services.common.bus import Bus
 from services.common.config import CellConfig
+from services.common.service import name_process
 
 if TYPE_CHECKING:
     from services.sim_robot.camera_rig import RigCamera
@@ -126,6 +128,7 @@ def _run(config: CellConfig, nests: dict[str, np.ndarray], snapshots: Any, stop:
     import cv2
 
     logs.setup("sim_robot", config.log.level, config.log.json)
+    name_process("sim-cameras")
     cv2.setNumThreads(1)  # one core for rendering: the other stays free for the tick loop and the cell
     try:  # an ordinary process, whatever the simulator's threads run under (its tick loop may be real-time)
         os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
@@ -133,7 +136,9 @@ def _run(config: CellConfig, nests: dict[str, np.ndarray], snapshots: Any, stop:
         pass
     os.nice(5)  # and the tick loop wins when they compete
     try:
-        with Bus(config, "sim_cameras") as bus:
+        # a session of sim_robot's container besides its own: never the container's fixed listen port
+        child = msgspec.structs.replace(config, bus=config.bus.for_child())
+        with Bus(child, "sim_cameras") as bus:
             cams = _Cameras(config, nests, bus, lost)
             due = dict.fromkeys(cams.pubs, 0.0)
             parent = mp.parent_process()

@@ -18,6 +18,7 @@ import numpy as np
 
 from services.common import logs
 from services.common.config import CellConfig
+from services.common.service import name_process
 from services.sim_robot.camera_process import stop_child
 
 log = logging.getLogger("sim_robot.ft_box")
@@ -97,6 +98,7 @@ def _run(config: CellConfig, host: str, port: int, fifo_priority: int, truth: An
     from services.sim_robot.rdt import RdtServer
 
     logs.setup("sim_robot", config.log.level, config.log.json)
+    name_process("sim-ftbox")
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     try:
         server = RdtServer(sensor_model(config, truth), host, port, rate_hz=config.sim.rdt_rate_hz)
