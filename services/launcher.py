@@ -26,6 +26,7 @@ import zenoh
 
 import schemas
 from schemas import keys
+from services.common import bus_security
 from services.common import config as config_mod
 from services.common.bus import Bus, BusError, zenoh_config
 from services.common.localcell import LOCKSTEP
@@ -343,6 +344,21 @@ def _run_job(bus: Bus, cfg: config_mod.CellConfig, job: str, launcher: Launcher,
     return False
 
 
+def _certs(out: Path, hosts: list[str], days: int, owner: int | None = None) -> int:
+    try:
+        written = bus_security.issue(out, hosts, days)
+        if owner is not None:  # the containers' user reads its key; the CA's key stays with whoever made it
+            for key in out.glob("*.key"):
+                if key.name != bus_security.CA_KEY_FILE:
+                    os.chown(key, owner, -1)
+    except (bus_security.SecurityError, OSError) as exc:
+        print(f"cell certs: {exc}", file=sys.stderr)
+        return 2
+    print(f"cell certs: the CA and {len(written) - 2} certificates in {out} ({', '.join(bus_security.IDENTITIES)}), and "
+          f"zenoh-router.json5 for the router image; keys readable by their owner only")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="cell", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -357,7 +373,16 @@ def main(argv: list[str] | None = None) -> int:
                     help="before the job: identify the empty gripper's load if ft has none saved (moves the robot)")
     up.add_argument("--exit-when-done", action="store_true", help="stop the cell when the job ends (exit 0 if it completed)")
     up.add_argument("--startup-timeout", type=float, default=60.0, help="seconds to wait for every service to be alive")
+    certs = sub.add_parser("certs", help="make the bus's CA and a certificate per identity (TLS and access control)")
+    certs.add_argument("dir", type=Path, help="where: then set CELL__BUS__TLS_DIR to it (compose mounts it as secrets)")
+    certs.add_argument("--host", action="append", default=[],
+                       help="a name or address the certificates also carry (repeatable); names are not checked")
+    certs.add_argument("--days", type=int, default=825, help="validity of each certificate (the CA's: 10 years)")
+    certs.add_argument("--owner", type=int, default=None,
+                       help="give the keys to this user id (the image's: 10001), who alone reads them (needs root)")
     args = parser.parse_args(argv)
+    if args.command == "certs":
+        return _certs(args.dir, args.host, args.days, args.owner)
 
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     if args.lockstep:

@@ -28,6 +28,7 @@ import zenoh
 
 import schemas
 from schemas import keys
+from services.common import bus_security
 from services.common.config import BusConfig, CellConfig
 
 T = TypeVar("T")
@@ -55,17 +56,30 @@ class NoRouter(BusError):
     """The cell's Zenoh router could not be reached within the deadline."""
 
 
-def zenoh_config(bus: BusConfig, *, router: bool = False, peer: bool = False) -> zenoh.Config:
+def zenoh_config(bus: BusConfig, *, router: bool = False, peer: bool = False, identity: str = "") -> zenoh.Config:
     """The Zenoh configuration of a session: with ``router`` the local router's; with ``peer`` a peer's (listening
-    on ``bus.listen``: one of ``bus.peers``); else a client's, which only connects to the router."""
+    on ``bus.listen``: one of ``bus.peers``); else a client's, which only connects to the router. With
+    ``bus.tls_dir`` the session shows ``identity``'s certificate (the router's with ``router``), requires one of the
+    cell's CA at the other end of each link, and enforces the cell's access control (bus_security)."""
     conf = zenoh.Config()
 
     def put(path: str, value: Any) -> None:
         conf.insert_json5(path, json.dumps(value))
 
+    listen = bus.router_listen if router else bus.listen if peer else []
+    connect = [] if router else bus.connect
     put("mode", "router" if router else "peer" if peer else "client")
-    put("listen/endpoints", bus.router_listen if router else bus.listen if peer else [])
-    put("connect/endpoints", [] if router else bus.connect)
+    put("listen/endpoints", listen)
+    put("connect/endpoints", connect)
+    if bus.tls_dir:
+        plain = [e for e in listen + connect if not e.startswith("tls/")]
+        if plain:
+            raise bus_security.SecurityError(f"bus.tls_dir is set: every endpoint must be tls/, not {', '.join(plain)}")
+        who = bus_security.ROUTER if router else identity
+        if not who:
+            raise bus_security.SecurityError("bus.tls_dir is set: a session needs an identity (its certificate)")
+        put("transport/link/tls", bus_security.tls_block(bus.tls_dir, who))
+        put("access_control", bus_security.access_control())
     put("scouting/multicast/enabled", bus.multicast_scouting)
     put("connect/timeout_ms", {"router": -1, "peer": -1, "client": 0})
     put("connect/exit_on_failure", {"router": False, "peer": False, "client": False})
@@ -85,7 +99,7 @@ ROUTER_WAIT_S = 30.0  # a client session waits this long for the router (a servi
 def _open_session(bus: BusConfig, peer: bool, who: str) -> zenoh.Session:
     """A peer opens at once (it links to the others as they come); a client needs the router, and tries again
     until ``ROUTER_WAIT_S`` (between tries a stop signal is handled)."""
-    conf = zenoh_config(bus, peer=peer)
+    conf = zenoh_config(bus, peer=peer, identity=bus_security.identity_of(who))
     deadline = time.monotonic() + ROUTER_WAIT_S
     while True:
         try:
@@ -436,7 +450,7 @@ class SingletonClaim:
         deadline = time.monotonic() + self.router_timeout_s
         while True:
             try:
-                return zenoh.open(zenoh_config(bus))
+                return zenoh.open(zenoh_config(bus, identity=bus_security.identity_of(self.service)))
             except zenoh.ZError as exc:
                 if time.monotonic() >= deadline:
                     raise NoRouter(

@@ -65,6 +65,9 @@ class BusConfig(_Strict):
     multicast_scouting: bool = False
     connect_retry_ms: int = 50  # first retry period towards a missing peer/router [ms]
     connect_retry_max_ms: int = 250
+    # Zenoh's TLS with mutual authentication and its access control by certificate (services/common/bus_security.py):
+    # the directory of ``cell certs``; every endpoint is then tls/. Empty: plaintext (the local cell, on loopback).
+    tls_dir: str = ""
 
     def for_child(self) -> BusConfig:
         """The bus of a session a service's child process opens (the simulator's cameras): ``listen`` on the same
