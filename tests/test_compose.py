@@ -381,3 +381,34 @@ def test_every_service_is_a_singleton_and_documented() -> None:
         assert "singleton=False" not in main, name
         assert services[name].get("deploy", {}).get("replicas", 1) == 1, name
         assert re.search(rf"^\| `{name}` \| singleton", doc, re.M), f"{name} missing from the scale table"
+
+
+# ---- compose.tls.yaml: the bus on TLS and access control ------------------------------------------------------
+
+
+def test_the_tls_override_gives_each_container_its_own_identity_only(tmp_path: Path) -> None:
+    """compose.tls.yaml over compose.yaml: every service's bus is tls/ to the router with its certificate directory
+    at /run/secrets, and its secrets are the CA and its own identity's certificate and key (sim_robot's camera
+    process has its own), every one a file ``cell certs`` writes; the router reads the configuration ``cell certs``
+    wrote; each merged service's configuration loads and makes a Zenoh TLS configuration."""
+    from services.common import bus_security
+    from services.common.bus import zenoh_config
+
+    tls = yaml.safe_load((ROOT / "compose.tls.yaml").read_text())
+    services = _compose()["services"]
+    assert set(tls["services"]) == set(services)
+    assert tls["services"]["zenoh"]["command"] == ["--config", "/run/secrets/zenoh-router.json5"]
+    written = {p.name for p in bus_security.issue(tmp_path / "certs")} | {
+        p.name for p in (tmp_path / "certs").glob("*.key")}
+    for name, secret in tls["secrets"].items():
+        assert secret["file"] == f"./certs/{name}" and name in written, name
+    for name, svc in tls["services"].items():
+        own = {"zenoh": ["router"], "sim_robot": ["sim_robot", "sim_cameras"]}.get(name, [name])
+        assert set(svc["secrets"]) - {"zenoh-router.json5"} == {"ca.pem"} | {f"{i}.{e}" for i in own for e in ("pem", "key")}
+        if name == "zenoh":
+            continue
+        env = _env(services[name], {}) | _env(svc, {})
+        cfg = config_mod.load(environ=env | {"CELL__BUS__TLS_DIR": str(tmp_path / "certs")})
+        assert all(e.startswith("tls/") for e in cfg.bus.connect + cfg.bus.listen)
+        assert svc["environment"]["CELL__BUS__TLS_DIR"] == "/run/secrets"
+        zenoh_config(cfg.bus, peer=name in cfg.bus.peers, identity=name)  # its certificate is there
