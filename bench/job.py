@@ -27,9 +27,9 @@ import numpy as np
 import schemas
 from bench._cell import emit
 from schemas import keys
-from services.common import sim_placement
+from services.common import bus_security, sim_placement
 from services.common.bus import Bus, BusError
-from services.common.localcell import LOCKSTEP, cell_env, load, router, services
+from services.common.localcell import LOCKSTEP, cell_env, load, router, services, tls_env
 
 SERVICES = ["egm_gateway", "motion", "sim_robot", "ft", "vision", "process"]
 SETTLED_TAIL_S = 0.2  # a step's settled force: the mean over its last this long [s]
@@ -53,18 +53,22 @@ def lockstep_env(work: Path, realtime: bool = False, **extra: str) -> dict[str, 
 
 
 def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: bool = False, api: bool = False,
-        **extra: str) -> dict[str, Any]:
+        tls: bool = False, **extra: str) -> dict[str, Any]:
     """Run the configured assembly job; returns figures (and ``final`` state) when it completes, faults or times out.
 
     With ``api`` the api and opcua services run too: the job is created through ``/api/v1/jobs`` and started with
     the OPC UA server's ``StartJob``, as a plant would; ``out["api"]`` then holds what the API and its recording say
     of it at the end (the job, its records as JSON and CSV, the last record of each panel in the job's MCAP) and
-    what an OPC UA client subscribed to the PackML state saw (``out["api"]["opcua"]``)."""
+    what an OPC UA client subscribed to the PackML state saw (``out["api"]["opcua"]``). With ``tls`` the bus runs on
+    Zenoh's TLS and access control, certificates made in ``work/certs`` (services/common/bus_security.py)."""
     if api:
         extra = {"CELL__API__RECORDINGS_DIR": str(work / "recordings"), "CELL__API__AUDIT_LOG": str(work / "audit.jsonl"),
                  "CELL__API__AUTH": "dev", "CELL__OPCUA__DATA_DIR": str(work / "opcua"), "CELL__OPCUA__AUTH": "dev",
                  **extra}
     env = lockstep_env(work, **extra)
+    if tls:
+        bus_security.issue(work / "certs")
+        env = tls_env(env, work / "certs")
     cfg = load(env)
     cid = cfg.cell_id
     lock = threading.Lock()

@@ -91,8 +91,8 @@ from loop_latency import CLK_TCK, _stat, find_services, groups, sample
 
 import schemas
 from schemas import keys
+from services.common import bus_security, localcell
 from services.common import config as config_mod
-from services.common import localcell
 from services.common.bus import Bus
 from services.common.config import CellConfig
 from services.common.frames import matrix_to_pose
@@ -646,6 +646,9 @@ class NoSimBench:
     def __init__(self, args: argparse.Namespace, work: Path) -> None:
         self.args = args
         self.env = nosim_env(work)
+        if args.tls:  # the bus on Zenoh's TLS and access control (bus_security), certificates made here
+            bus_security.issue(work / "certs")
+            self.env = localcell.tls_env(self.env, work / "certs")
         self.cfg = config_mod.load(environ=dict(os.environ) | self.env)
         (work / "ft").mkdir(parents=True, exist_ok=True)
 
@@ -1108,6 +1111,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="a tick the peer sends later than this after it was due counts as a peer miss [ms]")
     parser.add_argument("--startup-timeout", type=float, default=STARTUP_TIMEOUT_S)
     parser.add_argument("--settle-s", type=float, default=5.0, help="wait this long once the cell is up [s]")
+    parser.add_argument("--tls", action="store_true", help="the bus on Zenoh's TLS with mutual authentication and access "
+                        "control (bus_security; the no-sim scenarios still, plans, moving, all)")
     parser.add_argument("--quick", action="store_true", help="still 5 s, plans 2, moving 30 s, job runs 1")
     parser.add_argument("--commit", metavar="REV", help="run the services of this commit (git archive into a temporary "
                         "directory), not the working tree (someone may be editing it)")
@@ -1143,7 +1148,7 @@ def main(argv: list[str] | None = None) -> int:
 def run(args: argparse.Namespace, code: dict[str, Any], t0: float) -> int:
     result: dict[str, Any] = {
         "bench": "realtime", "controller": CONTROLLER, "lag_ms": args.lag_ms,
-        "mode": {"scenario": args.scenario, "quick": args.quick,
+        "mode": {"scenario": args.scenario, "quick": args.quick, "bus": "tls + access control" if args.tls else "plaintext",
                  "cell": "cell up --identify --run-job --job assembly --exit-when-done (simulator in real time)"
                  if args.scenario == "job" else "cell up --no-sim (bench/_rtpeer.py is the controller and the F/T box)"},
         "machine": {"cpus": os.cpu_count(), "loadavg_at_start": list(os.getloadavg())},

@@ -22,8 +22,9 @@ def test_two_panel_job_on_the_simulator(tmp_path) -> None:
     Execute then Complete and both panels counted; both panel records say placed; the true contact force stays
     below the guard; PBVS placed the first panel within its 1 mm tolerance of the nest and the second within it of the
     first (errors against sim/truth). The two records are complete and one and the same in the process's store, in
-    GET /jobs/{id}, in the job's MCAP recording and in its CSV; each carries the truth the benchmark computes."""
-    result = job.run(tmp_path, timeout=1500.0, api=True)
+    GET /jobs/{id}, in the job's MCAP recording and in its CSV; each carries the truth the benchmark computes.
+    The bus runs on Zenoh's TLS and access control: every flow of the job is one the ACL allows."""
+    result = job.run(tmp_path, timeout=1500.0, api=True, tls=True)
     assert result["final"] == "complete", {k: result[k] for k in ("final", "reason", "trail")}
     assert [p["status"] for p in result["panels"]] == ["placed", "placed"]
     assert result["peak_contact_force_n"] < 450.0
