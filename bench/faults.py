@@ -2,7 +2,7 @@
 
     .venv/bin/python -m bench.faults [--rounds 2] [--seed 1] [--out docs/bench/faults.json]
 
-Each round is a fresh cell under the launcher (tests/e2e/faultkit.py: the simulator in lock-step, or with
+Each round is a fresh cell under the launcher (bench/faultkit.py: the simulator in lock-step, or with
 ``--mode realtime`` never waiting, UDP proxies in the EGM and RDT links, a monitor of sim/truth) running the
 configured two-panel job (tip onto assembly_a, then mid onto assembly_b against it), which takes the whole
 campaign of tests/e2e/test_faults.py (the overhead camera lost before localize, then one fault per step at a
@@ -33,8 +33,8 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 import schemas  # noqa: E402
+from bench import faultkit  # noqa: E402
 from bench._cell import emit  # noqa: E402
-from tests.e2e import faultkit  # noqa: E402
 
 # the configured two-panel job, as tests/e2e/test_faults.py runs it: its 23 steps hold the campaign's faults one per
 # step (a one-panel job's 12 do not)

@@ -8,7 +8,7 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from tests.e2e import faultkit
+from bench import faultkit
 
 
 @contextmanager

@@ -1,7 +1,7 @@
 """The fault campaign (issue 10, item 3): the whole cell under the launcher, faults injected at seeded moments.
 
 One one-panel job (tip onto assembly_a) takes every fault in turn: the overhead camera lost before localize
-looks, then one fault per step at a seeded step and moment (tests/e2e/faultkit.py): a SIGKILL of each cell
+looks, then one fault per step at a seeded step and moment (bench/faultkit.py): a SIGKILL of each cell
 service, a burst of bad API input, EGM packets dropped and delayed, the EGM link cut, the F/T stream lost in
 a guarded step, an obstacle dropped into the transport path, a cup pair's vacuum leaking or lost while the panel
 is carried, the controller's emergency stop and RAPID stop while the robot moves. ``FAULT_SEED`` picks another schedule;
@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 import schemas
-from tests.e2e import faultkit
+from bench import faultkit
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1200)]
 SEED = int(os.environ.get("FAULT_SEED", "10"))

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.e2e import faultkit
+from bench import faultkit
 
 # opt-in (CELL_TEST_POWER=1): it passed alone every time (110-150 s) but failed once inside the whole suite, cause not
 # found before the stop; a suite that can fail on it would hold every other change back

@@ -51,7 +51,6 @@ from schemas import keys
 from services.common.bus import Bus, BusError
 from services.common.frames import pose_to_matrix
 from services.common.localcell import ROOT, load
-from tests import cellkit
 
 SERVICES = ("egm_gateway", "motion", "vision", "ft", "process", "api", "sim_robot")
 CELL_SERVICES = ("egm_gateway", "motion", "vision", "ft", "process", "api")  # the ones the campaign kills
@@ -407,7 +406,12 @@ class Cell:
 
     @staticmethod
     def wait(predicate: Callable[[], object], timeout: float, what: str, period: float = 0.1) -> None:
-        cellkit.wait_until(predicate, timeout, period, what)
+        """Poll ``predicate`` until true; AssertionError naming ``what`` after ``timeout`` [s]."""
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > deadline:
+                raise AssertionError(f"{what} not reached within {timeout} s")
+            time.sleep(period)
 
     def current(self) -> schemas.ProcessState:
         with self.lock:
