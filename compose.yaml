@@ -91,6 +91,8 @@ services:
       <<: *env
       CELL__FT__RDT_ADDRESS: "${CELL_FT_RDT_ADDRESS:-172.30.66.20:49152}"  # the Net F/T box (resolved once at start)
     volumes: ["ft-data:/cell/var/ft"]  # identified loads, one JSON per payload
+    cap_add: [SYS_NICE]  # the sample loop and the guard under SCHED_FIFO (ft.realtime), below the loop's services
+    ulimits: {rtprio: 99}
     healthcheck:
       <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "ft"]
@@ -169,6 +171,8 @@ services:
       CELL__SIM__EGM_BIND: "0.0.0.0:0"
       CELL__SIM__RWS_BIND: "0.0.0.0:8880"
       CELL__SIM__RDT_BIND: "0.0.0.0:49152"
+    cap_add: [SYS_NICE]  # in real time the simulated controller's 4 ms tick and its F/T box run under SCHED_FIFO
+    ulimits: {rtprio: 99}
     networks:
       cell:
         ipv4_address: 172.30.66.20  # egm_gateway and ft talk to the simulated controller and F/T box here

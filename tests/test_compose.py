@@ -412,3 +412,15 @@ def test_the_tls_override_gives_each_container_its_own_identity_only(tmp_path: P
         assert all(e.startswith("tls/") for e in cfg.bus.connect + cfg.bus.listen)
         assert svc["environment"]["CELL__BUS__TLS_DIR"] == "/run/secrets"
         zenoh_config(cfg.bus, peer=name in cfg.bus.peers, identity=name)  # its certificate is there
+
+
+def test_every_real_time_service_may_take_sched_fifo() -> None:
+    """Each service that puts its threads under SCHED_FIFO (RealtimeThreads: the gateway, motion, ft, the simulator)
+    gets CAP_SYS_NICE and an rtprio limit in its container; without them it falls back to nice, and logs so."""
+    rt = {p.parent.name for p in (ROOT / "services").glob("*/service.py") if "RealtimeThreads(" in p.read_text()}
+    assert rt == {"egm_gateway", "motion", "ft", "sim_robot"}
+    for name, svc in _compose()["services"].items():
+        if name in rt:
+            assert "SYS_NICE" in svc.get("cap_add", []) and svc["ulimits"]["rtprio"] >= 99, name
+        else:
+            assert "cap_add" not in svc, name  # nothing more than it needs
