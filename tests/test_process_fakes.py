@@ -77,6 +77,10 @@ class FakeCell:
     def _later(self, fn, delay: float = 0.01) -> None:
         threading.Timer(delay, fn).start()
 
+    def _load(self, request: schemas.PayloadSelect) -> schemas.IdentifyReply:
+        known = request.payload in self.loads
+        return schemas.IdentifyReply(ok=known, reason="" if known else f"no identified load {request.payload!r}")
+
     def _block(self, timeout: float) -> None:
         self.released.wait(timeout)
         raise QueryTimeout("fake cell hangs")
@@ -85,6 +89,8 @@ class FakeCell:
         with self.lock:
             self.requests.append((key, request))
         c = self.cid
+        if key == keys.ft_payload(c) and not request.select:  # the start's lookup of the gripper's load: not a step's
+            return self._load(request)
         if self.hang.is_set() and key != keys.motion_goal(c):
             self._block(timeout)
         if self.proc is not None and self.proc.state_name in self.hang_steps and not isinstance(request, schemas.Halt):
@@ -137,8 +143,7 @@ class FakeCell:
                 self._later(settled, 0.02)
             return schemas.ComplianceReply(accepted=True)
         if key == keys.ft_payload(c):
-            known = request.payload in self.loads
-            return schemas.IdentifyReply(ok=known, reason="" if known else f"no identified load {request.payload!r}")
+            return self._load(request)
         if key == keys.io_query(c):
             tool = self.cell.description.tool
             if request.op == "write" and request.signal == tool.vacuum_output:
