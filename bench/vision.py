@@ -152,7 +152,7 @@ def main(frames: int) -> dict[str, object]:
         sim.close()
 
 
-def independent(frames: int) -> dict[str, object]:
+def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> dict[str, object]:
     """Board position errors on tests/renderer.py's frames (see the module docstring)."""
     import sys
     from pathlib import Path
@@ -173,18 +173,23 @@ def independent(frames: int) -> dict[str, object]:
         for z in (2.5, 3.2):
             cases.append((f"overhead {name} at {z} m", "overhead", name, z, Look()))
     out: dict[str, object] = {"renderer": "tests/renderer.py (OpenCV GridBoard.generateImage, 28 px/mm)",
-                              "frames": frames, "opencv": cv2.__version__}
+                              "frames": frames, "opencv": cv2.__version__, "corner_refinement": refine,
+                              "apriltag_quad_decimate": decimate}
     table = {}
     for label, cam_name, board_name, z, look in cases:
         spec, cam = boards[board_name], cfg.cell().camera(cam_name)
         camera = Camera(cam.width, cam.height, np.asarray(cam.K(), float), np.asarray(cam.distortion, float))
         board = Board(spec.cols, spec.rows, spec.marker_length, spec.gap, spec.first_id)
-        detector = BoardDetector([spec], CameraCalibration.nominal(cam), VisionConfig())
+        settings = VisionConfig(corner_refinement=refine, apriltag_quad_decimate=decimate)  # type: ignore[arg-type]
+        detector = BoardDetector([spec], CameraCalibration.nominal(cam), settings)
         T = PoseSpec(xyz=[-0.05, -0.04, z] if cam_name == "gripper" else [0.3, -0.2, z],
                      rpy_deg=[4.0, -3.0, 12.0] if cam_name == "gripper" else [2.0, -1.0, 30.0]).matrix()
-        errors, missed = [], 0
+        errors, missed, walls = [], 0, []
         for seed in range(frames):
-            found = detector.detect(render(camera, [(board, T)], look, np.random.default_rng(seed))).poses.get(board_name)
+            image = render(camera, [(board, T)], look, np.random.default_rng(seed))
+            t0 = time.perf_counter()
+            found = detector.detect(image).poses.get(board_name)
+            walls.append(time.perf_counter() - t0)
             if found is None:
                 missed += 1
                 continue
@@ -198,6 +203,7 @@ def independent(frames: int) -> dict[str, object]:
             "depth_mm": {"median": round(float(np.median(e[:, 2])), 4), "max_abs": round(float(np.abs(e[:, 2]).max()), 4)}
             if len(e) else None,
             "depth_bias_ppm": round(1e3 * float(np.median(e[:, 2])) / z) if len(e) else None,
+            "detect_ms_median": round(1e3 * float(np.median(walls)), 1),  # one core, the whole frame
         }
     out["cases"] = table
     out["goal_depth_bias_ppm"] = 50
@@ -208,5 +214,9 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=20)
     parser.add_argument("--independent", action="store_true", help="the issue-17 table on tests/renderer.py's frames")
+    parser.add_argument("--refine", choices=["subpix", "apriltag"], default="subpix",
+                        help="with --independent: vision.corner_refinement")
+    parser.add_argument("--decimate", type=float, default=0.0, help="with --refine apriltag: vision.apriltag_quad_decimate")
     args = parser.parse_args()
-    print(json.dumps(independent(args.frames) if args.independent else main(args.frames), indent=2))
+    print(json.dumps(independent(args.frames, args.refine, args.decimate) if args.independent else main(args.frames),
+                     indent=2))

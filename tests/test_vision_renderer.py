@@ -9,6 +9,7 @@ import pytest
 
 from services.common import config
 from services.common.cell import PoseSpec
+from services.common.config import VisionConfig
 from services.vision.calibration_file import CameraCalibration
 from services.vision.detector import BoardDetector
 from tests.renderer import Board, Camera, Look, render
@@ -28,10 +29,11 @@ def _board(name: str) -> tuple[Board, object]:
     return Board(spec.cols, spec.rows, spec.marker_length, spec.gap, spec.first_id), spec
 
 
-def _error_mm(camera_name: str, board_name: str, T: np.ndarray, look: Look = STILL, seed: int = 0) -> np.ndarray | None:
+def _error_mm(camera_name: str, board_name: str, T: np.ndarray, look: Look = STILL, seed: int = 0,
+              settings: VisionConfig = CFG.vision) -> np.ndarray | None:
     board, spec = _board(board_name)
     cam = CFG.cell().camera(camera_name)
-    detector = BoardDetector([spec], CameraCalibration.nominal(cam), CFG.vision)  # type: ignore[list-item]
+    detector = BoardDetector([spec], CameraCalibration.nominal(cam), settings)  # type: ignore[list-item]
     found = detector.detect(render(_camera(camera_name), [(board, T)], look, np.random.default_rng(seed))).poses
     bp = found.get(board_name)
     return None if bp is None else (bp.T_camera_board[:3, 3] - T[:3, 3]) * 1e3
@@ -71,3 +73,15 @@ def test_motion_blur_is_measured_or_rejected_never_silently_wrong() -> None:
     err = _error_mm("gripper", "tip_4x4", PoseSpec(xyz=[-0.05, -0.04, 0.45], rpy_deg=[4.0, -3.0, 12.0]).matrix(),
                     Look(motion_px=2.0, motion_deg=30.0))
     assert err is None or (np.all(np.abs(err[:2]) < 0.06) and abs(err[2]) < 0.4), err
+
+
+def test_apriltag_refinement_in_opencvs_pixel_convention() -> None:
+    """vision.corner_refinement "apriltag" fits the marker's edges: its depth error on a gripper board is a fraction of
+    cornerSubPix's inward bias, and, its corners moved to OpenCV's pixel centres (AprilTag's sit at +0.5), its lateral
+    error stays as small as cornerSubPix's (without the move it is ten times larger)."""
+    T = PoseSpec(xyz=[-0.05, -0.04, 0.45], rpy_deg=[4.0, -3.0, 12.0]).matrix()
+    subpix = _error_mm("gripper", "tip_4x4", T)
+    april = _error_mm("gripper", "tip_4x4", T, settings=VisionConfig(corner_refinement="apriltag"))
+    assert subpix is not None and april is not None
+    assert abs(april[2]) < 0.3 * abs(subpix[2]), (april, subpix)
+    assert np.hypot(*april[:2]) < 0.03, april  # mm; 0.12 mm with AprilTag's own convention

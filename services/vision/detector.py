@@ -75,9 +75,15 @@ def prior_normal(calib: CameraCalibration) -> np.ndarray:
 
 def detector_parameters(settings: VisionConfig) -> cv2.aruco.DetectorParameters:
     params = cv2.aruco.DetectorParameters()
-    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    params.cornerRefinementMethod = {"subpix": cv2.aruco.CORNER_REFINE_SUBPIX,
+                                     "apriltag": cv2.aruco.CORNER_REFINE_APRILTAG}[settings.corner_refinement]
+    params.aprilTagQuadDecimate = settings.apriltag_quad_decimate
     params.minMarkerPerimeterRate = settings.min_marker_perimeter_rate
     return params
+
+
+# AprilTag's corners put pixel centres at +0.5 (AprilRobotics/apriltag#121), OpenCV's camera model at 0
+APRILTAG_PIXEL_OFFSET = 0.5
 
 
 class BoardDetector:
@@ -109,6 +115,8 @@ class BoardDetector:
             corners, ids, _ = detector.detectMarkers(image)
             if ids is None or len(ids) == 0:
                 continue
+            if self.settings.corner_refinement == "apriltag":
+                corners = tuple(c - APRILTAG_PIXEL_OFFSET for c in corners)
             total += len(ids)
             foreign |= {int(i) for i in ids.ravel()} - self.known_ids[dict_name]
             for name, (spec, board) in self.boards.items():
