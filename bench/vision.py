@@ -180,7 +180,8 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
         spec, cam = boards[board_name], cfg.cell().camera(cam_name)
         camera = Camera(cam.width, cam.height, np.asarray(cam.K(), float), np.asarray(cam.distortion, float))
         board = Board(spec.cols, spec.rows, spec.marker_length, spec.gap, spec.first_id)
-        settings = VisionConfig(corner_refinement=refine, apriltag_quad_decimate=decimate)  # type: ignore[arg-type]
+        settings = VisionConfig(corner_refinement=refine, corner_refinement_by_camera={},  # type: ignore[arg-type]
+                                apriltag_quad_decimate=decimate)
         detector = BoardDetector([spec], CameraCalibration.nominal(cam), settings)
         T = PoseSpec(xyz=[-0.05, -0.04, z] if cam_name == "gripper" else [0.3, -0.2, z],
                      rpy_deg=[4.0, -3.0, 12.0] if cam_name == "gripper" else [2.0, -1.0, 30.0]).matrix()
@@ -214,7 +215,7 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=20)
     parser.add_argument("--independent", action="store_true", help="the issue-17 table on tests/renderer.py's frames")
-    parser.add_argument("--refine", choices=["subpix", "apriltag"], default="subpix",
+    parser.add_argument("--refine", choices=["subpix", "apriltag", "apriltag_roi"], default="subpix",
                         help="with --independent: vision.corner_refinement")
     parser.add_argument("--decimate", type=float, default=0.0, help="with --refine apriltag: vision.apriltag_quad_decimate")
     args = parser.parse_args()

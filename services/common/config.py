@@ -302,10 +302,14 @@ class VisionConfig(_Strict):
     ambiguity_ratio: float = 1.5  # IPPE's two solutions are ambiguous when err2 < ratio * max(err1, floor)
     ambiguity_floor_px: float = 0.15  # RMS errors below this are corner noise, not evidence for one solution [px]
     min_marker_perimeter_rate: float = 0.01  # of the image's larger side: the overhead camera's 25 mm markers
-    # how marker corners are refined (bench/vision.py --independent --refine): "subpix" (cornerSubPix, fast, but its
-    # corners sit inside the marker: +100-1300 ppm of range); "apriltag" (edge lines fitted, within +-50 ppm at full
-    # resolution, but seconds a frame; apriltag_quad_decimate 2-4 is fast and loses that accuracy)
-    corner_refinement: Literal["subpix", "apriltag"] = "subpix"
+    # how marker corners are refined (bench/vision.py --independent --refine; docs/design.md, Vision): "subpix"
+    # (cornerSubPix, ~30 ms a gripper frame, but its corners sit inside the marker: +100-1300 ppm of range);
+    # "apriltag" (edge lines fitted over the whole frame: within +-50 ppm, seconds a frame; apriltag_quad_decimate 2-4
+    # is fast and loses it); "apriltag_roi" (subpix finds the markers, the edges are fitted in a box around each:
+    # within ~50 ppm, ~100 ms an overhead frame but ~300 ms a gripper frame, too slow for PBVS's 10 Hz)
+    corner_refinement: Literal["subpix", "apriltag", "apriltag_roi"] = "subpix"
+    corner_refinement_by_camera: dict[str, Literal["subpix", "apriltag", "apriltag_roi"]] = msgspec.field(
+        default_factory=lambda: {"overhead": "apriltag_roi"})  # localise's camera: on trigger, accuracy first
     apriltag_quad_decimate: Annotated[float, msgspec.Meta(ge=0.0, le=8.0)] = 0.0
     # a board whose corners miss the target fitted to all its boards by more than this RMS contradicts the target's
     # geometry: localise refuses the frame (a 5 mm displaced board at the overhead camera's 3.2 m is ~8 px)

@@ -73,10 +73,11 @@ def prior_normal(calib: CameraCalibration) -> np.ndarray:
     return np.asarray(R_mount_camera.T @ down_in_mount)
 
 
-def detector_parameters(settings: VisionConfig) -> cv2.aruco.DetectorParameters:
+def detector_parameters(settings: VisionConfig, refinement: str = "subpix") -> cv2.aruco.DetectorParameters:
+    """The detector's parameters for ``refinement`` ("apriltag_roi" finds markers as "subpix" does first)."""
     params = cv2.aruco.DetectorParameters()
-    params.cornerRefinementMethod = {"subpix": cv2.aruco.CORNER_REFINE_SUBPIX,
-                                     "apriltag": cv2.aruco.CORNER_REFINE_APRILTAG}[settings.corner_refinement]
+    params.cornerRefinementMethod = (cv2.aruco.CORNER_REFINE_APRILTAG if refinement == "apriltag"
+                                     else cv2.aruco.CORNER_REFINE_SUBPIX)
     params.aprilTagQuadDecimate = settings.apriltag_quad_decimate
     params.minMarkerPerimeterRate = settings.min_marker_perimeter_rate
     return params
@@ -84,6 +85,24 @@ def detector_parameters(settings: VisionConfig) -> cv2.aruco.DetectorParameters:
 
 # AprilTag's corners put pixel centres at +0.5 (AprilRobotics/apriltag#121), OpenCV's camera model at 0
 APRILTAG_PIXEL_OFFSET = 0.5
+ROI_MARGIN_PX = 20  # "apriltag_roi": each marker's edges are fitted again in its box grown by this
+
+
+def refine_in_boxes(image: np.ndarray, corners: Sequence[np.ndarray], ids: np.ndarray,
+                    fine: cv2.aruco.ArucoDetector) -> tuple[np.ndarray, ...]:
+    """Each marker's corners fitted again by AprilTag's edge lines in a crop around it (the whole-frame search costs
+    seconds): the same marker found alone in its box replaces cornerSubPix's corners, else they stay."""
+    h, w = image.shape[:2]
+    out = []
+    for c, marker in zip(corners, ids.ravel(), strict=True):
+        x0, y0 = np.maximum(np.floor(c[0].min(axis=0)).astype(int) - ROI_MARGIN_PX, 0)
+        x1, y1 = np.minimum(np.ceil(c[0].max(axis=0)).astype(int) + ROI_MARGIN_PX, [w, h])
+        found, found_ids, _ = fine.detectMarkers(image[y0:y1, x0:x1])
+        if found_ids is not None and len(found_ids) == 1 and int(found_ids[0, 0]) == int(marker):
+            out.append(found[0] + np.array([x0, y0], dtype=np.float32) - APRILTAG_PIXEL_OFFSET)
+        else:
+            out.append(c)
+    return tuple(out)
 
 
 class BoardDetector:
@@ -100,8 +119,13 @@ class BoardDetector:
         self.K = self.K_nominal.copy()
         self.prior = prior_normal(calib) if prior is None else np.asarray(prior, dtype=float)
         self.boards = {spec.name: (spec, board_object(spec)) for spec in boards}
-        params = detector_parameters(settings)
-        self.detectors = {name: cv2.aruco.ArucoDetector(dictionary(name), params) for name in {b.dictionary for b in boards}}
+        self.refinement = settings.corner_refinement_by_camera.get(calib.camera, settings.corner_refinement)
+        params = detector_parameters(settings, self.refinement)
+        names = {b.dictionary for b in boards}
+        self.detectors = {name: cv2.aruco.ArucoDetector(dictionary(name), params) for name in names}
+        fine = detector_parameters(settings, "apriltag")
+        self.fine = {name: cv2.aruco.ArucoDetector(dictionary(name), fine) for name in names} \
+            if self.refinement == "apriltag_roi" else {}
         self.known_ids: dict[str, set[int]] = {spec.dictionary: set() for spec in boards}
         for spec in boards:
             self.known_ids[spec.dictionary] |= set(range(spec.first_id, spec.first_id + spec.cols * spec.rows))
@@ -115,8 +139,10 @@ class BoardDetector:
             corners, ids, _ = detector.detectMarkers(image)
             if ids is None or len(ids) == 0:
                 continue
-            if self.settings.corner_refinement == "apriltag":
+            if self.refinement == "apriltag":
                 corners = tuple(c - APRILTAG_PIXEL_OFFSET for c in corners)
+            elif self.refinement == "apriltag_roi":
+                corners = refine_in_boxes(image, corners, ids, self.fine[dict_name])
             total += len(ids)
             foreign |= {int(i) for i in ids.ravel()} - self.known_ids[dict_name]
             for name, (spec, board) in self.boards.items():
