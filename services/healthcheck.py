@@ -22,7 +22,7 @@ def main(argv: list[str]) -> int:
     except config_mod.ConfigError as exc:
         print(f"healthcheck: {exc}", file=sys.stderr)
         return 2
-    with Bus(cfg, f"healthcheck-{service}") as bus:  # not one of bus.peers: a client of the router
+    with Bus(cfg, f"healthcheck-{service}", identity=service) as bus:  # not one of bus.peers: a client of the router
         alive = service in bus.alive_services(timeout=2.0)
     print(f"{service}: {'alive' if alive else 'not alive'}")
     return 0 if alive else 1

@@ -96,10 +96,10 @@ def zenoh_config(bus: BusConfig, *, router: bool = False, peer: bool = False, id
 ROUTER_WAIT_S = 30.0  # a client session waits this long for the router (a service started before it) [s]
 
 
-def _open_session(bus: BusConfig, peer: bool, who: str) -> zenoh.Session:
+def _open_session(bus: BusConfig, peer: bool, who: str, identity: str) -> zenoh.Session:
     """A peer opens at once (it links to the others as they come); a client needs the router, and tries again
     until ``ROUTER_WAIT_S`` (between tries a stop signal is handled)."""
-    conf = zenoh_config(bus, peer=peer, identity=bus_security.identity_of(who))
+    conf = zenoh_config(bus, peer=peer, identity=identity)
     deadline = time.monotonic() + ROUTER_WAIT_S
     while True:
         try:
@@ -114,11 +114,12 @@ def _open_session(bus: BusConfig, peer: bool, who: str) -> zenoh.Session:
 class Bus:
     """One service's typed view of the Zenoh session."""
 
-    def __init__(self, config: CellConfig, service: str) -> None:
+    def __init__(self, config: CellConfig, service: str, *, identity: str = "") -> None:
+        """``identity``: the certificate the session shows on a TLS bus (bus_security); the service's by default."""
         self.cell_id = config.cell_id
         self.service = service
         self.peer = service in config.bus.peers
-        self.session = _open_session(config.bus, self.peer, service)
+        self.session = _open_session(config.bus, self.peer, service, identity or service)
         self.decode_errors = 0
         self.callback_errors = 0  # subscriber callbacks that raised (counted; logged the first time and every 1000th)
         self._warned: set[str] = set()
@@ -450,7 +451,7 @@ class SingletonClaim:
         deadline = time.monotonic() + self.router_timeout_s
         while True:
             try:
-                return zenoh.open(zenoh_config(bus, identity=bus_security.identity_of(self.service)))
+                return zenoh.open(zenoh_config(bus, identity=self.service))
             except zenoh.ZError as exc:
                 if time.monotonic() >= deadline:
                     raise NoRouter(

@@ -2,7 +2,7 @@
 
 With ``bus.tls_dir`` set, every session (the router's, each service's) authenticates the other end of each link by a
 certificate of the cell's own CA and shows its own, whose common name is its identity: the service's name
-(``healthcheck-<service>`` is the service's check, run in its container with its certificate). A peer without a
+(a service's health check runs in its container with its certificate: ``Bus(identity=...)``). A peer without a
 certificate of that CA opens no link at all.
 
 Every session carries the same access control. The ACL says, for the keys whose misuse moves the robot, stops it or
@@ -84,13 +84,13 @@ ASKED: dict[str, tuple[str, ...]] = {
 }
 
 
+# The other end shows a certificate too. Names are not checked: the CA is the cell's own and issues one certificate
+# per identity whatever the host (a container's name, a plant address); the access control works on the identity.
+MUTUAL = {"enable_mtls": True, "verify_name_on_connect": False}
+
+
 class SecurityError(ValueError):
     """The bus's certificates or their directory are missing or wrong."""
-
-
-def identity_of(session: str) -> str:
-    """The certificate a session shows: its service's (a health check is its service's own)."""
-    return session.removeprefix("healthcheck-")
 
 
 def tls_block(tls_dir: str, identity: str) -> dict[str, Any]:
@@ -100,9 +100,7 @@ def tls_block(tls_dir: str, identity: str) -> dict[str, Any]:
         if not Path(f).is_file():
             raise SecurityError(f"bus.tls_dir {tls_dir}: no {Path(f).name} for {identity!r} (make the cell's "
                                 f"certificates with `cell certs {tls_dir}`)")
-    # names are not checked: the CA is the cell's own and issues one certificate per identity whatever the host (a
-    # container's name, a plant address); the access control works on the identity, not on the host
-    return paths | {"enable_mtls": True, "verify_name_on_connect": False}
+    return paths | MUTUAL
 
 
 def tls_paths(tls_dir: str, identity: str) -> dict[str, str]:
@@ -213,5 +211,5 @@ def router_config(tls_dir: str, listen: list[str]) -> dict[str, Any]:
     """The router's whole configuration as a file, for the official ``eclipse/zenoh`` image (``--config``)."""
     return {"mode": "router", "listen": {"endpoints": listen}, "scouting": {"multicast": {"enabled": False}},
             "adminspace": {"enabled": False},
-            "transport": {"link": {"tls": tls_paths(tls_dir, ROUTER) | {"enable_mtls": True, "verify_name_on_connect": False}}},
+            "transport": {"link": {"tls": tls_paths(tls_dir, ROUTER) | MUTUAL}},
             "access_control": access_control()}
