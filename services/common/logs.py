@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import faulthandler
 import json
 import logging
 import re
@@ -70,7 +71,9 @@ class _Json(_Text):
 
 
 def setup(service: str, level: str = "INFO", as_json: bool = False) -> None:
-    """Send every log record of the process to stderr in the cell's format."""
+    """Send every log record of the process to stderr in the cell's format; a crash in native code (a segfault)
+    leaves every thread's Python stack there too, not only an exit code."""
+    faulthandler.enable()
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(_Json(service) if as_json else _Text(service))
     root = logging.getLogger()

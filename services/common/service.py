@@ -11,7 +11,6 @@ runtime sees it.
 from __future__ import annotations
 
 import ctypes
-import faulthandler
 import logging
 import signal
 import sys
@@ -37,9 +36,7 @@ EXIT_ALREADY_RUNNING = 3  # another instance of this singleton service is alive 
 
 def name_process(name: str) -> None:
     """Name the calling process in ``/proc/<pid>/comm`` (what ``ps``, ``top`` and the tests see): a service's child
-    processes are all ``python`` otherwise. Linux only; elsewhere nothing. A crash in native code then leaves its
-    Python stacks on stderr, as a service's own does (:func:`cli`)."""
-    faulthandler.enable()
+    processes are all ``python`` otherwise. Linux only; elsewhere nothing."""
     try:
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_NAME, ctypes.c_char_p(name.encode()[:15]), 0, 0, 0)
     except (OSError, AttributeError):
@@ -48,8 +45,6 @@ def name_process(name: str) -> None:
 
 def cli(service: str, main: Main, *, singleton: bool = True) -> None:
     """Entry point of ``python -m services.<service>``; ``singleton``: at most one instance per cell."""
-    # a crash in native code (a segfault) leaves every thread's Python stack in the service's log, not only its exit code
-    faulthandler.enable()
     try:
         cfg = config_mod.load()
     except ConfigError as exc:
