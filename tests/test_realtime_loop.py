@@ -190,10 +190,12 @@ def test_the_decimated_stream_carries_every_fifth_state() -> None:
         loop.close()
 
 
-def test_a_late_command_from_before_a_repeat_is_not_sent() -> None:
-    """Two late answers in a row at full speed: the command motion computed for the first late packet (from the
-    stream before it stood still) arrives after that packet was answered with a repeat; the gateway does not send
-    it at the next late packet (it would restart the stream at full speed from rest) but repeats again."""
+def test_a_late_command_from_before_a_brake_is_not_sent() -> None:
+    """Two late answers in a row at full speed, with no coast: the command motion computed for the first late packet
+    (from the stream before it braked) arrives after that packet was answered with the brake's first step; the
+    gateway does not send it at the next late packet (it continues a stream the robot left) but brakes on."""
+    from services.common.braking import BRAKE_SHARE
+
     loop = Loop(0.02, env=STAND)
     try:
         for _ in range(5):
@@ -211,13 +213,17 @@ def test_a_late_command_from_before_a_repeat_is_not_sent() -> None:
             original(js)
 
         loop.gw.publish_state = slow
-        loop.tick()  # answered with a repeat; motion's command for it is late
-        loop.gw.commands.put(late.pop())
+        loop.tick()  # answered with the brake's first step; motion's command for it is late
+        stale = late.pop()
+        loop.gw.commands.put(stale)
         loop.miss.add(loop.seq + 1)
-        loop.tick()  # late again: the freshest command predates the repeat
+        loop.tick()  # late again: the freshest command predates the brake
         loop.gw.publish_state = original
         assert loop.gw.stats["late"] == 2 and loop.gw.stats["refused"] == 0, [e.text for e in loop.events]
-        assert np.allclose(loop.sent[-1], loop.sent[-2]) and np.allclose(loop.sent[-2], loop.sent[-3])
+        assert loop.gw.stats["brakes"] == 1 and not np.allclose(loop.sent[-1], stale.position)
+        speed = np.diff(np.asarray(loop.sent[-4:]), axis=0) / DT
+        assert np.all(np.abs(np.diff(speed, axis=0)) <= BRAKE_SHARE * loop.gw.a_max * DT * (1 + 1e-6) + 1e-9)
+        assert np.all(np.abs(speed[-1]) < np.abs(speed[0]) + 1e-12) and np.abs(speed[-1]).max() > 0  # slowing, moving
         assert loop.run_goal(schemas.Halt()) == schemas.GoalState.SUCCEEDED
         assert loop.gw.stats["refused"] == 0
     finally:
@@ -281,8 +287,9 @@ def _worst_acceleration(loop: Loop, start: int = 0) -> np.ndarray:
 def test_a_late_answer_coasts_along_the_last_command(coast: int) -> None:
     """The cell's loop at full speed, motion missing one state: the gateway answers that packet with the last
     command's continuation at its speed, motion's next command goes on from there, and the stream as sent never
-    changes speed faster than the gateway's own acceleration bound; no restart, nothing refused. The control case
-    (``coast_cycles`` 0) stands the stream still for the cycle: a speed step of the whole motion, far past it."""
+    changes speed faster than the gateway's own acceleration bound; no brake, no restart, nothing refused. The control
+    case (``coast_cycles`` 0) brakes the whole motion to rest for the one late answer, and motion restarts from there:
+    within the bound too, but a stop the coast spares."""
     loop = Loop(0.02, env={"CELL__EGM__COAST_CYCLES": str(coast)}, pipeline=1, late_all=True)
     loop.miss = {300}
     try:
@@ -292,28 +299,64 @@ def test_a_late_answer_coasts_along_the_last_command(coast: int) -> None:
         state = loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
         assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
         assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
-        assert loop.gw.stats["late"] == (1 if coast else 2)  # a stand-still also refuses the pipelined command after
-        over = _worst_acceleration(loop) > loop.gw._a_bound
+        assert loop.gw.stats["late"] == (1 if coast else 2)  # the stand-still after a brake skips the pipelined command
+        assert not (_worst_acceleration(loop) > loop.gw._a_bound).any(), _worst_acceleration(loop)
         if coast:
-            assert loop.gw.stats["coasts"] == 1 and loop.ctl.restarts_at_rest == base
-            assert not over.any(), _worst_acceleration(loop)
+            assert loop.gw.stats["coasts"] == 1 and loop.gw.stats["brakes"] == 0 and loop.ctl.restarts_at_rest == base
         else:
-            assert loop.gw.stats["coasts"] == 0 and loop.ctl.restarts_at_rest == base + 1
-            assert over.any()
+            assert loop.gw.stats["coasts"] == 0 and loop.gw.stats["brakes"] == 1
+            assert loop.ctl.restarts_at_rest == base + 1
     finally:
         loop.close()
 
 
-def test_a_stall_longer_than_the_coast_stands_still_and_restarts() -> None:
-    """motion misses four states: two are coasted, then the stream stands still at the last coasted target and
-    motion restarts from there; nothing is refused, the watchdog does not trip and the goal succeeds."""
+def test_a_stall_longer_than_the_coast_brakes_and_restarts() -> None:
+    """motion misses four states: two are coasted, then the stream brakes along the last coasted target to rest,
+    taking none of motion's commands meanwhile, and motion restarts from where it stood; nothing is refused, the
+    watchdog does not trip, the goal succeeds, and no target sent changes speed faster than the gateway's bound."""
     loop = Loop(0.02, pipeline=1, late_all=True)
     loop.miss = set(range(300, 304))
     try:
         state = loop.run_goal(schemas.MoveJoints(target=FAR.tolist(), speed_scale=1.0))
         assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
         assert loop.gw.stats["refused"] == 0 and loop.gw.stats["watchdog_trips"] == 0, [e.text for e in loop.events]
-        assert loop.gw.stats["coasts"] == 2 and loop.ctl.restarts_at_rest >= 1
+        assert loop.gw.stats["coasts"] == 2 and loop.gw.stats["brakes"] == 1 and loop.ctl.restarts_at_rest >= 1
+        assert not (_worst_acceleration(loop) > loop.gw._a_bound).any(), _worst_acceleration(loop)
+    finally:
+        loop.close()
+
+
+@pytest.mark.parametrize("lag_ms", [10, 40])
+def test_motion_dying_at_full_speed_brakes_within_the_acceleration_limit(lag_ms: int) -> None:
+    """motion dies while joint 1 runs at its full speed: the gateway coasts twice, then brakes along the last target
+    sent (the watchdog trips on the way and the brake goes on) to rest, where it holds. The targets' deceleration,
+    their second difference, stays within BRAKE_SHARE of the robot's acceleration limit on every joint (standing still
+    past the coast instead asked 394 rad/s^2 of joint 1, whose limit is 1.5)."""
+    from services.common.braking import BRAKE_SHARE, brake_steps
+
+    loop = Loop(lag_ms / 1e3, pipeline=1, late_all=True)
+    try:
+        for _ in range(5):
+            loop.tick()
+        assert loop.ctl.accept(schemas.MoveJoints(target=(HOME + np.radians([160, 0, 0, 0, 0, 0])).tolist(),
+                                                  speed_scale=1.0)).accepted
+        v_max = loop.gw.v_max[0]
+        while abs(loop.sent[-1][0] - loop.sent[-2][0]) / DT < 0.9 * v_max:
+            loop.tick()
+            assert loop.seq < 2000, "joint 1 never reached its full speed"
+        died = len(loop.sent)
+        v0 = np.diff(np.asarray(loop.sent[-2:]), axis=0)[0] / DT
+        loop.miss = set(range(loop.seq + 1, loop.seq + 10**6))
+        for _ in range(brake_steps(v0, loop.gw.a_max, DT) + 60):
+            loop.tick()
+        assert loop.gw.stats["coasts"] == 2 and loop.gw.stats["brakes"] == 1 and loop.gw.stats["refused"] == 0
+        assert loop.gw.stats["watchdog_trips"] == 1 and not loop.gw.armed
+        speed = np.diff(np.asarray(loop.sent[died - 2:]), axis=0) / DT
+        worst = np.abs(np.diff(speed, axis=0)).max(axis=0) / DT
+        assert np.all(worst <= BRAKE_SHARE * loop.gw.a_max * (1 + 1e-6) + 1e-9), worst
+        assert speed[2, 0] > 0.9 * v_max  # the coasts kept the speed: the brake began from it
+        assert np.allclose(speed[-20:], 0.0)  # at rest, and held there
+        assert "braking along the last command" in loop.events[-1].text
     finally:
         loop.close()
 

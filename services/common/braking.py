@@ -6,9 +6,9 @@ acceleration limit. Brake step k (k = 1 the first cycle that brakes) is
 
     v_k = v0 (1 − k dt / T)⁺,   q_k = q0 + dt Σ_{i≤k} v_i,   T = max_j |v0_j| / (BRAKE_SHARE a_j)
 
-The gateway brakes this way when a moving stream trips (a refused command), instead of a target at the measured
-position, which asks the drives for the whole speed in one cycle. A closed form, so that motion can one day
-restart from a brake in progress as it restarts from a stand-still now (docs/realtime.md).
+The gateway brakes this way when a moving stream trips (a refused command) or its commands stop past the coast,
+instead of a target at the measured position or a stand-still, either of which asks the drives for the whole speed
+in one cycle (docs/realtime.md).
 """
 
 from __future__ import annotations

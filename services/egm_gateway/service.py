@@ -24,10 +24,9 @@ A late answer with nothing newer than what was sent goes on along the last comma
 carried, for at most ``coast_cycles`` in a row: that is motion's own next target had it kept its speed,
 and what its next command continues from. Standing still for one cycle instead is a speed step of the
 whole motion (at a place, 15 mm/s stopped in 4 ms: the 95 kg load's 356 N on the F/T sensor, on top of
-the 200 N press). Past the coast the stream stands still at the last target sent, and the next states
-say so (``JointState.repeated``): motion restarts from there at rest. (That stand-still is still a speed
-step one cycle later; braking past the coast instead needs motion to restart from a moving brake, not yet
-done: docs/design.md, EGM loop.) The gateway never invents motion of its own: a coast is the command's
+the 200 N press). Past the coast the stream brakes along the last target sent, as a trip does, taking none
+of motion's commands until it stands at the brake's end; the next states say so (``JointState.repeated``):
+motion restarts from there at rest. The gateway never invents motion of its own: a coast is the command's
 continuation, a brake its stop, a stand or a hold none.
 
 The controller's own state in each packet is obeyed: motors off (an emergency or guard stop), RAPID
@@ -171,8 +170,8 @@ class Gateway:
         self.rate = RateMeter()
         self.latencies: deque[float] = deque(maxlen=2500)
         self.stats = {"packets": 0, "answers": 0, "late": 0, "malformed": 0, "foreign": 0,
-                      "watchdog_trips": 0, "refused": 0, "restarts": 0, "arms": 0, "coasts": 0, "controller_stops": 0,
-                      "out_of_order": 0}
+                      "watchdog_trips": 0, "refused": 0, "restarts": 0, "arms": 0, "coasts": 0, "brakes": 0,
+                      "controller_stops": 0, "out_of_order": 0}
 
     def _event(self, stamp: float, kind: str, text: str, fault: bool) -> None:
         (log.warning if fault else log.info)("%s", text)
@@ -248,6 +247,10 @@ class Gateway:
                 self.stats["watchdog_trips"] += 1
                 age = "no command" if cmd is None else f"newest command from packet {cmd.state_seq}"
                 self._trip(pkt, f"watchdog: {age}, now packet {pkt.seqno}", "watchdog")
+            elif self.brake is not None:
+                # braking past the coast: nothing motion sends is taken before the stream stands at the brake's end
+                # (motion's commands continue a stream the robot left; it restarts from the stand-still at rest)
+                return self._brake_past_coast(pkt)
             elif self.sent is not None and self.forwarded is not None and self.sent_packet >= 0 and (
                     cmd.state_seq == self.sent[0] or cmd.stamp <= self.forwarded[0]
                     or (self.standing and cmd.restart_of != self.forwarded[0])
@@ -277,6 +280,12 @@ class Gateway:
                 coast = self._coast()
                 if coast is not None:
                     return coast
+                if not self.standing and self.sent_speed is not None and self.sent_speed.any():
+                    # past the coast at speed: brake along the last command (standing at once asked the drives for
+                    # the whole speed in one cycle: 392.7 rad/s^2 on joint 1 from full speed)
+                    self.brake, self.brake_k = (pkt.robot_time, q_last.copy(), self.sent_speed.copy()), 0
+                    self.stats["brakes"] += 1
+                    return self._brake_past_coast(pkt)
                 if not self.standing:
                     self.forwarded, self.standing = (pkt.robot_time, q_last, np.zeros(6)), True
                 self.repeated = True
@@ -318,6 +327,16 @@ class Gateway:
             self.sent = (self.sent[0], q)
         return q, v
 
+    def _brake_past_coast(self, pkt: RobotPacket) -> tuple[np.ndarray, np.ndarray]:
+        """The next step of a brake past the coast (lock held, armed); at its end the stream stands there, and the
+        next state says so (``JointState.repeated``): motion restarts from the brake's end at rest."""
+        assert self.brake is not None
+        q, v = self._brake_step(pkt)
+        if self.brake_k >= brake_steps(self.brake[2], self.a_max, self.dt):
+            self.brake, self.unused = None, 0
+            self.forwarded, self.standing, self.repeated = (pkt.robot_time, q, np.zeros(6)), True, True
+        return q, v
+
     def _coast(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The last command's continuation at its speed, standing in for the next state's command (lock held), or
         None: coasted ``coast_cycles`` already, standing still, no speed sent, or it would leave the joint range."""
@@ -351,8 +370,10 @@ class Gateway:
             self.armed = False
             self.hold_q, self.braked = None, False
             speed = self.sent_speed
-            self.brake = None
-            if kind in BRAKED and not self.standing and self.sent is not None and speed is not None and speed.any():
+            if kind not in BRAKED:
+                self.brake = None  # the controller stopped or restarted: it brakes by itself
+            if (self.brake is None and kind in BRAKED and not self.standing and self.sent is not None
+                    and speed is not None and speed.any()):
                 # the stream tripped while it moved (a command that cannot be sent, or none fresh while coasting):
                 # brake from the last target sent, at its speed, instead of a target at the measured position (a
                 # stop in one cycle from full speed). A stream standing still already (past the coast) has none left
