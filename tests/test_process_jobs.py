@@ -51,7 +51,7 @@ def test_a_created_job_is_listed_started_by_id_and_completes(env) -> None:
     assert cmd(proc, Cmd.START, job_id=job.id, user="op").accepted
     assert proc.job.id == job.id
     running = proc.jobs_request(schemas.JobGet(id=job.id)).job
-    assert running.state == "active" and running.machine_state in m.STEPS and running.started is not None
+    assert running.state == "active" and running.machine_state in m.STEP_STATES and running.started is not None
     until(proc, m.COMPLETE)
     done = proc.jobs_request(schemas.JobGet(id=job.id)).job
     assert done.state == "complete" and done.machine_state == "" and done.ended >= done.started

@@ -42,11 +42,11 @@ def test_validation_catches_an_unreachable_state_and_a_dead_end() -> None:
 def test_every_state_has_packml_and_every_step_can_stop() -> None:
     """The PackML table names every state; every step can be paused, aborted and faulted."""
     assert set(m.PACKML) == set(m.STATES)
-    for s in m.STEPS:
+    for s in m.STEP_STATES:
         assert {"pause", "abort", "teleop"} <= set(m.allowed(s))
 
 
-@pytest.mark.parametrize("step", sorted(m.STEPS))
+@pytest.mark.parametrize("step", sorted(m.STEP_STATES))
 def test_every_step_stops_pauses_faults_and_hands_over_as_an_operator_expects(step: str) -> None:
     """What each trigger means in every step, stated apart from the table: abort stops, a fault is a fault, pause,
     a single step's end and a restarted process all hold (nothing resumes by itself), teleop takes over, and a
@@ -113,7 +113,7 @@ def put_in(proc: Process, fake: FakeCell, state: str, index: int) -> None:
 
 
 def index_of(state: str) -> int:
-    return m.CYCLE.index(state) if state in m.STEPS else 3  # held/fault/... at 'contact'
+    return m.CYCLE.index(state) if state in m.STEP_STATES else 3  # held/fault/... at 'contact'
 
 
 @pytest.mark.parametrize("row", ROWS, ids=[f"{s}-{t}" for (s, t), _ in ROWS])

@@ -17,7 +17,7 @@ import msgspec
 import schemas
 from services.common.cell import Cell, CellError
 from services.common.config import ProcessConfig
-from services.process.machine import CYCLE, STEPS
+from services.process.machine import CYCLE, STEP_STATES
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ def build(name: str, panels: list[schemas.JobPanel], config: ProcessConfig, cell
                            f"before it; known: {sorted(known)}")
         boards_seen |= {b.name for b in spec.boards}
     plan = [PlanStep(step, i) for i in range(len(panels)) for step in CYCLE] + [PlanStep("home", len(panels) - 1)]
-    assert all(s.name in STEPS for s in plan)
+    assert all(s.name in STEP_STATES for s in plan)
     return Job(_new_id(name), name, list(panels), plan)
 
 

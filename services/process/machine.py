@@ -25,7 +25,7 @@ IDLE, HELD, TELEOP, REWINDING, FAULT, STOPPED, COMPLETE = "idle", "held", "teleo
 #: One panel's cycle, in order (the last ``retreat`` leads to ``home``, then the next panel's ``localize``).
 CYCLE: tuple[str, ...] = ("home", "localize", "approach", "contact", "grip", "lift", "transport", "pre_place", "place",
                           "release", "retreat")
-STEPS: frozenset[str] = frozenset(CYCLE)
+STEP_STATES: frozenset[str] = frozenset(CYCLE)  # the states that run a step (services/process/steps.py: STEP_FUNCTIONS)
 
 STATES: tuple[str, ...] = (IDLE, *CYCLE, HELD, TELEOP, REWINDING, FAULT, STOPPED, COMPLETE)
 
@@ -134,7 +134,7 @@ def successors(state: str, target: str) -> set[str]:
     if target == NEXT:
         return {CYCLE[(CYCLE.index(state) + 1) % len(CYCLE)]}
     if target == RESUMED:
-        return set(STEPS)
+        return set(STEP_STATES)
     return {target}
 
 
@@ -149,7 +149,7 @@ def validate(table: dict[tuple[str, str], str] = TABLE, packml: dict[str, str] =
             raise MachineError(f"unknown trigger {trig!r} from {src}")
         if dst not in known and dst not in (NEXT, RESUMED):
             raise MachineError(f"unknown target {dst!r} of ({src}, {trig})")
-        if dst == NEXT and src not in STEPS:
+        if dst == NEXT and src not in STEP_STATES:
             raise MachineError(f"NEXT from {src}, which is not a step")
     if set(packml) != known:
         raise MachineError(f"PackML table: missing {sorted(known - set(packml))}, extra {sorted(set(packml) - known)}")
@@ -165,7 +165,7 @@ def validate(table: dict[tuple[str, str], str] = TABLE, packml: dict[str, str] =
         raise MachineError(f"unreachable from {IDLE}: {sorted(unreachable)}")
     if stuck := {s for s in known if not any(src == s for src, _ in table)}:
         raise MachineError(f"no way out of {sorted(stuck)}")
-    for step in STEPS:  # a running step can always be paused, aborted and faulted
+    for step in STEP_STATES:  # a running step can always be paused, aborted and faulted
         for trig in (Cmd.PAUSE.value, Cmd.ABORT.value, FAULTED):
             if (step, trig) not in table:
                 raise MachineError(f"step {step} has no {trig} transition")

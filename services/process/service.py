@@ -29,12 +29,18 @@ from schemas import keys
 from services.common import sim_placement
 from services.common.bus import Bus, BusError
 from services.common.config import CellConfig
-from services.common.frames import matrix_to_pose
 from services.common.service import Health
 from services.process import jobs, machine
 from services.process.errors import Interrupted, StepFailed
 from services.process.jobs import Job, JobError, PlanStep
-from services.process.machine import FAULT, HELD, IDLE, REWINDING, STEPS, TELEOP, Refused
+from services.process.machine import FAULT, HELD, IDLE, REWINDING, STEP_STATES, TELEOP, Refused
+from services.process.requests import (
+    guard_request,
+    held_panel_pose,
+    panel_obstacle_name,
+    placed_panel_obstacle,
+    select_held_payload,
+)
 from services.process.store import Change, JobRow, Snapshot, Store, panel_statement
 from services.process.vacuum import CARRIED, VacuumWatch
 
@@ -152,6 +158,11 @@ class Process:
             if self.job is None or step is None or step.name not in CARRIED or self.state_name in (IDLE, machine.COMPLETE):
                 return None
             return step.name, self.state_name
+
+    def note_event(self, text: str) -> None:
+        """An information event of a step, in the job's event log."""
+        with self.lock:
+            self._event("info", text)
 
     def _event(self, kind: str, text: str) -> None:
         step = self.current_step
@@ -359,7 +370,7 @@ class Process:
         if self.job is None:
             raise Refused("no job to rewind")
         i = min(self.step_index, len(self.plan) - 1)
-        here = self._q()
+        here = self.measured_q()
         start = self.store.start_pose(self.job.id, i)
         if start is not None and (here is None or float(np.max(np.abs(np.subtract(here, start)))) > AT_POSE_RAD):
             return i, start
@@ -375,28 +386,28 @@ class Process:
             raise Refused(f"no recorded start pose of step {k} ({self.plan[k].name})")
         return k, start
 
-    def _q(self) -> list[float] | None:
+    def measured_q(self) -> list[float] | None:
         js = self.joints
         return list(js.position) if js is not None else None
 
     # ---- talking to motion ------------------------------------------------------------------------
 
-    def _goal(self, goal: Any, generation: int | None = None) -> schemas.GoalReply:
+    def send_goal(self, goal: Any, generation: int | None = None) -> schemas.GoalReply:
         """Send a motion goal; with ``generation``, only while that worker is current (else Interrupted)."""
         with self.goal_gate:
-            if generation is not None and not self._current(generation):
+            if generation is not None and not self.is_current(generation):
                 raise Interrupted
             return self.bus.query(keys.motion_goal(self.config.cell_id), goal, schemas.GoalReply, self.pc.service_timeout_s)
 
     def _halt(self) -> None:
         try:
-            self._goal(schemas.Halt())
+            self.send_goal(schemas.Halt())
         except BusError as exc:
             log.warning("could not halt motion: %s", exc)
 
     def _jog(self) -> None:
         try:
-            reply = self._goal(schemas.Jog(frame="tool"))
+            reply = self.send_goal(schemas.Jog(frame="tool"))
         except BusError as exc:
             self.fault(f"teleop: motion did not take the jog goal: {exc}")
             return
@@ -455,14 +466,14 @@ class Process:
         """The service stops: the worker stops, the robot holds; the stored state stays, so a restart comes back held."""
         with self.lock:
             self.generation += 1
-            running = self.state_name in STEPS or self.state_name == REWINDING
+            running = self.state_name in STEP_STATES or self.state_name == REWINDING
         if running:
             self._halt()
 
     # ---- the worker ------------------------------------------------------------------------------
 
-    def _current(self, generation: int) -> bool:
-        return self.generation == generation and (self.state_name in STEPS or self.state_name == REWINDING)
+    def is_current(self, generation: int) -> bool:
+        return self.generation == generation and (self.state_name in STEP_STATES or self.state_name == REWINDING)
 
     def _start_worker(self, rewind_to: list[float] | None = None) -> None:
         previous = self.worker
@@ -481,13 +492,13 @@ class Process:
         synced = False
         while True:
             with self.lock:
-                if not self._current(generation):
+                if not self.is_current(generation):
                     return
                 step, index = self.current_step, self.step_index
                 job = self.job
             if step is None or job is None:
                 return
-            here = self._q()
+            here = self.measured_q()
             if here is not None:
                 self.store.record_start(job.id, index, here)  # committed before the step acts
             with self.lock:
@@ -508,7 +519,7 @@ class Process:
                 error = f"step {step.name}: {exc}"
             with self.lock:
                 self._account(step, t0)
-                if error is None or not self._current(generation):
+                if error is None or not self.is_current(generation):
                     self._save_record_of_current()
                     return  # paused, aborted or faulted meanwhile: the step stays current
                 if error:
@@ -535,27 +546,27 @@ class Process:
         it is armed again first."""
         job = self.job
         if job is not None and step.name in GUARD_INHERITED:  # the guard lived in the ft that died: armed again
-            req = schemas.GuardSet(armed=True, force_limit=list(self.pc.guard_force_n),
-                                   torque_limit=list(self.pc.guard_torque_nm), stale_s=self.pc.guard_stale_s, step=step.name)
-            guard = self.bus.query(keys.ft_guard(self.config.cell_id), req, schemas.GuardReply, self.pc.service_timeout_s)
+            guard = self.bus.query(keys.ft_guard(self.config.cell_id), guard_request(self.pc, step.name), schemas.GuardReply,
+                                   self.pc.service_timeout_s)
             if not guard.accepted:
                 raise StepFailed(f"ft restarted and refused the guard again: {guard.reason}")
         if job is None or step.panel < 0 or step.name not in HOLDING or step.name == "release":
             self.ft_restarted = False
             return
         start = self.store.start_pose(job.id, index)
-        here = self._q()
+        here = self.measured_q()
         at_start = start is not None and here is not None and float(np.max(np.abs(np.subtract(here, start)))) <= AT_POSE_RAD
         if step.name == "place" and not at_start:
             raise StepFailed("ft restarted while the panel was held and it cannot be tared again near the nest: rewind "
                              "to the start of place (above the nest), then resume")
         cid, timeout = self.config.cell_id, self.pc.service_timeout_s + 10.0
-        held = self.pc.payload_held.format(panel=job.panels[step.panel].panel)
-        reply = self.bus.query(keys.ft_payload(cid), schemas.PayloadSelect(payload=held, tare=True), schemas.IdentifyReply,
-                               timeout)
-        if not reply.ok:  # no identified load of the held panel: its weight goes into the bias, as lift does
-            reply = self.bus.query(keys.ft_payload(cid), schemas.PayloadSelect(payload=self.pc.payload_gripper, tare=True),
-                                   schemas.IdentifyReply, timeout)
+
+        def select(name: str) -> schemas.IdentifyReply:
+            return self.bus.query(keys.ft_payload(cid), schemas.PayloadSelect(payload=name, tare=True),
+                                  schemas.IdentifyReply, timeout)
+
+        _held, reply, fallback = select_held_payload(self.pc, job.panels[step.panel].panel, select)  # as lift does
+        reply = fallback if fallback is not None else reply
         if not reply.ok:
             raise StepFailed(f"ft restarted while the panel was held and could not be tared again: {reply.reason}")
         with self.lock:
@@ -580,15 +591,9 @@ class Process:
             spec = self.cell.panel(jp.panel)
             placed = self.records.get(i, {}).get("context", {}).get("T_world_panel_placed")
             if placed is not None:
-                T_box = np.array(placed, dtype=float)
-                T_box[:3, 3] -= T_box[:3, 2] * spec.thickness / 2  # the panel frame is on its top face
-                p, q = matrix_to_pose(T_box)
-                add.append(schemas.SceneObject(name=f"panel-{job.id}-{i}", size=[spec.size[0], spec.size[1], spec.thickness],
-                                               pose=schemas.Pose(parent="world", child="box", p=p.tolist(), q=q.tolist())))
+                add.append(placed_panel_obstacle(panel_obstacle_name(job.id, i), spec, np.array(placed, dtype=float)))
             elif i == step.panel and step.name in HOLDING:
-                held = jp.panel
-                p, q = matrix_to_pose(np.linalg.inv(spec.T_panel_grasp.matrix()))
-                T_tool_panel = schemas.Pose(parent="tool", child="panel", p=p.tolist(), q=q.tolist())
+                held, T_tool_panel = jp.panel, held_panel_pose(spec)
         update = schemas.SceneUpdate(add=add, attach=held or "-", T_tool_panel=T_tool_panel)
         reply = self.bus.query(keys.motion_scene(self.config.cell_id), update, schemas.SceneReply, self.pc.service_timeout_s)
         if not reply.accepted:
@@ -620,19 +625,19 @@ class Process:
             return
         except (StepFailed, BusError) as exc:
             with self.lock:
-                if self._current(generation):
+                if self.is_current(generation):
                     self.generation += 1
                     self._commit(machine.FAULTED, FAULT, reason=f"rewind: {exc}")
             self._halt()
             return
         with self.lock:
-            if self._current(generation):
+            if self.is_current(generation):
                 self._commit(machine.ARRIVED, HELD, reason="rewound: resume re-runs the step")
 
     def wait_goal(self, goal: Any, generation: int, timeout: float, deadline: float | None = None) -> schemas.MotionStatus:
         """Send a goal and wait for its end; StepFailed on refusal, failure or deadline; Interrupted when superseded."""
         try:
-            reply = self._goal(goal, generation)
+            reply = self.send_goal(goal, generation)
         except BusError as exc:
             raise StepFailed(f"motion did not take the goal: {exc}") from None
         if not reply.accepted:
@@ -644,7 +649,7 @@ class Process:
                 status = self.statuses.get(reply.goal_id)
                 if status is not None and status.state == schemas.GoalState.SUCCEEDED:
                     return status
-                if not self._current(generation):
+                if not self.is_current(generation):
                     raise Interrupted
                 if status is not None and status.state in (schemas.GoalState.ABORTED, schemas.GoalState.FAILED):
                     raise StepFailed(f"motion {status.state.value}: {status.reason}")

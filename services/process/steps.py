@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 import numpy as np
 
@@ -22,11 +22,48 @@ from services.common.frames import matrix_to_pose, pose_to_matrix
 from services.common.transport import default_transport
 from services.process.errors import Interrupted, StepFailed
 from services.process.jobs import PlanStep
+from services.process.requests import (
+    guard_request,
+    held_panel_pose,
+    panel_obstacle_name,
+    placed_panel_obstacle,
+    select_held_payload,
+)
 
 if TYPE_CHECKING:
-    from services.process.service import Process
+    import threading
+
+    from services.common.bus import Bus
+    from services.common.cell import Cell
+    from services.common.config import CellConfig, ProcessConfig
+    from services.process.jobs import Job
 
 R = TypeVar("R")
+
+
+class StepHost(Protocol):
+    """What a step may ask of the cell: the bus, the job and its plan, what ft and vision last reported, the robot's
+    position and clock, motion's goals, and whether its worker is still the current one (the process service)."""
+
+    bus: Bus
+    config: CellConfig
+    pc: ProcessConfig
+    cell: Cell
+    news: threading.Condition  # notified whenever a report below (or the robot state) changes
+    job: Job | None
+    compliance: schemas.ComplianceState | None
+    compliance_seq: int
+    pbvs: schemas.PbvsError | None
+
+    @property
+    def plan(self) -> list[PlanStep]: ...
+    def is_current(self, generation: int) -> bool: ...
+    def send_goal(self, goal: Any, generation: int | None = None) -> schemas.GoalReply: ...
+    def wait_goal(self, goal: Any, generation: int, timeout: float, deadline: float | None = None) -> schemas.MotionStatus: ...
+    def measured_q(self) -> list[float] | None: ...
+    def robot_time(self) -> float: ...
+    def record(self, panel: int) -> dict[str, Any]: ...
+    def note_event(self, text: str) -> None: ...
 
 CAMERA_PBVS = "gripper"  # the camera that sees the held panel's board and the reference
 CAMERA_LOCALISE = "overhead"
@@ -74,22 +111,22 @@ def level(T_world_grasp: np.ndarray, T_world_nest: np.ndarray) -> np.ndarray:
 class Context:
     """One attempt at one step: the worker's generation, the step, the panel, and the services."""
 
-    def __init__(self, proc: Process, generation: int, step: PlanStep, index: int) -> None:
-        self.proc, self.generation, self.step, self.index = proc, generation, step, index
-        self.pc, self.cell, self.cid = proc.pc, proc.cell, proc.config.cell_id
+    def __init__(self, host: StepHost, generation: int, step: PlanStep, index: int) -> None:
+        self.host, self.generation, self.step, self.index = host, generation, step, index
+        self.pc, self.cell, self.cid = host.pc, host.cell, host.config.cell_id
         deadline_s = self.pc.step_deadlines_s.get(step.name, self.pc.step_deadline_s)
         self.deadline = time.monotonic() + deadline_s
         self.deadline_s = deadline_s
-        job = proc.job
+        job = host.job
         self.jp = job.panels[step.panel] if job is not None and step.panel >= 0 else None
-        self.record: dict[str, Any] = proc.record(step.panel)
+        self.record: dict[str, Any] = host.record(step.panel)
         self.context: dict[str, Any] = self.record.setdefault("context", {}) if self.record else {}
         self.Interrupted, self.StepFailed = Interrupted, StepFailed  # the steps raise ctx.StepFailed
 
     # ---- checks and queries -----------------------------------------------------------------------
 
     def check(self) -> None:
-        if not self.proc._current(self.generation):
+        if not self.host.is_current(self.generation):
             raise self.Interrupted
         if time.monotonic() > self.deadline:
             raise self.StepFailed(f"deadline of {self.deadline_s:.0f} s passed")
@@ -98,7 +135,7 @@ class Context:
         self.check()
         t = timeout if timeout is not None else self.pc.service_timeout_s
         try:
-            return self.proc.bus.query(key, request, reply_type, t)
+            return self.host.bus.query(key, request, reply_type, t)
         except BusError as exc:
             raise self.StepFailed(f"{what}: {exc}") from None
 
@@ -106,14 +143,14 @@ class Context:
         self.check()
         if not goal.goal_id:
             goal.goal_id = f"process-{self.step.name}-{time.monotonic_ns() % 10**9}"
-        return self.proc.wait_goal(goal, self.generation, self.pc.goal_timeout_s if timeout is None else timeout,
+        return self.host.wait_goal(goal, self.generation, self.pc.goal_timeout_s if timeout is None else timeout,
                                    deadline=self.deadline)
 
     def send(self, goal: Any) -> schemas.GoalReply:
         """A goal that does not end by itself (servo): sent, not waited for."""
         self.check()
         try:
-            reply = self.proc._goal(goal, self.generation)
+            reply = self.host.send_goal(goal, self.generation)
         except BusError as exc:
             raise self.StepFailed(f"motion did not take the goal: {exc}") from None
         if not reply.accepted:
@@ -123,30 +160,29 @@ class Context:
     def wait(self, predicate: Callable[[], bool], what: str, timeout: float) -> None:
         """Until ``predicate()`` (evaluated under the process lock, woken by new data), or StepFailed naming ``what``."""
         end = time.monotonic() + timeout
-        with self.proc.news:
+        with self.host.news:
             while not predicate():
                 self.check()
                 if time.monotonic() > end:
                     raise self.StepFailed(f"{what} not within {timeout:.0f} s")
-                self.proc.news.wait(0.05)
+                self.host.news.wait(0.05)
 
     def sleep(self, seconds: float) -> None:
         end = time.monotonic() + seconds
-        with self.proc.news:
+        with self.host.news:
             while (left := end - time.monotonic()) > 0:
                 self.check()
-                self.proc.news.wait(min(left, 0.05))
+                self.host.news.wait(min(left, 0.05))
 
     def note(self, text: str) -> None:
         if self.record is not None:
             self.record["note"] = (self.record.get("note", "") + "; " if self.record.get("note") else "") + text
-        with self.proc.lock:
-            self.proc._event("info", f"{self.step.name}: {text}")
+        self.host.note_event(f"{self.step.name}: {text}")
 
     # ---- the robot --------------------------------------------------------------------------------
 
     def q(self) -> np.ndarray:
-        q = self.proc._q()
+        q = self.host.measured_q()
         if q is None:
             raise self.StepFailed("no robot state received")
         return np.asarray(q, dtype=float)
@@ -156,7 +192,7 @@ class Context:
 
     def move_joints(self, pose_name: str) -> None:
         self.move(schemas.MoveJoints(target=self.cell.joint_pose(pose_name).tolist(),
-                                     speed_scale=self.proc.config.motion.speed_scale))
+                                     speed_scale=self.host.config.motion.speed_scale))
 
     def move_tool(self, T: np.ndarray, speed: float, ignore: list[str]) -> None:
         self.move(schemas.MoveTool(target=pose_msg(T), speed_scale=speed, ignore_obstacles=ignore))
@@ -164,9 +200,8 @@ class Context:
     # ---- ft and the gateway -------------------------------------------------------------------------
 
     def guard(self, armed: bool) -> None:
-        req = schemas.GuardSet(armed=armed, force_limit=list(self.pc.guard_force_n), torque_limit=list(self.pc.guard_torque_nm),
-                               stale_s=self.pc.guard_stale_s, step=self.step.name)
-        reply = self.query(keys.ft_guard(self.cid), req, schemas.GuardReply, "ft guard")
+        reply = self.query(keys.ft_guard(self.cid), guard_request(self.pc, self.step.name, armed), schemas.GuardReply,
+                           "ft guard")
         if not reply.accepted:
             raise self.StepFailed(f"ft refused the guard: {reply.reason}")
 
@@ -180,7 +215,7 @@ class Context:
 
     def compliance_off_quietly(self) -> None:
         try:
-            self.proc.bus.query(keys.ft_compliance(self.cid), schemas.ComplianceSet(enabled=False), schemas.ComplianceReply,
+            self.host.bus.query(keys.ft_compliance(self.cid), schemas.ComplianceSet(enabled=False), schemas.ComplianceReply,
                                 self.pc.service_timeout_s)
         except BusError:
             pass
@@ -227,8 +262,8 @@ class Context:
         return self.cell.nest(self.jp.nest).T_world_nest.matrix() @ self.cell.panel(self.jp.panel).T_panel_grasp.matrix()
 
     def panel_obstacle(self) -> str:
-        assert self.proc.job is not None
-        return f"panel-{self.proc.job.id}-{self.step.panel}"
+        assert self.host.job is not None
+        return panel_obstacle_name(self.host.job.id, self.step.panel)
 
     def nests_here(self) -> list[str]:
         """The target nest and the nests whose tables overlap it in plan: a panel seated in one lies on the other's
@@ -244,11 +279,11 @@ class Context:
     def T_world_board_nominal(self, board: str) -> np.ndarray:
         """Where ``board`` is when the job's panels so far sit nominally in their nests: a board of the target nest,
         of the panel being placed (in its nest), or of the last panel placed before it that carries it."""
-        assert self.jp is not None and self.proc.job is not None
+        assert self.jp is not None and self.host.job is not None
         nest = self.cell.nest(self.jp.nest)
         T_world_nest = nest.T_world_nest.matrix()
         carriers = [(T_world_nest, nest.boards), (T_world_nest, self.cell.panel(self.jp.panel).boards)]
-        for prev in reversed(self.proc.job.panels[: self.step.panel]):
+        for prev in reversed(self.host.job.panels[: self.step.panel]):
             carriers.append((self.cell.nest(prev.nest).T_world_nest.matrix(), self.cell.panel(prev.panel).boards))
         for T_world_carrier, boards in carriers:
             for b in boards:
@@ -277,7 +312,7 @@ def _overlap_in_plan(a: Any, b: Any) -> bool:
 def home(ctx: Context) -> None:
     """Home, out of the overhead camera's view. Between panels the robot is out of it already (retreated over an
     assembly nest): the next panel's localisation then goes first, and approach swings straight over."""
-    last = ctx.index >= len(ctx.proc.plan) - 1  # the job's last step: the robot ends at home
+    last = ctx.index >= len(ctx.host.plan) - 1  # the job's last step: the robot ends at home
     if ctx.step.panel > 0 and not last and out_of_overhead_view(ctx):
         ctx.note("out of the overhead camera's view already: not going home first")
         return
@@ -334,7 +369,7 @@ def press(ctx: Context, force: float, sources: list[str], ignore: list[str], unt
     holds with the nest's barrier back on, which lifts the gripper out of its buffer). On an interruption or a
     failure the law is switched off (the pause or fault has halted motion). ``level``: the law also turns the
     tool about its x and y until the cups press alike (the pick-up, on a panel lying tilted)."""
-    seq0 = ctx.proc.compliance_seq
+    seq0 = ctx.host.compliance_seq
     ctx.compliance(True, before=150.0, after=force, level=level)
     try:
         kw = {"timeout_s": timeout_s} if timeout_s is not None else {}
@@ -344,15 +379,15 @@ def press(ctx: Context, force: float, sources: list[str], ignore: list[str], unt
             # settled at this press's set point: a state of the law before (settled at its own set point, still on
             # the bus as this one starts) once let a release switch its vacuum off half way down its ease, and the
             # cups sprang back onto a seated panel still pushed with 57 N: 236 N true
-            cs = ctx.proc.compliance
-            return bool(ctx.proc.compliance_seq > seq0 and cs is not None and cs.settled
+            cs = ctx.host.compliance
+            return bool(ctx.host.compliance_seq > seq0 and cs is not None and cs.settled
                         and abs(cs.set_point - force) <= 1e-6 and (until is None or until()))
 
         ctx.wait(done, what or f"push settled at {force:.0f} N", ctx.deadline - time.monotonic())
     except BaseException:
         ctx.compliance_off_quietly()
         raise
-    cs = ctx.proc.compliance
+    cs = ctx.host.compliance
     ctx.context[f"{ctx.step.name}_force"] = cs.force if cs is not None else 0.0
     if ctx.record:
         ctx.record.setdefault("settled_force", {})[ctx.step.name] = round(cs.force, 1) if cs is not None else 0.0
@@ -405,14 +440,11 @@ def lift(ctx: Context) -> None:
     assert ctx.jp is not None
     ctx.guard(False)  # the panel's weight is not compensated until the tare below
     ctx.compliance_off_quietly()  # off already after grip's press (a no-op then); the move below replaces the servo goal
-    T_panel_grasp = ctx.cell.panel(ctx.jp.panel).T_panel_grasp.matrix()
-    ctx.scene(schemas.SceneUpdate(attach=ctx.jp.panel, T_tool_panel=pose_msg(np.linalg.inv(T_panel_grasp), "panel")))
+    ctx.scene(schemas.SceneUpdate(attach=ctx.jp.panel, T_tool_panel=held_panel_pose(ctx.cell.panel(ctx.jp.panel))))
     T_up = raised(ctx.stored_pose("T_world_grasp"), ctx.pc.lift_height_m)
     ctx.move_tool(T_up, ctx.pc.held_speed_scale, ["pickup"])
-    held = ctx.pc.payload_held.format(panel=ctx.jp.panel)
-    reply = ctx.payload(held, tare=True)
-    if not reply.ok:
-        fallback = ctx.payload(ctx.pc.payload_gripper, tare=True)  # the panel's weight goes into the bias
+    held, reply, fallback = select_held_payload(ctx.pc, ctx.jp.panel, lambda name: ctx.payload(name, tare=True))
+    if fallback is not None:
         ctx.note(f"payload {held}: {reply.reason}; tared {ctx.pc.payload_gripper} with the panel held"
                  + ("" if fallback.ok else f" (failed too: {fallback.reason})"))
 
@@ -495,7 +527,7 @@ def place(ctx: Context) -> None:
     sources = ["compliance"]
     moving, reference = _moving_board(ctx), ctx.jp.reference
     tracking = False
-    seq0 = ctx.proc.pbvs.frame_seq if ctx.proc.pbvs is not None else 0
+    seq0 = ctx.host.pbvs.frame_seq if ctx.host.pbvs is not None else 0
     if reference and moving:
         if ctx.pc.pbvs_gain > 0:
             tracking = start_pbvs(ctx, moving, reference)
@@ -506,22 +538,22 @@ def place(ctx: Context) -> None:
     ctx.guard(True)
 
     def fresh() -> schemas.PbvsError | None:
-        err = ctx.proc.pbvs
+        err = ctx.host.pbvs
         if err is None or err.moving != moving or err.reference != reference or err.frame_seq <= seq0 or not err.valid:
             return None
         return err
 
-    seen = {"at": ctx.proc.robot_time(), "seq": seq0}  # robot time when the last new valid frame came (or the start)
+    seen = {"at": ctx.host.robot_time(), "seq": seq0}  # robot time when the last new valid frame came (or the start)
 
     def aligned() -> bool:
         if "pbvs" not in sources:
             return True
         err = fresh()
         if err is not None and err.frame_seq != seen["seq"]:
-            seen["at"], seen["seq"] = ctx.proc.robot_time(), err.frame_seq
-        if err is None or ctx.proc.robot_time() - seen["at"] > PBVS_STALE_S:
-            if ctx.proc.robot_time() - seen["at"] > PBVS_STALE_S:  # a lost camera or board: fail, do not wait it out
-                last = ctx.proc.pbvs
+            seen["at"], seen["seq"] = ctx.host.robot_time(), err.frame_seq
+        if err is None or ctx.host.robot_time() - seen["at"] > PBVS_STALE_S:
+            if ctx.host.robot_time() - seen["at"] > PBVS_STALE_S:  # a lost camera or board: fail, do not wait it out
+                last = ctx.host.pbvs
                 why = last.reason if last is not None and not last.valid and last.reason else "no frame"
                 raise ctx.StepFailed(f"PBVS: no new valid frame of {moving} in {reference} from the {CAMERA_PBVS} camera "
                                      f"for {PBVS_STALE_S:.0f} s ({why}); not aligned")
@@ -533,8 +565,8 @@ def place(ctx: Context) -> None:
           "panel seated" + (f" and aligned to {reference}" if "pbvs" in sources else ""),
           timeout_s=PBVS_SERVO_TIMEOUT_S if "pbvs" in sources else None)
     if ctx.pc.place_dwell_s > 0:  # seated and aligned: the press runs on to its set point before the release
-        until = ctx.proc.robot_time() + ctx.pc.place_dwell_s
-        ctx.wait(lambda: ctx.proc.robot_time() >= until, "the dwell", ctx.pc.place_dwell_s + ctx.pc.service_timeout_s)
+        until = ctx.host.robot_time() + ctx.pc.place_dwell_s
+        ctx.wait(lambda: ctx.host.robot_time() >= until, "the dwell", ctx.pc.place_dwell_s + ctx.pc.service_timeout_s)
     err = fresh()
     if tracking and err is not None:
         ctx.record["placement_error"] = [round(float(x), 6) for x in err.translation_error]
@@ -578,28 +610,25 @@ def release(ctx: Context) -> None:
     # push: the empty gripper's saved load went back in first (above).
     if not reply.ok:
         ctx.note(f"payload {ctx.pc.payload_gripper}: {reply.reason}")
-    seq0, light = ctx.proc.compliance_seq, 2.0 * ctx.pc.release_force_n
+    seq0, light = ctx.host.compliance_seq, 2.0 * ctx.pc.release_force_n
 
     def backed_off() -> bool:
-        cs = ctx.proc.compliance
-        return bool(ctx.proc.compliance_seq > seq0 and cs is not None and cs.force <= light)
+        cs = ctx.host.compliance
+        return bool(ctx.host.compliance_seq > seq0 and cs is not None and cs.force <= light)
 
     try:
         ctx.wait(backed_off, f"cups backed off to {light:.0f} N", RELEASE_BACK_OFF_S)
     except ctx.StepFailed:
-        cs = ctx.proc.compliance
+        cs = ctx.host.compliance
         push = cs.force if cs is not None else float("nan")
         ctx.note(f"release: the cups still push {push:.0f} N after {RELEASE_BACK_OFF_S:.0f} s; retreating")
     finally:
         ctx.compliance_off_quietly()
-    T_box = T_world_panel.copy()
-    T_box[:3, 3] -= T_world_panel[:3, 2] * spec.thickness / 2  # the panel frame is on its top face
     ctx.context["T_world_panel_placed"] = T_world_panel.tolist()
-    obstacle = schemas.SceneObject(name=ctx.panel_obstacle(), size=[spec.size[0], spec.size[1], spec.thickness],
-                                   pose=pose_msg(T_box, "box"))
+    obstacle = placed_panel_obstacle(ctx.panel_obstacle(), spec, T_world_panel)
     ctx.scene(schemas.SceneUpdate(add=[obstacle], attach="-"))
     try:
-        ctx.proc.bus.query(keys.pbvs_track(ctx.cid), schemas.PbvsTrack(), schemas.PbvsReply, ctx.pc.service_timeout_s)
+        ctx.host.bus.query(keys.pbvs_track(ctx.cid), schemas.PbvsTrack(), schemas.PbvsReply, ctx.pc.service_timeout_s)
     except BusError:
         pass
 
@@ -614,7 +643,7 @@ def retreat(ctx: Context) -> None:
         ctx.note(f"payload {ctx.pc.payload_gripper}: {reply.reason}")
 
 
-STEPS: dict[str, Callable[[Context], None]] = {
+STEP_FUNCTIONS: dict[str, Callable[[Context], None]] = {
     "home": home, "localize": localize, "approach": approach, "contact": contact, "grip": grip, "lift": lift,
     "transport": transport, "pre_place": pre_place, "place": place, "release": release, "retreat": retreat,
 }
@@ -623,6 +652,6 @@ STEPS: dict[str, Callable[[Context], None]] = {
 def run_step(ctx: Context) -> None:
     if ctx.step.joint_pose:  # the skeleton's plain joint moves
         ctx.move(schemas.MoveJoints(target=ctx.cell.joint_pose(ctx.step.joint_pose).tolist(),
-                                    speed_scale=ctx.proc.config.motion.speed_scale))
+                                    speed_scale=ctx.host.config.motion.speed_scale))
         return
-    STEPS[ctx.step.name](ctx)
+    STEP_FUNCTIONS[ctx.step.name](ctx)

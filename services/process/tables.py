@@ -31,7 +31,7 @@ def render() -> str:
         "|---|---|---|---|",
     ]
     for t in m.TRANSITIONS:
-        src = "any step" if set(t.sources) == m.STEPS else ", ".join(f"`{s}`" for s in t.sources)
+        src = "any step" if set(t.sources) == m.STEP_STATES else ", ".join(f"`{s}`" for s in t.sources)
         trig = f"`{t.trigger}`" if t.trigger in m.COMMANDS else f"*{t.trigger}*"
         dst = t.target if t.target.startswith("<") else f"`{t.target}`"
         lines.append(f"| {src} | {trig} | {dst} | {t.note} |")

@@ -26,7 +26,7 @@ import schemas
 from schemas import keys
 from services.common.bus import BusError
 from services.common.config import ProcessConfig
-from services.process.machine import STEPS, TELEOP
+from services.process.machine import STEP_STATES, TELEOP
 
 log = logging.getLogger("process.vacuum")
 
@@ -125,7 +125,7 @@ class VacuumWatch:
             self.last = Verdict("ok")
             return self.last
         step, state = carried
-        if state not in STEPS:  # held, faulted, teleop, stopped: a trip may be judged afresh when it runs again
+        if state not in STEP_STATES:  # held, faulted, teleop, stopped: a trip may be judged afresh when it runs again
             self.stopped_since_trip = self.stopped_since_trip or self.tripped
         elif self.tripped and self.stopped_since_trip:
             self.tripped = self.stopped_since_trip = False
