@@ -42,6 +42,28 @@ def test_typed_publish_subscribe(cell) -> None:
     assert got[0] == msg
 
 
+def test_a_typed_key_pairs_only_with_its_own_types(cell) -> None:
+    """Each key builder names the message that travels on it: a subscriber, publisher, queryable or query of
+    another type is refused with TypeError before anything is sent, and the right types pass."""
+    cfg, a, b = cell
+    cid = cfg.cell_id
+    with pytest.raises(TypeError, match="carries JointState as its message, not Wrench"):
+        b.subscribe(keys.robot_state(cid), schemas.Wrench, lambda m: None)
+    with pytest.raises(TypeError, match="carries MotionStatus, not ProcessState"):
+        a.publisher(keys.motion_status(cid)).put(schemas.ProcessState(stamp=0.0, state="idle", packml="Idle"))
+    with pytest.raises(TypeError, match="as its request, not ArmRequest"):
+        a.queryable(keys.ft_guard(cid), schemas.ArmRequest, lambda r: None)
+    with pytest.raises(TypeError, match="as its reply, not ArmReply"):
+        a.query(keys.ft_guard(cid), schemas.GuardSet(armed=False), schemas.ArmReply, 0.1)
+    with pytest.raises(TypeError, match="takes a GuardSet request, not ArmRequest"):
+        a.query(keys.ft_guard(cid), schemas.ArmRequest(stamp=0.0, state_seq=0, position=[0.0] * 6),
+                schemas.GuardReply, 0.1)
+    # a union request (every motion goal) takes each of its members
+    b.queryable(keys.motion_goal(cid), schemas.MotionGoal, lambda g: schemas.GoalReply(accepted=True, goal_id="x"))
+    assert a.query(keys.motion_goal(cid), schemas.Halt(), schemas.GoalReply, 5.0).accepted
+    assert keys.robot_state(cid) == f"cell/{cid}/v1/egm_gateway/robot/state"  # still the key expression
+
+
 def test_undecodable_messages_are_counted_and_logged_once(cell, caplog) -> None:
     """Garbage on a typed key is dropped, counted, logged once per key; the subscriber keeps working."""
     cfg, a, b = cell
@@ -91,8 +113,8 @@ def test_query_replies_and_errors(cell) -> None:
     a.queryable(key, schemas.MotionGoal, handler)
     time.sleep(0.2)
     assert b.query(key, schemas.MoveJoints(target=[0.0] * 6), schemas.GoalReply, 2.0).duration == 1.5
-    with pytest.raises(QueryFailed, match="bad request"):
-        b.query(key, schemas.ProcessCommand(command=schemas.ProcessCommandKind.START), schemas.GoalReply, 2.0)
+    with pytest.raises(QueryFailed, match="bad request"):  # the plain key: a peer the typed keys do not check
+        b.query(str(key), schemas.ProcessCommand(command=schemas.ProcessCommandKind.START), schemas.GoalReply, 2.0)
     with pytest.raises(QueryFailed, match="cannot halt now"):
         b.query(key, schemas.Halt(), schemas.GoalReply, 2.0)
     with pytest.raises(QueryTimeout):

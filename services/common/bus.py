@@ -24,6 +24,7 @@ from collections.abc import Callable
 from concurrent.futures import Executor
 from typing import Any, TypeVar
 
+import msgspec
 import zenoh
 
 import schemas
@@ -175,7 +176,8 @@ class Bus:
     # ---- publish / subscribe ---------------------------------------------------------------
 
     def publisher(self, key: str, *, express: bool = False, drop: bool = True) -> Publisher:
-        """A publisher for one key; ``express`` sends at once (no batching) for the hot path."""
+        """A publisher for one key; ``express`` sends at once (no batching) for the hot path. On a
+        :class:`keys.Topic` it puts only the topic's message type."""
         pub = self.session.declare_publisher(
             key,
             express=express,
@@ -183,7 +185,7 @@ class Bus:
             priority=zenoh.Priority.REAL_TIME if express else zenoh.Priority.DATA,
         )
         self._entities.append(pub)
-        return Publisher(pub)
+        return Publisher(pub, key.message if isinstance(key, keys.Topic) else None, key)
 
     def subscribe(self, key: str, type_: type[T], callback: Callable[[T], None], *, direct: bool = False) -> Subscription:
         """Call ``callback(msg)`` for every message on ``key`` that decodes as ``type_``, until the returned
@@ -194,6 +196,7 @@ class Bus:
         return quickly, since that thread carries everything else arriving on the link.
         """
 
+        _same_type(key, "message", type_)
         failures = 0
 
         def on_sample(sample: zenoh.Sample) -> None:
@@ -232,6 +235,7 @@ class Bus:
         reply carrying the reason; the queryable keeps serving. A handler that blocks (device
         I/O, queries of its own) must be given an ``executor``, so it runs off Zenoh's threads.
         """
+        _same_type(key, "request", request_type)
 
         def on_query(query: zenoh.Query) -> None:
             if executor is None:
@@ -268,6 +272,9 @@ class Bus:
         every queryable the query reached has said it has nothing more, so one that never finishes (a frozen
         replica, a query object kept alive) would turn an answered query into a timeout.
         """
+        _same_type(key, "reply", reply_type)
+        if isinstance(key, keys.Query) and not isinstance(request, key.request):
+            raise TypeError(f"{key} takes a {_name(key.request)} request, not {type(request).__name__}")
         replies = self.session.get(key, payload=schemas.encode(request), timeout=timeout,
                                    consolidation=zenoh.ConsolidationMode.NONE)
         for reply in replies:
@@ -316,13 +323,28 @@ class Subscription:
             pass
 
 
-class Publisher:
-    """A typed publisher: ``put(struct)``."""
+def _name(t: Any) -> str:
+    return getattr(t, "__name__", str(t))
 
-    def __init__(self, pub: zenoh.Publisher) -> None:
-        self._pub = pub
+
+def _same_type(key: str, what: str, given: Any) -> None:
+    """A typed key (:class:`keys.Topic`, :class:`keys.Query`) pairs only with its own types: raise TypeError when
+    ``given`` is not the key's ``what`` ('message', 'request' or 'reply'). A plain string key is not checked, nor a
+    queryable taking ``msgspec.Raw`` (its handler decodes the request itself, to answer a malformed one in kind)."""
+    declared = getattr(key, what, None) if isinstance(key, keys.Topic | keys.Query) else None
+    if declared is not None and given is not declared and not (what == "request" and given is msgspec.Raw):
+        raise TypeError(f"{key} carries {_name(declared)} as its {what}, not {_name(given)}")
+
+
+class Publisher:
+    """A typed publisher: ``put(struct)``; on a :class:`keys.Topic`, only a struct of the topic's message type."""
+
+    def __init__(self, pub: zenoh.Publisher, message: Any = None, key: str = "") -> None:
+        self._pub, self._message, self._key = pub, message, key
 
     def put(self, msg: Any) -> None:
+        if self._message is not None and not isinstance(msg, self._message):
+            raise TypeError(f"{self._key} carries {_name(self._message)}, not {type(msg).__name__}")
         self._pub.put(schemas.encode(msg))
 
     def undeclare(self) -> None:
