@@ -245,6 +245,8 @@ class ProcessConfig(_Strict):
     # localize: a panel vision gives with a lower confidence (vision/localise.py: frames seen, markers, fit, spread) is
     # not grasped; the simulated job's overhead localisations score 0.4-0.7
     localise_min_confidence: float = 0.2
+    localise_frames: int = 3  # localize: overhead frames vision fuses for the panel's pose
+    localise_timeout_s: float = 10.0  # localize: vision's own deadline for those frames [s] (the query waits 2 s more)
     approach_height_m: float = 0.015  # the approach ends this far above the grasp pose [m] (the nest's height is known)
     lift_height_m: float = 0.1  # lift: straight up off the pick-up nest [m]
     retreat_height_m: float = 0.3  # retreat: straight up off the placed panel [m]
@@ -253,7 +255,12 @@ class ProcessConfig(_Strict):
     # and what they are pressed with at the grip comes back as a push on the seated panel when the vacuum lets go
     contact_force_n: float = 200.0
     grip_retry_force_n: float = 250.0  # grip: the second attempt presses this hard (the seed's force) [N]
-    place_force_n: float = 200.0  # place: seat the panel with this force (150 N before contact) [N]
+    place_force_n: float = 200.0  # place: seat the panel with this force (pre_contact_force_n before contact) [N]
+    # contact and place: the law's set point until the cups touch [N] (at compliance_damping: 15 mm/s down)
+    pre_contact_force_n: float = 150.0
+    # transport: a default waypoint farther than this from the base axis is left out: beyond the IRB 6640's reach
+    # with the gripper (2.55 m at the flange) [m]
+    reach_m: float = 2.3
     release_force_n: float = 20.0  # release: ease the press to this before the vacuum goes off [N]
     guard_force_n: list[float] = msgspec.field(default_factory=lambda: [300.0, 300.0, 450.0])  # ft guard, tool x y z [N]
     guard_torque_nm: list[float] = msgspec.field(default_factory=lambda: [300.0, 300.0, 300.0])  # [N m]

@@ -67,7 +67,6 @@ class StepHost(Protocol):
 
 CAMERA_PBVS = "gripper"  # the camera that sees the held panel's board and the reference
 CAMERA_LOCALISE = "overhead"
-REACH_M = 2.3  # a transport waypoint farther than this from the base axis is out of the IRB 6640's reach (2.55 m at the flange)
 PLAN_TIMEOUT_S = 60.0  # planning runs the controller along the whole path
 OVERHEAD_VIEW_MARGIN_M = 0.3  # home: the robot counts as out of the overhead camera's view this far outside it
 RELEASE_BACK_OFF_S = 3.0  # release: longest wait for the cups to back off the seated panel [s]
@@ -205,8 +204,8 @@ class Context:
         if not reply.accepted:
             raise self.StepFailed(f"ft refused the guard: {reply.reason}")
 
-    def compliance(self, enabled: bool, before: float = 150.0, after: float = 200.0, level: bool = False) -> None:
-        req = schemas.ComplianceSet(enabled=enabled, force_before=before, force_after=after,
+    def compliance(self, enabled: bool, after: float, level: bool = False) -> None:
+        req = schemas.ComplianceSet(enabled=enabled, force_before=self.pc.pre_contact_force_n, force_after=after,
                                     damping=self.pc.compliance_damping, max_speed=self.pc.compliance_max_speed,
                                     torque_damping=self.pc.compliance_torque_damping if level else 0.0)
         reply = self.query(keys.ft_compliance(self.cid), req, schemas.ComplianceReply, "ft compliance")
@@ -338,8 +337,10 @@ def out_of_overhead_view(ctx: Context, margin: float = OVERHEAD_VIEW_MARGIN_M) -
 
 def localize(ctx: Context) -> None:
     assert ctx.jp is not None
-    req = schemas.LocaliseRequest(target="panel", name=ctx.jp.panel, camera=CAMERA_LOCALISE, frames=3, timeout_s=10.0)
-    reply = ctx.query(keys.vision_localise(ctx.cid), req, schemas.LocaliseReply, "vision localise", timeout=12.0)
+    req = schemas.LocaliseRequest(target="panel", name=ctx.jp.panel, camera=CAMERA_LOCALISE, frames=ctx.pc.localise_frames,
+                                  timeout_s=ctx.pc.localise_timeout_s)
+    reply = ctx.query(keys.vision_localise(ctx.cid), req, schemas.LocaliseReply, "vision localise",
+                      timeout=ctx.pc.localise_timeout_s + ctx.pc.service_timeout_s)
     if not reply.found or reply.panel is None:
         raise ctx.StepFailed(f"panel {ctx.jp.panel} not found: {reply.reason or 'no pose'}")
     if reply.confidence < ctx.pc.localise_min_confidence:
@@ -370,7 +371,7 @@ def press(ctx: Context, force: float, sources: list[str], ignore: list[str], unt
     failure the law is switched off (the pause or fault has halted motion). ``level``: the law also turns the
     tool about its x and y until the cups press alike (the pick-up, on a panel lying tilted)."""
     seq0 = ctx.host.compliance_seq
-    ctx.compliance(True, before=150.0, after=force, level=level)
+    ctx.compliance(True, after=force, level=level)
     try:
         kw = {"timeout_s": timeout_s} if timeout_s is not None else {}
         ctx.send(schemas.Servo(sources=sources, ignore_obstacles=ignore, goal_id=f"process-{ctx.step.name}-{ctx.index}", **kw))
@@ -453,9 +454,10 @@ def transport(ctx: Context) -> None:
     """Plan the default transport from where the tool is (skipping waypoints passed) and follow it."""
     assert ctx.jp is not None
     waypoints = default_transport(ctx.cell, ctx.stored_pose("T_world_grasp"), ctx.jp.nest, ctx.jp.panel)
-    reachable = [T for T in waypoints if float(np.hypot(T[0, 3], T[1, 3])) <= REACH_M]
+    reachable = [T for T in waypoints if float(np.hypot(T[0, 3], T[1, 3])) <= ctx.pc.reach_m]
     if len(reachable) < len(waypoints):  # the default's turn point lies beyond the arm for a nest on the +x side
-        ctx.note(f"transport: {len(waypoints) - len(reachable)} default waypoint(s) beyond {REACH_M} m of the base left out")
+        left_out = len(waypoints) - len(reachable)
+        ctx.note(f"transport: {left_out} default waypoint(s) beyond {ctx.pc.reach_m} m of the base left out")
         waypoints = reachable
     p_now = ctx.T_world_tool()[:3, 3]
     dist = [float(np.linalg.norm(T[:3, 3] - p_now)) for T in waypoints]
