@@ -120,7 +120,8 @@ WAYPOINT_SETS = [
     [[0.0, 0.25, 0.0], [0.25, 0.25, -0.15], [0.25, -0.25, -0.15], [0.0, -0.25, 0.0]],
 ]
 HOLD_RETRIES, HOLD_RETRY_S = 10, 0.5  # a goal refused while the gateway holds is sent again, as an operator would
-GW_COUNTERS = ["packets", "answers", "late", "watchdog_trips", "refused", "malformed", "foreign", "restarts", "arms"]
+GW_COUNTERS = ["packets", "answers", "late", "watchdog_trips", "refused", "malformed", "foreign", "restarts", "arms",
+               "coasts", "brakes"]
 log = logging.getLogger("bench")
 
 
@@ -1009,7 +1010,8 @@ def job_run(i: int, args: argparse.Namespace) -> dict[str, Any]:
         final = job_states[-1] if job_states else (states[-1] if states else None)
         fault = next((s for s in reversed(job_states) if s.state in ("fault", "stopped")), None)
         h = gw_last.get("h")
-        counters = {n: int(h.counters.get(n, 0.0)) for n in ("packets", "answers", "late", "watchdog_trips", "refused")} \
+        counters = {n: int(h.counters.get(n, 0.0)) for n in ("packets", "answers", "late", "watchdog_trips", "refused",
+                                                            "coasts", "brakes")} \
             if h is not None else None
         ev = summarise_events(evs)
         completed = bool(cell.said("job complete")) and code == 0
