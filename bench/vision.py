@@ -28,10 +28,11 @@ import json
 import time
 
 import cv2
+import msgspec
 import numpy as np
 
 from services.common import config as config_mod
-from services.common.cell import PoseSpec
+from services.common.cell import BoardSpec, PoseSpec
 from services.common.config import VisionConfig
 from services.common.frames import inverse
 from services.sim_robot.camera_rig import CameraRig
@@ -211,13 +212,131 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
     return out
 
 
+def _renderer() -> object:
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the renderer lives with the tests
+    import tests.renderer
+
+    return tests.renderer
+
+
+def aspect_scenes(cfg: config_mod.CellConfig) -> dict[str, tuple[str, list[tuple[BoardSpec, np.ndarray]]]]:
+    """The aspect cases: (camera, [(board, T_camera_board)]) by label, the cell's own layouts.
+
+    - gripper, PBVS pair: the held panel's 4x4 at 0.5 m and the nest's reference board 5 cm lower, 0.25 m beside it
+      (as ``gripper_accuracy``);
+    - overhead, localise: a tip panel on the pick-up nest (its 4x4 and 3x8, 1.8 m apart, at 3.2 m).
+    """
+    d = cfg.description
+    panel = d.panels[0]
+    nest_b = next(n for n in d.nests if n.name == "assembly_b")
+    gripper_pair = [(panel.boards[0], PoseSpec(xyz=[-0.2, -0.05, 0.5], rpy_deg=[0.0, 0.0, 10.0]).matrix()),
+                    (nest_b.boards[0], PoseSpec(xyz=[0.05, -0.02, 0.55], rpy_deg=[1.0, -1.0, 5.0]).matrix())]
+    overhead = cfg.cell().camera("overhead")
+    pickup = next(n for n in d.nests if n.kind == "pickup")
+    T_camera_panel = inverse(overhead.T_mount_camera.matrix()) @ pickup.T_world_nest.matrix() @ PoseSpec(
+        xyz=[0.01, -0.02, 0.0], rpy_deg=[0.5, -0.3, 2.0]).matrix()  # a panel laid a little off the nest's centre
+    on_nest = [(b, T_camera_panel @ b.T_carrier_board.matrix()) for b in panel.boards]
+    return {"gripper, PBVS pair at 0.5 m": ("gripper", gripper_pair), "overhead, tip panel at 3.2 m": ("overhead", on_nest)}
+
+
+def _xi(T: np.ndarray, T_true: np.ndarray) -> np.ndarray:
+    """The error ξ = (δp [m], δθ [rad]) of T against T_true in pose.py's convention (the covariance's)."""
+    return np.r_[T[:3, 3] - T_true[:3, 3], pose.rotation_vector(T[:3, :3] @ T_true[:3, :3].T)]
+
+
+def aspect(frames: int, settings: VisionConfig | None = None) -> dict[str, object]:
+    """The aspect refinement (issue 17, item 3), per camera, on tests/renderer.py's frames.
+
+    One scene per camera, ``frames`` noise seeds; the calibration as told is the cell's, the true camera is either that
+    one (exact) or one whose fy/fx is 0.1 % higher (fx·fy kept). Two detectors with the camera's default corner
+    refinement, one with ``refine_aspect`` and one without, see the same frames. Per case: the running fy/fx estimate
+    (ppm from the truth), each board's position error across (x, y) and along (z) the line of sight with and without,
+    the PBVS pair's relative error across the line of sight, and the Mahalanobis² of the board's true error against
+    its reported covariance: of the position (3 dof, mean 3 if honest) and of the whole ξ (6 dof, mean 6).
+    """
+    r = _renderer()
+    cfg = config_mod.load(environ={})
+    base = settings or cfg.vision
+    out: dict[str, object] = {"renderer": "tests/renderer.py, Look() (blur 0.7 px, 15 % vignetting, noise 2)",
+                              "frames": frames, "opencv": cv2.__version__}
+    cases = {}
+    for label, (cam_name, placed) in aspect_scenes(cfg).items():
+        cam = cfg.cell().camera(cam_name)
+        drawn = [(r.Board(b.cols, b.rows, b.marker_length, b.gap, b.first_id), T)  # type: ignore[attr-defined]
+                 for b, T in placed]
+        calib = CameraCalibration.nominal(cam)
+        specs = [b for b, _ in placed]
+        for true_ppm in (0, 1000):
+            K = np.asarray(cam.K(), float)
+            K[0, 0] /= np.sqrt(1.0 + 1e-6 * true_ppm)
+            K[1, 1] *= np.sqrt(1.0 + 1e-6 * true_ppm)
+            camera = r.Camera(cam.width, cam.height, K, np.asarray(cam.distortion, float))  # type: ignore[attr-defined]
+            light = r.scene(camera, drawn)  # type: ignore[attr-defined]
+            detectors = {on: BoardDetector(specs, calib, msgspec.structs.replace(
+                base, refine_aspect=on, refine_aspect_by_camera={})) for on in (False, True)}
+            default = BoardDetector(specs, calib, base).refine_aspect
+            rows: dict[bool, dict[str, list[float]]] = {on: {} for on in (False, True)}
+            estimates = []
+            for seed in range(frames):
+                image = r.expose(light, camera, r.Look(), np.random.default_rng(seed))  # type: ignore[attr-defined]
+                for on, detector in detectors.items():
+                    found = detector.detect(image).poses
+                    row = rows[on]
+                    for b, T in placed:
+                        bp = found.get(b.name)
+                        if bp is None:
+                            row.setdefault(f"{b.name} missed", []).append(1.0)
+                            continue
+                        xi = _xi(bp.T_camera_board, T)
+                        row.setdefault(f"{b.name} lateral_mm", []).append(1e3 * float(np.hypot(*xi[:2])))
+                        row.setdefault(f"{b.name} depth_mm", []).append(1e3 * float(xi[2]))
+                        m3 = float(xi[:3] @ np.linalg.solve(bp.covariance[:3, :3], xi[:3]))
+                        row.setdefault("mahalanobis2_position", []).append(m3)
+                        row.setdefault("mahalanobis2_pose", []).append(float(xi @ np.linalg.solve(bp.covariance, xi)))
+                    (a, Ta), (b2, Tb) = placed[0], placed[1]
+                    if a.name in found and b2.name in found:
+                        rel = inverse(found[b2.name].T_camera_board) @ found[a.name].T_camera_board
+                        e = (rel[:3, 3] - (inverse(Tb) @ Ta)[:3, 3]) * 1e3
+                        row.setdefault("pair lateral_mm", []).append(float(np.hypot(e[0], e[1])))
+                estimates.append(detectors[True].aspect)
+            ppm = (np.asarray(estimates) - 1.0) * 1e6 - true_ppm
+
+            def summary(values: list[float]) -> dict[str, float]:
+                v = np.asarray(values)
+                return {"median": round(float(np.median(v)), 4), "mean": round(float(np.mean(v)), 4),
+                        "max_abs": round(float(np.max(np.abs(v))), 4)}
+
+            cases[f"{label}, true fy/fx {true_ppm:+d} ppm"] = {
+                "camera": cam_name,
+                "corner_refinement": detectors[True].refinement,
+                "refine_aspect_by_default": default,
+                "aspect_error_ppm": {"last": round(float(ppm[-1])), "max_abs": round(float(np.max(np.abs(ppm)))),
+                                     "per_frame": [round(float(x)) for x in ppm]},
+                "refine_aspect_off": {k: summary(v) for k, v in sorted(rows[False].items())},
+                "refine_aspect_on": {k: summary(v) for k, v in sorted(rows[True].items())},
+            }
+    out["cases"] = cases
+    out["goals"] = {"aspect_ppm_exact_calibration": 50, "mahalanobis2_position_mean": [2, 5],
+                    "on_never_worse_than_off": True}
+    return out
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=20)
     parser.add_argument("--independent", action="store_true", help="the issue-17 table on tests/renderer.py's frames")
+    parser.add_argument("--aspect", action="store_true", help="the aspect refinement on an exact calibration (issue 17)")
     parser.add_argument("--refine", choices=["subpix", "apriltag", "apriltag_roi"], default="subpix",
                         help="with --independent: vision.corner_refinement")
     parser.add_argument("--decimate", type=float, default=0.0, help="with --refine apriltag: vision.apriltag_quad_decimate")
     args = parser.parse_args()
-    print(json.dumps(independent(args.frames, args.refine, args.decimate) if args.independent else main(args.frames),
-                     indent=2))
+    if args.aspect:
+        result = aspect(args.frames)
+    elif args.independent:
+        result = independent(args.frames, args.refine, args.decimate)
+    else:
+        result = main(args.frames)
+    print(json.dumps(result, indent=2))

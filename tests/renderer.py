@@ -92,10 +92,19 @@ def _level(board: Board, level: float) -> np.ndarray:
 def render(camera: Camera, boards: list[tuple[Board, np.ndarray]], look: Look = Look(),
            rng: np.random.Generator | None = None) -> np.ndarray:
     """A mono8 frame of ``boards`` ((board, T_camera_board) pairs), nearest drawn last, as ``look`` says."""
-    rng = rng or np.random.default_rng(0)
+    return expose(scene(camera, boards, look), camera, look, rng or np.random.default_rng(0))
+
+
+def scene(camera: Camera, boards: list[tuple[Board, np.ndarray]], look: Look = Look()) -> np.ndarray:
+    """The light reaching the sensor (float32 grey levels) before the optics: drawn once, exposed many times."""
     light = np.full((camera.height, camera.width), look.background, np.float32)
     for board, T in sorted(boards, key=lambda bt: -bt[1][2, 3]):
         _draw(light, camera, board, np.asarray(T, dtype=float), look)
+    return light
+
+
+def expose(light: np.ndarray, camera: Camera, look: Look, rng: np.random.Generator) -> np.ndarray:
+    """A mono8 frame of ``scene``'s light: blur, vignetting, gradient, motion blur, and ``rng``'s noise."""
     return _optics(light, camera, look, rng)
 
 

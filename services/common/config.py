@@ -319,7 +319,11 @@ class VisionConfig(_Strict):
     # simulator's seeded 0.26 % focal error on the nominal model (a scale error is a longer gap)
     max_board_gap_m: float = 0.012
     max_panel_tilt_deg: float = 10.0  # a panel localised further than this from top face up is refused
-    sigma_floor_px: float = 0.05  # smallest corner noise assumed in the pose covariance [px]
+    # corner error the pose fit absorbs whole, so that no residual shows it, in the pose covariance [px] (pose.py):
+    # cornerSubPix's (measured on tests/renderer.py's frames, bench/vision.py --aspect), and by refinement
+    sigma_floor_px: float = 0.07
+    sigma_floor_px_by_refinement: dict[str, float] = msgspec.field(
+        default_factory=lambda: {"apriltag": 0.03, "apriltag_roi": 0.03})
     queue_size: int = 1  # frames waiting per camera; older ones are dropped
     idle_rate_hz: float = 1.0  # frames detected per second of a camera PBVS does not track
     preview_rate_hz: float = 2.0  # small JPEGs of processed frames per second and camera, for people (preview.py)
@@ -328,9 +332,14 @@ class VisionConfig(_Strict):
     # the camera's aspect fy/fx refined from the boards it sees (detector.py): relative board positions across the
     # image scale with fx and fy separately, a 0.1 % difference is 0.3 mm over the 0.32 m between a PBVS pair
     refine_aspect: bool = True
+    # not the overhead camera's (bench/vision.py --aspect): its boards are small at 3.2 m, so a frame tells fy/fx to
+    # only ~0.5 %, and localise fits the panel with the calibration's camera matrix anyway
+    refine_aspect_by_camera: dict[str, bool] = msgspec.field(default_factory=lambda: {"overhead": False})
     aspect_memory_frames: float = 50.0  # the running estimate forgets older frames with this time constant [frames]
     max_aspect_error: float = 0.005  # a frame whose estimate is further than this from nominal is not used (relative)
     aspect_prior_sigma: float = 0.001  # how well the calibration's own fy/fx is known (1 σ, relative): the prior's weight
+    # the estimate leaves the calibration's ratio only by what exceeds this many of its σ (noise alone never moves it)
+    aspect_evidence_sigma: float = 3.0
 
 
 class ApiConfig(_Strict):

@@ -10,13 +10,16 @@ error is luck, not evidence: a small far board's wrong solution often fits its f
 if the two differ, the pose is ambiguous and the *prior normal* decides: the solution whose z axis is nearer
 to the expected direction of the board's z in the camera frame (:func:`prior_normal`) wins.
 
-**Aspect refinement** (``vision.refine_aspect``): the relative position of two boards across the image scales
-with fx along the image's u and with fy along its v, while a board's depth follows their mean; an fx and fy
-calibrated 0.1 % apart put a PBVS pair 0.32 m apart 0.3 mm off (their common scale only moves the depth, which
-PBVS leaves to compliance). The boards' known square grids show the ratio: per frame the summed reprojection
-error of every accepted board is probed at fy/fx ± a small step about the running estimate (poses re-refined
-each time), the parabola's vertex is that frame's estimate and its curvature the weight, and the running
-estimate forgets older frames over ``aspect_memory_frames``. The frame's poses are then re-fitted with it.
+**Aspect refinement** (``vision.refine_aspect``, per camera ``refine_aspect_by_camera``): the relative position of
+two boards across the image scales with fx along u and with fy along v, while a board's depth follows their mean; an fx
+and fy calibrated 0.1 % apart put a PBVS pair 0.32 m apart 0.3 mm off (their common scale only moves the depth, which
+PBVS leaves to compliance). The boards' known square grids show the ratio. Per frame, Gauss-Newton about the running
+estimate: the residual's share along d(pixels)/d(fy/fx), outside the span of each board's pose and erosion (pose.py),
+is the frame's estimate, and that share's squared norm over the residual's variance its information. The running
+estimate is the calibration's ratio (prior σ ``aspect_prior_sigma``) and the frames' (forgotten over
+``aspect_memory_frames``); the camera matrix moves from the calibration's only by what of it exceeds
+``aspect_evidence_sigma`` of its σ, so noise alone never moves it, and then the frame's poses are re-fitted with it and
+their covariance includes the estimate's σ.
 """
 
 from __future__ import annotations
@@ -35,7 +38,6 @@ from services.vision.calibration_file import CameraCalibration
 
 FRAME = "frame"  # the rejection key of what concerns the whole frame, not one board
 DISTINCT_DEG = 0.5  # IPPE's two solutions closer than this [deg] (after refinement) are one
-ASPECT_PROBE = 2e-4  # the step of the aspect's parabola (relative fy/fx)
 
 
 @dataclass(frozen=True)
@@ -114,12 +116,15 @@ class BoardDetector:
         self.calib = calib
         self.settings = settings
         self.K_nominal, self.dist = np.asarray(calib.K, dtype=float), calib.dist
-        self.aspect = 1.0  # fy/fx relative to the calibration's, the running estimate
+        self.aspect = 1.0  # fy/fx relative to the calibration's, as used: the running estimate beyond its noise
+        self.aspect_sigma = settings.aspect_prior_sigma  # the running estimate's σ (relative)
         self._frames_w = self._frames_wa = 0.0  # the frames' weights, and weights times estimates, forgotten over time
+        self.refine_aspect = settings.refine_aspect_by_camera.get(calib.camera, settings.refine_aspect)
         self.K = self.K_nominal.copy()
         self.prior = prior_normal(calib) if prior is None else np.asarray(prior, dtype=float)
         self.boards = {spec.name: (spec, board_object(spec)) for spec in boards}
         self.refinement = settings.corner_refinement_by_camera.get(calib.camera, settings.corner_refinement)
+        self.sigma_floor_px = settings.sigma_floor_px_by_refinement.get(self.refinement, settings.sigma_floor_px)
         params = detector_parameters(settings, self.refinement)
         names = {b.dictionary for b in boards}
         self.detectors = {name: cv2.aruco.ArucoDetector(dictionary(name), params) for name in names}
@@ -156,7 +161,7 @@ class BoardDetector:
                     rejected[name] = result
                 else:
                     poses[name] = result
-        if self.settings.refine_aspect and poses:
+        if self.refine_aspect and poses:
             poses = self._refine_aspect(poses)
         if total == 0:
             rejected[FRAME] = "no markers in the frame"
@@ -179,29 +184,55 @@ class BoardDetector:
         r = pose.reprojection(bp.obj, bp.img, T, K, self.dist)
         return T, float(np.sum(r * r))
 
+    def _aspect_jacobian(self, bp: BoardPose, T: np.ndarray) -> np.ndarray:
+        """d(pixels)/d(fy/fx) (2N,) at the pose T and the camera matrix in use (fx ∝ a^-½, fy ∝ a^½, so
+        du/da = -(u - cx) / 2a and dv/da = (v - cy) / 2a)."""
+        uv = bp.img.reshape(-1, 2) - pose.reprojection(bp.obj, bp.img, T, self.K, self.dist)
+        c = self.K[:2, 2]
+        return np.asarray(((uv - c) * [-0.5, 0.5] / self.aspect).reshape(-1))
+
+    def _frame_aspect(self, poses: dict[str, BoardPose]) -> tuple[float, float]:
+        """(the frame's fy/fx, its information [1/relative²]): Gauss-Newton of the reprojection in fy/fx, each board's
+        pose and erosion the nuisance (their span projected out), each board's residual variance its own."""
+        info = score = 0.0
+        for bp in poses.values():
+            r = pose.reprojection(bp.obj, bp.img, bp.T_camera_board, self.K, self.dist).reshape(-1)
+            nuisance = np.column_stack([pose.projection_jacobian(bp.obj, bp.T_camera_board, self.K, self.dist),
+                                        pose.inward(bp.img)])
+            Q = np.linalg.qr(nuisance)[0]
+            j = self._aspect_jacobian(bp, bp.T_camera_board)
+            j_perp, r_perp = j - Q @ (Q.T @ j), r - Q @ (Q.T @ r)
+            dof = r.size - nuisance.shape[1] - 1
+            if dof <= 0:
+                continue
+            sigma2 = max(float(r_perp @ r_perp) / dof, self.sigma_floor_px**2)
+            info += float(j_perp @ j_perp) / sigma2
+            score += float(j_perp @ r_perp) / sigma2
+        return (self.aspect + score / info, info) if info > 0 else (self.aspect, 0.0)
+
     def _refine_aspect(self, poses: dict[str, BoardPose]) -> dict[str, BoardPose]:
         """One frame's estimate of fy/fx into the running one, and the frame's poses re-fitted with it."""
-        a0, h = self.aspect, ASPECT_PROBE
-        costs = [sum(self._refined(bp, self._K(a))[1] for bp in poses.values()) for a in (a0 - h, a0, a0 + h)]
-        curvature = (costs[0] - 2.0 * costs[1] + costs[2]) / (h * h)
-        points = sum(len(bp.obj) for bp in poses.values())
-        dof = 2 * points - 6 * len(poses) - 1
-        if curvature > 0 and dof > 0:
-            a_frame = a0 - (costs[2] - costs[0]) / (2.0 * curvature * h)
-            sigma2 = max(costs[1] / dof, self.settings.sigma_floor_px**2)
-            weight = curvature / (2.0 * sigma2)  # 1/var of the frame's estimate (the cost is Σr², r ~ N(0, σ²))
-            if abs(a_frame - 1.0) <= self.settings.max_aspect_error:
-                forget = 1.0 - 1.0 / max(self.settings.aspect_memory_frames, 1.0)
-                self._frames_w = forget * self._frames_w + weight
-                self._frames_wa = forget * self._frames_wa + weight * a_frame
-                prior = self.settings.aspect_prior_sigma**-2  # the calibration's own ratio, never forgotten
-                self.aspect = (prior + self._frames_wa) / (prior + self._frames_w)
-        self.K = self._K(self.aspect)
+        a_frame, weight = self._frame_aspect(poses)
+        if weight > 0 and abs(a_frame - 1.0) <= self.settings.max_aspect_error:
+            forget = 1.0 - 1.0 / max(self.settings.aspect_memory_frames, 1.0)
+            self._frames_w = forget * self._frames_w + weight
+            self._frames_wa = forget * self._frames_wa + weight * a_frame
+        prior = self.settings.aspect_prior_sigma**-2  # the calibration's own ratio, never forgotten
+        mean = (prior + self._frames_wa) / (prior + self._frames_w)
+        self.aspect_sigma = float((prior + self._frames_w) ** -0.5)
+        beyond = max(abs(mean - 1.0) - self.settings.aspect_evidence_sigma * self.aspect_sigma, 0.0)
+        aspect = 1.0 + float(np.copysign(beyond, mean - 1.0))
+        if aspect == 1.0 and self.aspect == 1.0:
+            return poses  # fitted with the calibration's camera matrix already
+        self.aspect, self.K = aspect, self._K(aspect)
         out = {}
         for name, bp in poses.items():
             T, sq = self._refined(bp, self.K)
             error = float(np.sqrt(sq / len(bp.obj)))
-            cov = pose.pose_covariance(bp.obj, bp.img, T, self.K, self.dist, self.settings.sigma_floor_px)
+            cov = pose.pose_covariance(bp.obj, bp.img, T, self.K, self.dist, self.sigma_floor_px)
+            if aspect != 1.0:  # the estimate's own σ, carried into the pose: ξ moves by -J⁺ j per unit of fy/fx
+                g = np.linalg.pinv(pose.projection_jacobian(bp.obj, T, self.K, self.dist)) @ self._aspect_jacobian(bp, T)
+                cov = cov + self.aspect_sigma**2 * np.outer(g, g)
             out[name] = BoardPose(name, T, bp.markers, error, cov, bp.ambiguous, bp.obj, bp.img, bp.outliers)
         return out
 
@@ -231,7 +262,7 @@ class BoardDetector:
         if error > self.settings.max_reprojection_px:
             after = f" (with {dropped} outlying marker(s) left out)" if dropped else ""
             return f"reprojection error {error:.2f} px > {self.settings.max_reprojection_px:.2f} px{after}"
-        cov = pose.pose_covariance(obj, img, T, self.K, self.dist, self.settings.sigma_floor_px)
+        cov = pose.pose_covariance(obj, img, T, self.K, self.dist, self.sigma_floor_px)
         return BoardPose(name, T, len(obj) // 4, error, cov, ambiguous, obj, img, dropped)
 
     def _fit(self, obj: np.ndarray, img: np.ndarray) -> tuple[float, np.ndarray, bool] | str:

@@ -68,18 +68,47 @@ def projection_jacobian(obj: np.ndarray, T: np.ndarray, K: np.ndarray, dist: np.
     return np.concatenate([J_p, J_theta], axis=2).reshape(-1, 6)
 
 
+def inward(img: np.ndarray) -> np.ndarray:
+    """(2N,) unit vectors from each corner towards its marker's centre (corners four by four, one marker each)."""
+    quads = img.reshape(-1, 4, 2)
+    d = quads.mean(axis=1, keepdims=True) - quads
+    return np.asarray((d / np.maximum(np.linalg.norm(d, axis=2, keepdims=True), 1e-12)).reshape(-1))
+
+
 def pose_covariance(
     obj: np.ndarray, img: np.ndarray, T: np.ndarray, K: np.ndarray, dist: np.ndarray, sigma_floor_px: float = 0.0
 ) -> np.ndarray:
-    """6x6 covariance of ξ = (δp, δθ) of the fitted pose T_camera_object: σ² (JᵀJ)⁻¹ (Gauss-Newton).
+    """6x6 covariance of ξ = (δp, δθ) of the fitted pose T_camera_object, corners four by four (one marker each).
 
-    σ² is the residual variance per coordinate, Σr² / (2N - 6), at least ``sigma_floor_px``².
+    Three parts, in px of corner error carried into ξ by the fit (A = JᵀJ):
+    - the *erosion* b, every corner pulled towards its marker's centre alike (cornerSubPix's L-corner bias, ~0.17 px
+      on the gripper camera): its share of the fit, g b with g = J⁺ n (n: the inward unit vectors), is mostly range
+      and the same frame after frame. b̂ = n⊥ᵀr / n⊥ᵀn⊥ from the residual's share along n outside J's span, n⊥;
+      b² is taken as b̂² less its variance, never below 0: b² g gᵀ.
+    - what the residual e (without the erosion) shows, markers as clusters: a marker's corner errors are correlated
+      (an edge fit errs by the marker's shape, which moves the pose little), so not σ² A⁻¹ but the sandwich
+      A⁻¹ (Σₘ Jₘᵀ eₘ eₘᵀ Jₘ) A⁻¹ · M/(M - 1) (Liang-Zeger); with fewer than 3 markers, white: σ² A⁻¹, σ² = |e|²/(2N - 7).
+    - ``sigma_floor_px``² A⁻¹: the corners' error that the fit absorbs whole and the residual cannot show.
     """
     r = reprojection(obj, img, T, K, dist).reshape(-1)
-    dof = max(r.size - 6, 1)
-    sigma2 = max(float(r @ r) / dof, sigma_floor_px**2)
     J = projection_jacobian(obj, T, K, dist)
-    return sigma2 * np.linalg.pinv(J.T @ J)
+    J_pinv = np.linalg.pinv(J)
+    A_inv = np.linalg.pinv(J.T @ J)
+    markers = len(img) // 4 if len(img) % 4 == 0 else 0
+    n = inward(img) if markers >= 2 else np.zeros(r.size)
+    n_perp = n - J @ (J_pinv @ n)
+    nn = float(n_perp @ n_perp)
+    b = float(n_perp @ r) / nn if nn > 1e-9 else 0.0
+    e = r - b * n_perp
+    dof = max(r.size - 6 - (nn > 1e-9), 1)
+    if markers >= 3:
+        score = np.einsum("mkj,mk->mj", J.reshape(markers, 8, 6), e.reshape(markers, 8))  # Jₘᵀ eₘ
+        shown = A_inv @ (score.T @ score) @ A_inv * markers / (markers - 1)
+    else:
+        shown = float(e @ e) / dof * A_inv
+    b2 = max(b * b - float(e @ e) / dof / nn, 0.0) if nn > 1e-9 else 0.0
+    g = J_pinv @ n
+    return np.asarray(sigma_floor_px**2 * A_inv + shown + b2 * np.outer(g, g))
 
 
 def point_covariance(T_a_b: np.ndarray, cov_ab: np.ndarray, p_in_b: np.ndarray) -> np.ndarray:
