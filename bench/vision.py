@@ -16,9 +16,13 @@ calibration error, default blur and noise), detected with the *nominal* camera v
   the board's position in the camera frame across (x, y) and along (z) the line of sight [mm], median and max over
   ``--frames`` seeds, and the range bias in ppm; the gripper camera at 0.3-0.6 m, the overhead at 2.5 and 3.2 m,
   blur σ 0.5-1.5 px, a lighting gradient and 2 px of motion blur. No timing: the rates are the default run's.
+- ``--aspect``: the aspect refinement (issue 17, item 3) on the same renderer, per camera (the gripper's PBVS pair, the
+  overhead's panel on the pick-up nest) and its default corner refinement, exact and 0.1 %-off fy/fx: the estimate,
+  the pose errors with and without it, and the Mahalanobis² of the true error against the reported covariance.
 
     .venv/bin/python bench/vision.py [--frames 20]
     .venv/bin/python bench/vision.py --independent [--frames 5]
+    .venv/bin/python bench/vision.py --aspect [--frames 16]
 """
 
 from __future__ import annotations

@@ -207,10 +207,15 @@ def _optics(light: np.ndarray, camera: Camera, look: Look, rng: np.random.Genera
         image = cv2.filter2D(image, -1, kernel / kernel.sum(), borderType=cv2.BORDER_REPLICATE)
     if look.blur_sigma_px > 0:
         image = cv2.GaussianBlur(image, (0, 0), look.blur_sigma_px)
-    h, w = image.shape
-    v, u = np.mgrid[0:h, 0:w].astype(np.float32)
-    cx, cy = camera.K[0, 2], camera.K[1, 2]
-    r2 = ((u - cx) ** 2 + (v - cy) ** 2) / (cx ** 2 + cy ** 2)
-    gain = (1.0 - look.vignetting * r2) * (1.0 + look.gradient * (u / w - 0.5))
+    gain = _gain(image.shape, float(camera.K[0, 2]), float(camera.K[1, 2]), look.vignetting, look.gradient)
     image = image * gain + rng.normal(0.0, look.noise_sigma, image.shape).astype(np.float32)
     return np.clip(np.rint(image), 0, 255).astype(np.uint8)
+
+
+@lru_cache(maxsize=4)
+def _gain(shape: tuple[int, int], cx: float, cy: float, vignetting: float, gradient: float) -> np.ndarray:
+    """The light's share reaching each pixel: vignetting about the principal point, a gradient left to right."""
+    h, w = shape
+    v, u = np.mgrid[0:h, 0:w].astype(np.float32)
+    r2 = ((u - cx) ** 2 + (v - cy) ** 2) / (cx ** 2 + cy ** 2)
+    return (1.0 - vignetting * r2) * (1.0 + gradient * (u / w - 0.5))

@@ -338,8 +338,12 @@ class VisionConfig(_Strict):
     aspect_memory_frames: float = 50.0  # the running estimate forgets older frames with this time constant [frames]
     max_aspect_error: float = 0.005  # a frame whose estimate is further than this from nominal is not used (relative)
     aspect_prior_sigma: float = 0.001  # how well the calibration's own fy/fx is known (1 σ, relative): the prior's weight
-    # the estimate leaves the calibration's ratio only by what exceeds this many of its σ (noise alone never moves it)
+    # the estimate leaves the calibration's ratio only when it is further than this many of its σ (noise never moves it)
     aspect_evidence_sigma: float = 3.0
+    # a frame's estimate errs by about this share of its σ alike frame after frame (the corners' systematic error, a
+    # frame's residual is mostly that): the running estimate's σ never falls below it. On tests/renderer.py's frames
+    # of an exact calibration the gripper's frames are +38 ppm off at σ 69, the overhead's +1300 at σ 1500
+    aspect_systematic: float = 0.5
 
 
 class ApiConfig(_Strict):

@@ -17,9 +17,11 @@ PBVS leaves to compliance). The boards' known square grids show the ratio. Per f
 estimate: the residual's share along d(pixels)/d(fy/fx), outside the span of each board's pose and erosion (pose.py),
 is the frame's estimate, and that share's squared norm over the residual's variance its information. The running
 estimate is the calibration's ratio (prior σ ``aspect_prior_sigma``) and the frames' (forgotten over
-``aspect_memory_frames``); the camera matrix moves from the calibration's only by what of it exceeds
-``aspect_evidence_sigma`` of its σ, so noise alone never moves it, and then the frame's poses are re-fitted with it and
-their covariance includes the estimate's σ.
+``aspect_memory_frames``). Its σ is never below ``aspect_systematic`` of a frame's: the corners' systematic errors
+(a frame's residual is mostly those) are alike frame after frame and do not average out. The camera matrix moves from
+the calibration's only when the estimate is more than ``aspect_evidence_sigma`` of its σ from it, and then by the
+estimate shrunk towards it (a non-negative garrote: d (1 - (gate/d)²)), so the poses do not jump; they are re-fitted
+with it and their covariance includes the estimate's σ.
 """
 
 from __future__ import annotations
@@ -119,6 +121,7 @@ class BoardDetector:
         self.aspect = 1.0  # fy/fx relative to the calibration's, as used: the running estimate beyond its noise
         self.aspect_sigma = settings.aspect_prior_sigma  # the running estimate's σ (relative)
         self._frames_w = self._frames_wa = 0.0  # the frames' weights, and weights times estimates, forgotten over time
+        self._frame_var = np.inf  # the latest used frame's variance of its estimate
         self.refine_aspect = settings.refine_aspect_by_camera.get(calib.camera, settings.refine_aspect)
         self.K = self.K_nominal.copy()
         self.prior = prior_normal(calib) if prior is None else np.asarray(prior, dtype=float)
@@ -162,7 +165,7 @@ class BoardDetector:
                 else:
                     poses[name] = result
         if self.refine_aspect and poses:
-            poses = self._refine_aspect(poses)
+            poses = self.update_aspect(poses)
         if total == 0:
             rejected[FRAME] = "no markers in the frame"
         elif not poses and not rejected:
@@ -210,18 +213,21 @@ class BoardDetector:
             score += float(j_perp @ r_perp) / sigma2
         return (self.aspect + score / info, info) if info > 0 else (self.aspect, 0.0)
 
-    def _refine_aspect(self, poses: dict[str, BoardPose]) -> dict[str, BoardPose]:
+    def update_aspect(self, poses: dict[str, BoardPose]) -> dict[str, BoardPose]:
         """One frame's estimate of fy/fx into the running one, and the frame's poses re-fitted with it."""
         a_frame, weight = self._frame_aspect(poses)
         if weight > 0 and abs(a_frame - 1.0) <= self.settings.max_aspect_error:
             forget = 1.0 - 1.0 / max(self.settings.aspect_memory_frames, 1.0)
             self._frames_w = forget * self._frames_w + weight
             self._frames_wa = forget * self._frames_wa + weight * a_frame
+            self._frame_var = weight**-1.0
         prior = self.settings.aspect_prior_sigma**-2  # the calibration's own ratio, never forgotten
         mean = (prior + self._frames_wa) / (prior + self._frames_w)
-        self.aspect_sigma = float((prior + self._frames_w) ** -0.5)
-        beyond = max(abs(mean - 1.0) - self.settings.aspect_evidence_sigma * self.aspect_sigma, 0.0)
-        aspect = 1.0 + float(np.copysign(beyond, mean - 1.0))
+        # what the frames share does not average out: a share of a frame's σ stays in the estimate's
+        self.aspect_sigma = float(np.sqrt(1.0 / (prior + self._frames_w)
+                                          + self.settings.aspect_systematic**2 * min(self._frame_var, prior**-1.0)))
+        d, gate = mean - 1.0, self.settings.aspect_evidence_sigma * self.aspect_sigma
+        aspect = 1.0 + (d * (1.0 - (gate / d) ** 2) if abs(d) > gate else 0.0)  # a non-negative garrote
         if aspect == 1.0 and self.aspect == 1.0:
             return poses  # fitted with the calibration's camera matrix already
         self.aspect, self.K = aspect, self._K(aspect)
