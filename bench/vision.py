@@ -15,7 +15,8 @@ calibration error, default blur and noise), detected with the *nominal* camera v
   through the camera model, blur σ 0.7 px, 15 % vignetting, noise σ 2 unless the case says): per case the error of
   the board's position in the camera frame across (x, y) and along (z) the line of sight [mm], median and max over
   ``--frames`` seeds, and the range bias in ppm; the gripper camera at 0.3-0.6 m, the overhead at 2.5 and 3.2 m,
-  blur σ 0.5-1.5 px, a lighting gradient and 2 px of motion blur. No timing: the rates are the default run's.
+  blur σ 0.5-1.5 px, a lighting gradient and 2 px of motion blur; and the Mahalanobis² of the true error against the
+  reported covariance. No timing: the rates are the default run's.
 - ``--aspect``: the aspect refinement (issue 17, item 3) on the same renderer, per camera (the gripper's PBVS pair, the
   overhead's panel on the pick-up nest) and its default corner refinement, exact and 0.1 %-off fy/fx: the estimate,
   the pose errors with and without it, and the Mahalanobis² of the true error against the reported covariance.
@@ -190,7 +191,7 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
         detector = BoardDetector([spec], CameraCalibration.nominal(cam), settings)
         T = PoseSpec(xyz=[-0.05, -0.04, z] if cam_name == "gripper" else [0.3, -0.2, z],
                      rpy_deg=[4.0, -3.0, 12.0] if cam_name == "gripper" else [2.0, -1.0, 30.0]).matrix()
-        errors, missed, walls = [], 0, []
+        errors, missed, walls, m2 = [], 0, [], []
         for seed in range(frames):
             image = render(camera, [(board, T)], look, np.random.default_rng(seed))
             t0 = time.perf_counter()
@@ -200,6 +201,9 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
                 missed += 1
                 continue
             errors.append((found.T_camera_board[:3, 3] - T[:3, 3]) * 1e3)
+            xi = _xi(found.T_camera_board, T)
+            m2.append((float(xi[:3] @ np.linalg.solve(found.covariance[:3, :3], xi[:3])),
+                       float(xi @ np.linalg.solve(found.covariance, xi))))
         e = np.asarray(errors).reshape(-1, 3)
         lateral = np.linalg.norm(e[:, :2], axis=1) if len(e) else np.zeros(0)
         table[label] = {
@@ -209,6 +213,9 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
             "depth_mm": {"median": round(float(np.median(e[:, 2])), 4), "max_abs": round(float(np.abs(e[:, 2]).max()), 4)}
             if len(e) else None,
             "depth_bias_ppm": round(1e3 * float(np.median(e[:, 2])) / z) if len(e) else None,
+            # of the true error against the reported covariance, mean: 3 (position) and 6 (pose) if honest
+            "mahalanobis2_position": round(float(np.mean([m[0] for m in m2])), 2) if m2 else None,
+            "mahalanobis2_pose": round(float(np.mean([m[1] for m in m2])), 2) if m2 else None,
             "detect_ms_median": round(1e3 * float(np.median(walls)), 1),  # one core, the whole frame
         }
     out["cases"] = table

@@ -324,6 +324,9 @@ class VisionConfig(_Strict):
     sigma_floor_px: float = 0.07
     sigma_floor_px_by_refinement: dict[str, float] = msgspec.field(
         default_factory=lambda: {"apriltag": 0.03, "apriltag_roi": 0.03})
+    # a board's corners shifted alike [px], along u and along v: the fit takes it whole as the board's position across
+    # the line of sight, so no residual shows it (0.03-0.07 px on tests/renderer.py's frames)
+    sigma_shift_px: float = 0.03
     queue_size: int = 1  # frames waiting per camera; older ones are dropped
     idle_rate_hz: float = 1.0  # frames detected per second of a camera PBVS does not track
     preview_rate_hz: float = 2.0  # small JPEGs of processed frames per second and camera, for people (preview.py)
@@ -332,8 +335,8 @@ class VisionConfig(_Strict):
     # the camera's aspect fy/fx refined from the boards it sees (detector.py): relative board positions across the
     # image scale with fx and fy separately, a 0.1 % difference is 0.3 mm over the 0.32 m between a PBVS pair
     refine_aspect: bool = True
-    # not the overhead camera's (bench/vision.py --aspect): its boards are small at 3.2 m, so a frame tells fy/fx to
-    # only ~0.5 %, and localise fits the panel with the calibration's camera matrix anyway
+    # not the overhead camera's (bench/vision.py --aspect): its boards are small at 3.2 m, a frame tells fy/fx to 0.15 %
+    # (σ) and errs by as much alike every frame; localise fits the panel with the calibration's camera matrix anyway
     refine_aspect_by_camera: dict[str, bool] = msgspec.field(default_factory=lambda: {"overhead": False})
     aspect_memory_frames: float = 50.0  # the running estimate forgets older frames with this time constant [frames]
     max_aspect_error: float = 0.005  # a frame whose estimate is further than this from nominal is not used (relative)
@@ -342,7 +345,7 @@ class VisionConfig(_Strict):
     aspect_evidence_sigma: float = 3.0
     # a frame's estimate errs by about this share of its σ alike frame after frame (the corners' systematic error, a
     # frame's residual is mostly that): the running estimate's σ never falls below it. On tests/renderer.py's frames
-    # of an exact calibration the gripper's frames are +38 ppm off at σ 69, the overhead's +1300 at σ 1500
+    # of an exact calibration the gripper's frames are +38 ppm off at σ 69, the overhead's -400..+1400 at σ 1500
     aspect_systematic: float = 0.5
 
 

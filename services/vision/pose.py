@@ -76,11 +76,12 @@ def inward(img: np.ndarray) -> np.ndarray:
 
 
 def pose_covariance(
-    obj: np.ndarray, img: np.ndarray, T: np.ndarray, K: np.ndarray, dist: np.ndarray, sigma_floor_px: float = 0.0
+    obj: np.ndarray, img: np.ndarray, T: np.ndarray, K: np.ndarray, dist: np.ndarray, sigma_floor_px: float = 0.0,
+    sigma_shift_px: float = 0.0,
 ) -> np.ndarray:
     """6x6 covariance of ξ = (δp, δθ) of the fitted pose T_camera_object, corners four by four (one marker each).
 
-    Three parts, in px of corner error carried into ξ by the fit (A = JᵀJ):
+    Four parts, in px of corner error carried into ξ by the fit (A = JᵀJ):
     - the *erosion* b, every corner pulled towards its marker's centre alike (cornerSubPix's L-corner bias, ~0.17 px
       on the gripper camera): its share of the fit, g b with g = J⁺ n (n: the inward unit vectors), is mostly range
       and the same frame after frame. b̂ = n⊥ᵀr / n⊥ᵀn⊥ from the residual's share along n outside J's span, n⊥;
@@ -88,7 +89,9 @@ def pose_covariance(
     - what the residual e (without the erosion) shows, markers as clusters: a marker's corner errors are correlated
       (an edge fit errs by the marker's shape, which moves the pose little), so not σ² A⁻¹ but the sandwich
       A⁻¹ (Σₘ Jₘᵀ eₘ eₘᵀ Jₘ) A⁻¹ · M/(M - 1) (Liang-Zeger); with fewer than 3 markers, white: σ² A⁻¹, σ² = |e|²/(2N - 7).
-    - ``sigma_floor_px``² A⁻¹: the corners' error that the fit absorbs whole and the residual cannot show.
+    - ``sigma_floor_px``² A⁻¹: the corners' error that the fit absorbs whole and the residual cannot show;
+    - ``sigma_shift_px``² (g_u g_uᵀ + g_v g_vᵀ), g_u = J⁺ (1, 0, 1, 0, ...): all the board's corners shifted alike
+      along u or v, which the fit takes whole as the board's lateral position (and, far away, its tilt).
     """
     r = reprojection(obj, img, T, K, dist).reshape(-1)
     J = projection_jacobian(obj, T, K, dist)
@@ -108,7 +111,9 @@ def pose_covariance(
         shown = float(e @ e) / dof * A_inv
     b2 = max(b * b - float(e @ e) / dof / nn, 0.0) if nn > 1e-9 else 0.0
     g = J_pinv @ n
-    return np.asarray(sigma_floor_px**2 * A_inv + shown + b2 * np.outer(g, g))
+    g_u, g_v = J_pinv @ np.tile([1.0, 0.0], r.size // 2), J_pinv @ np.tile([0.0, 1.0], r.size // 2)
+    shift = sigma_shift_px**2 * (np.outer(g_u, g_u) + np.outer(g_v, g_v))
+    return np.asarray(sigma_floor_px**2 * A_inv + shown + b2 * np.outer(g, g) + shift)
 
 
 def point_covariance(T_a_b: np.ndarray, cov_ab: np.ndarray, p_in_b: np.ndarray) -> np.ndarray:
