@@ -340,7 +340,7 @@ if __name__ == "__main__":
     parser.add_argument("--frames", type=int, default=20)
     parser.add_argument("--independent", action="store_true", help="the issue-17 table on tests/renderer.py's frames")
     parser.add_argument("--aspect", action="store_true", help="the aspect refinement on an exact calibration (issue 17)")
-    parser.add_argument("--refine", choices=["subpix", "apriltag", "apriltag_roi"], default="subpix",
+    parser.add_argument("--refine", choices=["subpix", "apriltag", "apriltag_roi", "edges"], default="subpix",
                         help="with --independent: vision.corner_refinement")
     parser.add_argument("--decimate", type=float, default=0.0, help="with --refine apriltag: vision.apriltag_quad_decimate")
     args = parser.parse_args()

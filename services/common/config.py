@@ -314,8 +314,8 @@ class VisionConfig(_Strict):
     # "apriltag" (edge lines fitted over the whole frame: within +-50 ppm, seconds a frame; apriltag_quad_decimate 2-4
     # is fast and loses it); "apriltag_roi" (subpix finds the markers, the edges are fitted in a box around each:
     # within ~50 ppm, ~100 ms an overhead frame but ~300 ms a gripper frame, too slow for PBVS's 10 Hz)
-    corner_refinement: Literal["subpix", "apriltag", "apriltag_roi"] = "subpix"
-    corner_refinement_by_camera: dict[str, Literal["subpix", "apriltag", "apriltag_roi"]] = msgspec.field(
+    corner_refinement: Literal["subpix", "apriltag", "apriltag_roi", "edges"] = "subpix"
+    corner_refinement_by_camera: dict[str, Literal["subpix", "apriltag", "apriltag_roi", "edges"]] = msgspec.field(
         default_factory=lambda: {"overhead": "apriltag_roi"})  # localise's camera: on trigger, accuracy first
     apriltag_quad_decimate: Annotated[float, msgspec.Meta(ge=0.0, le=8.0)] = 0.0
     # a board whose corners miss the target fitted to all its boards by more than this RMS contradicts the target's

@@ -26,6 +26,7 @@ with it and their covariance includes the estimate's σ.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -37,6 +38,7 @@ from services.common.cell import BoardSpec
 from services.common.config import VisionConfig
 from services.vision import pose
 from services.vision.calibration_file import CameraCalibration
+from services.vision.edges import refine_edges
 
 FRAME = "frame"  # the rejection key of what concerns the whole frame, not one board
 DISTINCT_DEG = 0.5  # IPPE's two solutions closer than this [deg] (after refinement) are one
@@ -78,7 +80,8 @@ def prior_normal(calib: CameraCalibration) -> np.ndarray:
 
 
 def detector_parameters(settings: VisionConfig, refinement: str = "subpix") -> cv2.aruco.DetectorParameters:
-    """The detector's parameters for ``refinement`` ("apriltag_roi" finds markers as "subpix" does first)."""
+    """The detector's parameters for ``refinement`` ("apriltag_roi" and "edges" find markers as "subpix" does
+    first)."""
     params = cv2.aruco.DetectorParameters()
     params.cornerRefinementMethod = (cv2.aruco.CORNER_REFINE_APRILTAG if refinement == "apriltag"
                                      else cv2.aruco.CORNER_REFINE_SUBPIX)
@@ -134,6 +137,8 @@ class BoardDetector:
         fine = detector_parameters(settings, "apriltag")
         self.fine = {name: cv2.aruco.ArucoDetector(dictionary(name), fine) for name in names} \
             if self.refinement == "apriltag_roi" else {}
+        self.bits = {name: dictionary(name).markerSize for name in names}
+        self.edge_fallbacks: Counter[str] = Counter()  # "edges": markers that kept cornerSubPix's corners, by reason
         self.known_ids: dict[str, set[int]] = {spec.dictionary: set() for spec in boards}
         for spec in boards:
             self.known_ids[spec.dictionary] |= set(range(spec.first_id, spec.first_id + spec.cols * spec.rows))
@@ -151,6 +156,9 @@ class BoardDetector:
                 corners = tuple(c - APRILTAG_PIXEL_OFFSET for c in corners)
             elif self.refinement == "apriltag_roi":
                 corners = refine_in_boxes(image, corners, ids, self.fine[dict_name])
+            elif self.refinement == "edges":
+                corners, reasons = refine_edges(image, corners, self.bits[dict_name], self.K_nominal, self.dist)
+                self.edge_fallbacks.update(r for r in reasons if r)
             total += len(ids)
             foreign |= {int(i) for i in ids.ravel()} - self.known_ids[dict_name]
             for name, (spec, board) in self.boards.items():
