@@ -220,7 +220,67 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
         }
     out["cases"] = table
     out["goal_depth_bias_ppm"] = 50
+    out["pbvs_pair"] = pbvs_pair(frames, refine)
     return out
+
+
+def pbvs_pair(frames: int, refine: str) -> dict[str, object]:
+    """The gripper's PBVS pair (aspect_scenes) on tests/renderer.py's frames at blur σ 0.5-1.5 px: the held board's
+    pose in the reference board's frame against the truth, in its plane (x, y) [mm], about its normal [deg] and along
+    it [mm] (issue 17, item 4: ≤ 0.05 mm, ≤ 0.02°, ≤ 0.1 mm), median and max over ``frames`` seeds."""
+    r = _renderer()
+    cfg = config_mod.load(environ={})
+    cam_name, placed = aspect_scenes(cfg)["gripper, PBVS pair at 0.5 m"]
+    cam = cfg.cell().camera(cam_name)
+    camera = r.Camera(cam.width, cam.height, np.asarray(cam.K(), float), np.asarray(cam.distortion, float))  # type: ignore[attr-defined]
+    drawn = [(r.Board(b.cols, b.rows, b.marker_length, b.gap, b.first_id), T) for b, T in placed]  # type: ignore[attr-defined]
+    light = r.scene(camera, drawn)  # type: ignore[attr-defined]
+    settings = VisionConfig(corner_refinement=refine, corner_refinement_by_camera={})  # type: ignore[arg-type]
+    (moving, T_cam_moving), (reference, T_cam_ref) = placed
+    truth = inverse(T_cam_ref) @ T_cam_moving
+    out: dict[str, object] = {}
+    for sigma in (0.5, 1.0, 1.5):
+        detector = BoardDetector([b for b, _ in placed], CameraCalibration.nominal(cam), settings)
+        rows = []
+        for seed in range(frames):
+            image = r.expose(light, camera, r.Look(blur_sigma_px=sigma), np.random.default_rng(seed))  # type: ignore[attr-defined]
+            found = detector.detect(image).poses
+            rel = inverse(found[reference.name].T_camera_board) @ found[moving.name].T_camera_board
+            e = (rel[:3, 3] - truth[:3, 3]) * 1e3
+            about_normal = np.degrees(pose.rotation_vector(rel[:3, :3] @ truth[:3, :3].T)[2])
+            rows.append((float(np.hypot(e[0], e[1])), float(about_normal), float(e[2])))
+        a = np.asarray(rows)
+        out[f"blur {sigma} px"] = {
+            name: {"median": round(float(np.median(a[:, i])), 4), "max_abs": round(float(np.abs(a[:, i]).max()), 4)}
+            for i, name in enumerate(("in_plane_mm", "about_normal_deg", "depth_mm"))
+        } | {"edge_fallbacks": dict(detector.edge_fallbacks)}
+    out["goal"] = {"in_plane_mm": 0.05, "about_normal_deg": 0.02, "depth_mm": 0.1}
+    return out
+
+
+def detect_times(frames: int, refinements: list[str]) -> dict[str, object]:
+    """BoardDetector.detect [ms] on the PBVS pair's frame (32 markers, 2448 x 2048), one core, the refinements taken
+    in turn on each frame so that the machine's load falls on all alike: median and minimum."""
+    r = _renderer()
+    cfg = config_mod.load(environ={})
+    cam_name, placed = aspect_scenes(cfg)["gripper, PBVS pair at 0.5 m"]
+    cam = cfg.cell().camera(cam_name)
+    camera = r.Camera(cam.width, cam.height, np.asarray(cam.K(), float), np.asarray(cam.distortion, float))  # type: ignore[attr-defined]
+    drawn = [(r.Board(b.cols, b.rows, b.marker_length, b.gap, b.first_id), T) for b, T in placed]  # type: ignore[attr-defined]
+    light = r.scene(camera, drawn)  # type: ignore[attr-defined]
+    detectors = {name: BoardDetector([b for b, _ in placed], CameraCalibration.nominal(cam), VisionConfig(
+        corner_refinement=name, corner_refinement_by_camera={})) for name in refinements}  # type: ignore[arg-type]
+    times: dict[str, list[float]] = {name: [] for name in refinements}
+    cv2.setNumThreads(1)
+    for seed in range(frames):
+        image = r.expose(light, camera, r.Look(), np.random.default_rng(seed))  # type: ignore[attr-defined]
+        for name, detector in detectors.items():
+            t0 = time.perf_counter()
+            detector.detect(image)
+            times[name].append(1e3 * (time.perf_counter() - t0))
+    cv2.setNumThreads(-1)
+    return {name: {"median_ms": round(float(np.median(t)), 1), "min_ms": round(float(np.min(t)), 1)}
+            for name, t in times.items()}
 
 
 def _renderer() -> object:
@@ -342,9 +402,13 @@ if __name__ == "__main__":
     parser.add_argument("--aspect", action="store_true", help="the aspect refinement on an exact calibration (issue 17)")
     parser.add_argument("--refine", choices=["subpix", "apriltag", "apriltag_roi", "edges"], default="subpix",
                         help="with --independent: vision.corner_refinement")
+    parser.add_argument("--times", type=str, default="",
+                        help="comma-separated refinements: detect times on the PBVS pair's frame, in turn")
     parser.add_argument("--decimate", type=float, default=0.0, help="with --refine apriltag: vision.apriltag_quad_decimate")
     args = parser.parse_args()
-    if args.aspect:
+    if args.times:
+        result = detect_times(args.frames, args.times.split(","))
+    elif args.aspect:
         result = aspect(args.frames)
     elif args.independent:
         result = independent(args.frames, args.refine, args.decimate)

@@ -1,0 +1,80 @@
+"""services/vision/edges.py: marker corners from fitted edges, on tests/renderer.py's frames (issue 17, item 2)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from services.common.boards import dictionary
+from services.common.cell import PoseSpec
+from services.common.config import VisionConfig
+from services.vision.detector import detector_parameters
+from services.vision.edges import IMAGE_EDGE, POOR_FIT, refine_edges
+from tests.renderer import Look, render
+from tests.test_vision_renderer import _board, _camera, _error_mm
+
+T_045 = PoseSpec(xyz=[-0.05, -0.04, 0.45], rpy_deg=[4.0, -3.0, 12.0]).matrix()
+
+
+def _corners(blur: float) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...], np.ndarray]:
+    """(image, K, cornerSubPix's corners, the true corners in the same order (M, 4, 2)) of the gripper's 4x4 at 0.45 m."""
+    camera = _camera("gripper")
+    board, spec = _board("tip_4x4")
+    image = render(camera, [(board, T_045)], Look(blur_sigma_px=blur), np.random.default_rng(0))
+    detector = cv2.aruco.ArucoDetector(dictionary(spec.dictionary), detector_parameters(VisionConfig()))  # type: ignore[attr-defined]
+    corners, ids, _ = detector.detectMarkers(image)
+    grid = cv2.aruco.GridBoard((board.cols, board.rows), board.marker_length, board.gap,
+                               cv2.aruco.getPredefinedDictionary(board.dictionary),
+                               np.arange(board.first_id, board.first_id + board.cols * board.rows, dtype=np.int32))
+    obj, _ = grid.matchImagePoints(corners, ids)
+    rvec, _ = cv2.Rodrigues(T_045[:3, :3])
+    truth = cv2.projectPoints(obj.reshape(-1, 3), rvec, T_045[:3, 3], camera.K, camera.dist)[0].reshape(-1, 4, 2)
+    return image, camera.K, corners, truth
+
+
+def _offsets(corners: tuple[np.ndarray, ...], truth: np.ndarray) -> tuple[np.ndarray, float]:
+    """(mean corner error (u, v) [px], mean error outwards from each marker's centre [px])."""
+    c = np.stack([np.asarray(x, float).reshape(4, 2) for x in corners])
+    outward = truth - truth.mean(axis=1, keepdims=True)
+    outward /= np.linalg.norm(outward, axis=2, keepdims=True)
+    return (c - truth).reshape(-1, 2).mean(axis=0), float(np.mean(np.sum((c - truth) * outward, axis=2)))
+
+
+@pytest.mark.parametrize("blur", [0.5, 1.5])
+def test_edge_corners_sit_on_the_true_corners_in_opencvs_pixel_convention(blur: float) -> None:
+    """At blur σ 0.5 and 1.5 px the fitted corners are on the projected true corners: no shift (a pixel-convention
+    slip would be 0.5 px) and no pull inwards (cornerSubPix's is 0.1-0.4 px, growing with blur), each within 0.02 px
+    on average over the board's 64 corners."""
+    image, K, coarse, truth = _corners(blur)
+    fine, reasons = refine_edges(image, coarse, 5, K, np.zeros(5))
+    assert reasons == [None] * len(coarse)
+    shift, outwards = _offsets(fine, truth)
+    _, subpix_outwards = _offsets(coarse, truth)
+    assert np.all(np.abs(shift) < 0.02) and abs(outwards) < 0.02, (shift, outwards)
+    assert subpix_outwards < -0.1, subpix_outwards  # what the refinement removes is there to remove
+
+
+@pytest.mark.parametrize("blur", [0.5, 1.5])
+def test_edges_take_the_range_bias_away(blur: float) -> None:
+    """The gripper's 4x4 at 0.45 m: the range error with "edges" is within 40 ppm (18 µm) and under a quarter of
+    cornerSubPix's (+130 to +340 ppm over blur 0.5-1.5 px); across the line of sight within 5 µm."""
+    edges = _error_mm("gripper", "tip_4x4", T_045, Look(blur_sigma_px=blur),
+                      settings=VisionConfig(corner_refinement="edges", corner_refinement_by_camera={}))
+    subpix = _error_mm("gripper", "tip_4x4", T_045, Look(blur_sigma_px=blur),
+                       settings=VisionConfig(corner_refinement="subpix", corner_refinement_by_camera={}))
+    assert edges is not None and subpix is not None
+    assert abs(edges[2]) < 40e-6 * 450 and abs(edges[2]) < 0.25 * abs(subpix[2]), (edges, subpix)
+    assert np.hypot(*edges[:2]) < 0.005, edges
+
+
+def test_markers_it_cannot_fit_keep_their_coarse_corners_with_the_reason() -> None:
+    """A marker whose profiles leave the image keeps its corners (at the image edge); one on a blank image has no
+    edges to fit (a poor fit)."""
+    image, K, coarse, _ = _corners(0.7)
+    square = np.array([[[2.0, 100.0], [102.0, 100.0], [102.0, 200.0], [2.0, 200.0]]], np.float32)
+    out, reasons = refine_edges(image, (square, coarse[0]), 5, K, np.zeros(5))
+    assert reasons == [IMAGE_EDGE, None] and np.array_equal(out[0], square)
+    blank = np.full_like(image, 128)
+    out, reasons = refine_edges(blank, coarse[:1], 5, K, np.zeros(5))
+    assert reasons == [POOR_FIT] and np.array_equal(out[0], coarse[0])
