@@ -213,8 +213,8 @@ def test_covariance_predicts_the_scatter(gripper: CameraCalibration) -> None:
 @pytest.mark.parametrize("refine", [False, True])
 def test_aspect_is_refined_from_the_boards(gripper: CameraCalibration, refine: bool) -> None:
     """A true camera whose fy is 0.15 % above the calibration's: the PBVS pair's relative position across the
-    image is 0.4 mm off with the calibration as told; refined from the boards over a few frames, within 0.1 mm,
-    and the estimate of fy/fx within 0.03 % of the truth."""
+    image is 0.24 mm off with the calibration as told (0.4 mm with cornerSubPix's inward corners); refined from the
+    boards over a few frames, within 0.1 mm, and the estimate of fy/fx within 0.03 % of the truth."""
     true = CameraCalibration.nominal(next(c for c in CELL.cameras if c.name == "gripper"))
     K = true.K.copy()
     K[1, 1] *= 1.0015
@@ -232,7 +232,7 @@ def test_aspect_is_refined_from_the_boards(gripper: CameraCalibration, refine: b
         assert off_mm < 0.1
         assert abs(detector.aspect - 1.0015) < 3e-4
     else:
-        assert off_mm > 0.3 and detector.aspect == 1.0
+        assert off_mm > 0.2 and detector.aspect == 1.0
 
 
 def test_an_outlying_marker_is_left_out(gripper: CameraCalibration) -> None:

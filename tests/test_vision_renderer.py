@@ -52,11 +52,12 @@ def test_the_renderers_two_projections_agree() -> None:
 
 @pytest.mark.parametrize("z", [0.3, 0.6])
 def test_a_gripper_board_on_the_independent_renderer(z: float) -> None:
-    """The gripper camera's 4x4 board at 0.3 and 0.6 m: across the line of sight within 0.03 mm, along it within
-    0.2 mm (today: long by 0.03-0.14 mm, 100-230 ppm of range: OpenCV's corner refinement, issue 17)."""
+    """The gripper camera's 4x4 board at 0.3 and 0.6 m, its default refinement (the fitted edges): across the line of
+    sight within 0.01 mm, along it within 0.03 mm (today: within 0.003 mm, 10 ppm of range; cornerSubPix's corners
+    read it long by 0.03-0.14 mm, 100-230 ppm, issue 17)."""
     err = _error_mm("gripper", "tip_4x4", PoseSpec(xyz=[-0.05, -0.04, z], rpy_deg=[4.0, -3.0, 12.0]).matrix())
     assert err is not None, "the board was not found"
-    assert np.all(np.abs(err[:2]) < 0.03) and abs(err[2]) < 0.2, err
+    assert np.all(np.abs(err[:2]) < 0.01) and abs(err[2]) < 0.03, err
 
 
 def test_an_overhead_board_on_the_independent_renderer() -> None:
@@ -72,7 +73,7 @@ def test_motion_blur_is_measured_or_rejected_never_silently_wrong() -> None:
     frame's bounds or not given at all."""
     err = _error_mm("gripper", "tip_4x4", PoseSpec(xyz=[-0.05, -0.04, 0.45], rpy_deg=[4.0, -3.0, 12.0]).matrix(),
                     Look(motion_px=2.0, motion_deg=30.0))
-    assert err is None or (np.all(np.abs(err[:2]) < 0.06) and abs(err[2]) < 0.4), err
+    assert err is None or (np.all(np.abs(err[:2]) < 0.02) and abs(err[2]) < 0.06), err
 
 
 def test_apriltag_refinement_in_opencvs_pixel_convention() -> None:
@@ -80,8 +81,9 @@ def test_apriltag_refinement_in_opencvs_pixel_convention() -> None:
     cornerSubPix's inward bias, and, its corners moved to OpenCV's pixel centres (AprilTag's sit at +0.5), its lateral
     error stays as small as cornerSubPix's (without the move it is ten times larger)."""
     T = PoseSpec(xyz=[-0.05, -0.04, 0.45], rpy_deg=[4.0, -3.0, 12.0]).matrix()
-    subpix = _error_mm("gripper", "tip_4x4", T)
-    april = _error_mm("gripper", "tip_4x4", T, settings=VisionConfig(corner_refinement="apriltag"))
+    subpix = _error_mm("gripper", "tip_4x4", T, settings=VisionConfig(corner_refinement_by_camera={}))
+    april = _error_mm("gripper", "tip_4x4", T, settings=VisionConfig(corner_refinement="apriltag",
+                                                                       corner_refinement_by_camera={}))
     assert subpix is not None and april is not None
     assert abs(april[2]) < 0.3 * abs(subpix[2]), (april, subpix)
     assert np.hypot(*april[:2]) < 0.03, april  # mm; 0.12 mm with AprilTag's own convention

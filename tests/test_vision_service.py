@@ -124,8 +124,10 @@ def test_bad_frames_are_rejected_with_reasons_and_counted(harness: tuple[Harness
 
 def test_pbvs_error_is_zero_at_the_taught_pose(harness: tuple[Harness, Vision]) -> None:
     """Teach the relative pose from the current view, track it: frames of the same scene (other noise) give an error
-    below 0.05 mm and 0.01°; with the panel moved 1 mm along x and 0.1° about z of the reference board, the error is that
-    (within 0.05 mm, 0.01°). The taught pose is in data_dir/taught.json."""
+    below 0.05 mm in the reference board's plane, 0.1 mm along its normal and 0.01° about it, 0.03° of tilt (issue 17,
+    item 4; a frame's depth σ is ~0.05 mm and its tilt's ~0.009°, either refinement, which compliance owns); with the
+    panel moved 1 mm along x and 0.1° about z of the reference board, the error is that (within the same bounds). The
+    taught pose is in data_dir/taught.json."""
     h, vision = harness
     h.cameras["gripper"].scene = gripper_scene(h)
     no_pair = vision.track(schemas.PbvsTrack(moving="tip_4x4", reference="nest_a_ref"))
@@ -137,15 +139,20 @@ def test_pbvs_error_is_zero_at_the_taught_pose(harness: tuple[Harness, Vision]) 
     h.cameras["gripper"].push(frame_of("gripper", gripper_scene(h)(50), 50, stamp=12.5))
     at_taught = h.wait("pbvs", 1)[-1]
     assert at_taught.valid and at_taught.stamp == 12.5
-    assert np.linalg.norm(at_taught.translation_error) < 5e-5 and np.degrees(np.linalg.norm(at_taught.rotation_error)) < 0.01
+    e = np.asarray(at_taught.translation_error)
+    assert np.linalg.norm(e[:2]) < 5e-5 and abs(e[2]) < 1e-4, e
+    theta_deg = np.degrees(np.asarray(at_taught.rotation_error))
+    assert abs(theta_deg[2]) < 0.01 and np.linalg.norm(theta_deg[:2]) < 0.03, theta_deg
     offset = PoseSpec(xyz=[0.001, 0.0, 0.0], rpy_deg=[0.0, 0.0, 0.1]).matrix()
     h.cameras["gripper"].push(frame_of("gripper", gripper_scene(h, offset)(51), 51))
     moved = h.wait("pbvs", 2)[-1]
     # the moving board's origin moves with the offset applied about the reference board's origin
     T_desired = pose.from_msg(moved.T_ref_moving_desired)
     expected_p = (offset @ T_desired)[:3, 3] - T_desired[:3, 3]
-    np.testing.assert_allclose(moved.translation_error, expected_p, atol=5e-5)
-    np.testing.assert_allclose(np.degrees(moved.rotation_error), [0.0, 0.0, 0.1], atol=0.01)
+    off = np.asarray(moved.translation_error) - expected_p
+    assert np.linalg.norm(off[:2]) < 5e-5 and abs(off[2]) < 1e-4, off
+    theta_deg = np.degrees(np.asarray(moved.rotation_error))
+    assert abs(theta_deg[2] - 0.1) < 0.01 and np.linalg.norm(theta_deg[:2]) < 0.03, theta_deg
     h.cameras["gripper"].push(frame_of("gripper", np.full((2048, 2448), 80, np.uint8), 52))
     lost = h.wait("pbvs", 3)[-1]
     assert not lost.valid and "tip_4x4" in lost.reason

@@ -313,10 +313,12 @@ class VisionConfig(_Strict):
     # (cornerSubPix, ~30 ms a gripper frame, but its corners sit inside the marker: +100-1300 ppm of range);
     # "apriltag" (edge lines fitted over the whole frame: within +-50 ppm, seconds a frame; apriltag_quad_decimate 2-4
     # is fast and loses it); "apriltag_roi" (subpix finds the markers, the edges are fitted in a box around each:
-    # within ~50 ppm, ~100 ms an overhead frame but ~300 ms a gripper frame, too slow for PBVS's 10 Hz)
+    # within ~50 ppm, ~100 ms an overhead frame but ~300 ms a gripper frame, too slow for PBVS's 10 Hz); "edges"
+    # (subpix finds the markers, each outer edge is fitted from profiles across it, services/vision/edges.py: within
+    # ~25 ppm over blur 0.5-1.5 px, ~5 ms on top of subpix a gripper frame; markers too small keep subpix's corners)
     corner_refinement: Literal["subpix", "apriltag", "apriltag_roi", "edges"] = "subpix"
     corner_refinement_by_camera: dict[str, Literal["subpix", "apriltag", "apriltag_roi", "edges"]] = msgspec.field(
-        default_factory=lambda: {"overhead": "apriltag_roi"})  # localise's camera: on trigger, accuracy first
+        default_factory=lambda: {"overhead": "apriltag_roi", "gripper": "edges"})  # overhead: localise, on trigger
     apriltag_quad_decimate: Annotated[float, msgspec.Meta(ge=0.0, le=8.0)] = 0.0
     # a board whose corners miss the target fitted to all its boards by more than this RMS contradicts the target's
     # geometry: localise refuses the frame (a 5 mm displaced board at the overhead camera's 3.2 m is ~8 px)
@@ -330,10 +332,12 @@ class VisionConfig(_Strict):
     # cornerSubPix's (measured on tests/renderer.py's frames, bench/vision.py --aspect), and by refinement
     sigma_floor_px: float = 0.07
     sigma_floor_px_by_refinement: dict[str, float] = msgspec.field(
-        default_factory=lambda: {"apriltag": 0.03, "apriltag_roi": 0.03})
+        default_factory=lambda: {"apriltag": 0.03, "apriltag_roi": 0.03, "edges": 0.006})
     # a board's corners shifted alike [px], along u and along v: the fit takes it whole as the board's position across
     # the line of sight, so no residual shows it (0.03-0.07 px on tests/renderer.py's frames)
     sigma_shift_px: float = 0.03
+    sigma_shift_px_by_refinement: dict[str, float] = msgspec.field(
+        default_factory=lambda: {"edges": 0.005})  # its lateral error is ~0.005 px (bench/vision.py --independent)
     queue_size: int = 1  # frames waiting per camera; older ones are dropped
     idle_rate_hz: float = 1.0  # frames detected per second of a camera PBVS does not track
     preview_rate_hz: float = 2.0  # small JPEGs of processed frames per second and camera, for people (preview.py)

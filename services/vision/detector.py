@@ -131,6 +131,7 @@ class BoardDetector:
         self.boards = {spec.name: (spec, board_object(spec)) for spec in boards}
         self.refinement = settings.corner_refinement_by_camera.get(calib.camera, settings.corner_refinement)
         self.sigma_floor_px = settings.sigma_floor_px_by_refinement.get(self.refinement, settings.sigma_floor_px)
+        self.sigma_shift_px = settings.sigma_shift_px_by_refinement.get(self.refinement, settings.sigma_shift_px)
         params = detector_parameters(settings, self.refinement)
         names = {b.dictionary for b in boards}
         self.detectors = {name: cv2.aruco.ArucoDetector(dictionary(name), params) for name in names}
@@ -244,7 +245,7 @@ class BoardDetector:
             T, sq = self._refined(bp, self.K)
             error = float(np.sqrt(sq / len(bp.obj)))
             cov = pose.pose_covariance(bp.obj, bp.img, T, self.K, self.dist, self.sigma_floor_px,
-                                       self.settings.sigma_shift_px)
+                                       self.sigma_shift_px)
             if aspect != 1.0:  # the estimate's own σ, carried into the pose: ξ moves by -J⁺ j per unit of fy/fx
                 g = np.linalg.pinv(pose.projection_jacobian(bp.obj, T, self.K, self.dist)) @ self._aspect_jacobian(bp, T)
                 cov = cov + self.aspect_sigma**2 * np.outer(g, g)
@@ -277,7 +278,7 @@ class BoardDetector:
         if error > self.settings.max_reprojection_px:
             after = f" (with {dropped} outlying marker(s) left out)" if dropped else ""
             return f"reprojection error {error:.2f} px > {self.settings.max_reprojection_px:.2f} px{after}"
-        cov = pose.pose_covariance(obj, img, T, self.K, self.dist, self.sigma_floor_px, self.settings.sigma_shift_px)
+        cov = pose.pose_covariance(obj, img, T, self.K, self.dist, self.sigma_floor_px, self.sigma_shift_px)
         return BoardPose(name, T, len(obj) // 4, error, cov, ambiguous, obj, img, dropped)
 
     def _fit(self, obj: np.ndarray, img: np.ndarray) -> tuple[float, np.ndarray, bool] | str:

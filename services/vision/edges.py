@@ -111,8 +111,9 @@ def refine_edges(image: np.ndarray, corners: Sequence[np.ndarray], bits: int, K:
     pts = points.reshape(m * 4, NORMALS, 2)
     kept = keep.reshape(m * 4, NORMALS)
     n, c, r = _lines(pts, kept)
-    mad = np.median(np.where(kept, np.abs(r), np.nan), axis=1)
-    kept &= np.abs(r) <= np.maximum(3.0 * 1.4826 * np.nan_to_num(mad, nan=np.inf)[:, None], 0.05)
+    ordered = np.sort(np.where(kept, np.abs(r), np.inf), axis=1)
+    mad = ordered[np.arange(len(ordered)), np.maximum(kept.sum(axis=1) - 1, 0) // 2]  # the kept points' median
+    kept &= np.abs(r) <= np.maximum(3.0 * 1.4826 * mad[:, None], 0.05)
     n, c, r = _lines(pts, kept)
     rms = np.sqrt((np.where(kept, r, 0.0) ** 2).sum(axis=1) / np.maximum(kept.sum(axis=1), 1))
 
