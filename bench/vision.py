@@ -16,7 +16,10 @@ calibration error, default blur and noise), detected with the *nominal* camera v
   the board's position in the camera frame across (x, y) and along (z) the line of sight [mm], median and max over
   ``--frames`` seeds, and the range bias in ppm; the gripper camera at 0.3-0.6 m, the overhead at 2.5 and 3.2 m,
   blur σ 0.5-1.5 px, a lighting gradient and 2 px of motion blur; and the Mahalanobis² of the true error against the
-  reported covariance. No timing: the rates are the default run's.
+  reported covariance; and the PBVS pair's relative pose at blur σ 0.5-1.5 px (issue 17, item 4). Timings there are
+  indicative only: the rates are the default run's.
+- ``--times subpix,edges,...``: BoardDetector.detect on the PBVS pair's frame of tests/renderer.py, one core, the
+  refinements taken in turn on each frame, so that a shared machine's load falls on all alike.
 - ``--aspect``: the aspect refinement (issue 17, item 3) on the same renderer, per camera (the gripper's PBVS pair, the
   overhead's panel on the pick-up nest) and its default corner refinement, exact and 0.1 %-off fy/fx: the estimate,
   the pose errors with and without it, and the Mahalanobis² of the true error against the reported covariance.
@@ -24,6 +27,7 @@ calibration error, default blur and noise), detected with the *nominal* camera v
     .venv/bin/python bench/vision.py [--frames 20]
     .venv/bin/python bench/vision.py --independent [--frames 5]
     .venv/bin/python bench/vision.py --aspect [--frames 16]
+    .venv/bin/python bench/vision.py --times subpix,edges,apriltag_roi [--frames 20]
 """
 
 from __future__ import annotations

@@ -1,7 +1,9 @@
 """Marker boards in one image: ArUco markers, board poses with the planar ambiguity handled, covariance, rejections.
 
-Per frame: the markers of each dictionary are detected once (sub-pixel corners); each board of the cell
-gathers its own ids (``matchImagePoints``), so markers of other ids or dictionaries are never ours. A board's
+Per frame: the markers of each dictionary are detected once (sub-pixel corners: cornerSubPix, then per camera
+``vision.corner_refinement``: AprilTag's edges in a box around each marker, or our own edge lines, edges.py);
+each board of the cell gathers its own ids (``matchImagePoints``), so markers of other ids or dictionaries are never
+ours. A board's
 pose comes from ``solvePnPGeneric(SOLVEPNP_IPPE)``, which returns both solutions of the planar problem (the
 board and its mirror tilt about the line of sight); each is refined by Levenberg-Marquardt on the reprojection
 error. The better one is the pose when the worse one's RMS error is at least ``ambiguity_ratio`` times the
