@@ -9,10 +9,12 @@ import pytest
 from services.common.boards import dictionary
 from services.common.cell import PoseSpec
 from services.common.config import VisionConfig
-from services.vision.detector import detector_parameters
+from services.vision import edges
+from services.vision.calibration_file import CameraCalibration
+from services.vision.detector import BoardDetector, detector_parameters
 from services.vision.edges import IMAGE_EDGE, POOR_FIT, refine_edges
 from tests.renderer import Look, render
-from tests.test_vision_renderer import _board, _camera, _error_mm
+from tests.test_vision_renderer import CFG, _board, _camera, _error_mm
 
 T_045 = PoseSpec(xyz=[-0.05, -0.04, 0.45], rpy_deg=[4.0, -3.0, 12.0]).matrix()
 
@@ -78,3 +80,19 @@ def test_markers_it_cannot_fit_keep_their_coarse_corners_with_the_reason() -> No
     blank = np.full_like(image, 128)
     out, reasons = refine_edges(blank, coarse[:1], 5, K, np.zeros(5))
     assert reasons == [POOR_FIT] and np.array_equal(out[0], coarse[0])
+
+
+def test_a_board_with_coarse_corners_keeps_cornersubpixs_covariance(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The covariance's floor and board-wide shift are the fitted edges' (0.006, 0.005 px) on a board whose markers were
+    all fitted, and cornerSubPix's (0.07, 0.03 px) on one with markers that kept cornerSubPix's corners (here all of
+    them: profiles longer than any marker's border), so that its covariance is not ten times too narrow."""
+    board, spec = _board("tip_4x4")
+    image = render(_camera("gripper"), [(board, T_045)], Look(), np.random.default_rng(0))
+    settings = VisionConfig(corner_refinement="edges", corner_refinement_by_camera={})
+    calib = CameraCalibration.nominal(CFG.cell().camera("gripper"))
+    fitted = BoardDetector([spec], calib, settings)  # type: ignore[list-item]
+    assert fitted.detect(image).poses["tip_4x4"].sigma_px == (0.006, 0.005) and not fitted.edge_fallbacks
+    monkeypatch.setattr(edges, "MIN_HALF_WIDTH_PX", 1e3)
+    coarse = BoardDetector([spec], calib, settings)  # type: ignore[list-item]
+    assert coarse.detect(image).poses["tip_4x4"].sigma_px == (0.07, 0.03)
+    assert coarse.edge_fallbacks == {edges.TOO_SMALL: 16}

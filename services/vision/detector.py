@@ -59,6 +59,7 @@ class BoardPose:
     obj: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 3)))  # corners used, board frame [m]
     img: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 2)))  # and their pixels
     outliers: int = 0  # markers left out of the fit as outlying (a false decode of one of the board's ids)
+    sigma_px: tuple[float, float] = (0.0, 0.0)  # the corners' floor and board-wide shift its covariance took [px]
 
 
 @dataclass(frozen=True)
@@ -134,6 +135,9 @@ class BoardDetector:
         self.refinement = settings.corner_refinement_by_camera.get(calib.camera, settings.corner_refinement)
         self.sigma_floor_px = settings.sigma_floor_px_by_refinement.get(self.refinement, settings.sigma_floor_px)
         self.sigma_shift_px = settings.sigma_shift_px_by_refinement.get(self.refinement, settings.sigma_shift_px)
+        # "edges": a board with markers that kept cornerSubPix's corners has cornerSubPix's σ
+        self.coarse_sigma_px = (settings.sigma_floor_px_by_refinement.get("subpix", settings.sigma_floor_px),
+                                settings.sigma_shift_px_by_refinement.get("subpix", settings.sigma_shift_px))
         params = detector_parameters(settings, self.refinement)
         names = {b.dictionary for b in boards}
         self.detectors = {name: cv2.aruco.ArucoDetector(dictionary(name), params) for name in names}
@@ -155,6 +159,7 @@ class BoardDetector:
             corners, ids, _ = detector.detectMarkers(image)
             if ids is None or len(ids) == 0:
                 continue
+            coarse: set[int] = set()  # ids of markers whose corners are cornerSubPix's though the refinement is not
             if self.refinement == "apriltag":
                 corners = tuple(c - APRILTAG_PIXEL_OFFSET for c in corners)
             elif self.refinement == "apriltag_roi":
@@ -162,6 +167,7 @@ class BoardDetector:
             elif self.refinement == "edges":
                 corners, reasons = refine_edges(image, corners, self.bits[dict_name], self.K_nominal, self.dist)
                 self.edge_fallbacks.update(r for r in reasons if r)
+                coarse = {int(i) for i, r in zip(ids.ravel(), reasons, strict=True) if r}
             total += len(ids)
             foreign |= {int(i) for i in ids.ravel()} - self.known_ids[dict_name]
             for name, (spec, board) in self.boards.items():
@@ -170,7 +176,9 @@ class BoardDetector:
                 obj, img = board.matchImagePoints(corners, ids)
                 if obj is None or len(obj) == 0:
                     continue
-                result = self.board_pose(name, obj.reshape(-1, 3).astype(float), img.reshape(-1, 2).astype(float))
+                mixed = bool(coarse & set(range(spec.first_id, spec.first_id + spec.cols * spec.rows)))
+                result = self.board_pose(name, obj.reshape(-1, 3).astype(float), img.reshape(-1, 2).astype(float),
+                                         self.coarse_sigma_px if mixed else None)
                 if isinstance(result, str):
                     rejected[name] = result
                 else:
@@ -246,16 +254,18 @@ class BoardDetector:
         for name, bp in poses.items():
             T, sq = self._refined(bp, self.K)
             error = float(np.sqrt(sq / len(bp.obj)))
-            cov = pose.pose_covariance(bp.obj, bp.img, T, self.K, self.dist, self.sigma_floor_px,
-                                       self.sigma_shift_px)
+            cov = pose.pose_covariance(bp.obj, bp.img, T, self.K, self.dist, *bp.sigma_px)
             if aspect != 1.0:  # the estimate's own σ, carried into the pose: ξ moves by -J⁺ j per unit of fy/fx
                 g = np.linalg.pinv(pose.projection_jacobian(bp.obj, T, self.K, self.dist)) @ self._aspect_jacobian(bp, T)
                 cov = cov + self.aspect_sigma**2 * np.outer(g, g)
-            out[name] = BoardPose(name, T, bp.markers, error, cov, bp.ambiguous, bp.obj, bp.img, bp.outliers)
+            out[name] = BoardPose(name, T, bp.markers, error, cov, bp.ambiguous, bp.obj, bp.img, bp.outliers,
+                                  bp.sigma_px)
         return out
 
-    def board_pose(self, name: str, obj: np.ndarray, img: np.ndarray) -> BoardPose | str:
-        """The board's pose from its matched corners, or why not.
+    def board_pose(self, name: str, obj: np.ndarray, img: np.ndarray,
+                   sigma_px: tuple[float, float] | None = None) -> BoardPose | str:
+        """The board's pose from its matched corners, or why not; ``sigma_px``: the corners' floor and board-wide shift
+        for its covariance [px] (the refinement's unless given).
 
         A fit over the RMS limit drops its worst marker (largest corner residual) and fits again, while at least
         ``min_markers`` are left: DICT_ARUCO_ORIGINAL's ids are close enough that a sub-pattern of another
@@ -280,8 +290,9 @@ class BoardDetector:
         if error > self.settings.max_reprojection_px:
             after = f" (with {dropped} outlying marker(s) left out)" if dropped else ""
             return f"reprojection error {error:.2f} px > {self.settings.max_reprojection_px:.2f} px{after}"
-        cov = pose.pose_covariance(obj, img, T, self.K, self.dist, self.sigma_floor_px, self.sigma_shift_px)
-        return BoardPose(name, T, len(obj) // 4, error, cov, ambiguous, obj, img, dropped)
+        sigma = sigma_px or (self.sigma_floor_px, self.sigma_shift_px)
+        cov = pose.pose_covariance(obj, img, T, self.K, self.dist, *sigma)
+        return BoardPose(name, T, len(obj) // 4, error, cov, ambiguous, obj, img, dropped, sigma)
 
     def _fit(self, obj: np.ndarray, img: np.ndarray) -> tuple[float, np.ndarray, bool] | str:
         """(RMS error [px], T_camera_board, ambiguous) of IPPE's better solution after LM, or why there is none."""
