@@ -1,13 +1,14 @@
-# The cell in containers, step by step in docs/containers.md:
-#   docker compose --profile sim up -d   the simulated cell
+# The cell in containers, step by step in docs/containers.md (tests/test_containers.py runs those steps):
+#   docker compose --profile sim up -d   the simulated cell (image panel-cell-sim for sim_robot)
 #   docker compose up -d                 a real robot: set CELL_CONTROLLER_HOST, CELL_RWS_URL, CELL_FT_RDT_ADDRESS
+# The images: `python3 docker/images.py cell` (the Dockerfile's targets cell and sim), or `docker compose build`.
 # The api needs CELL_API_VIEWER_TOKEN, CELL_API_OPERATOR_TOKEN and CELL_API_ADMIN_TOKEN (in .env beside this file).
 # Each service runs the same command as `cell up` runs locally (tests/test_compose.py checks it). Every
 # service is a singleton on its cell: `--scale <service>=2` starts a second one that exits 3 (docs/containers.md).
 
 x-service: &service
-  image: panel-cell:latest
-  build: .
+  image: panel-cell:latest  # the real cell's image: no simulator, no benchmarks
+  build: {context: ., target: cell}
   restart: unless-stopped
   init: true  # docker-init as PID 1: signals reach python, children are reaped
   depends_on: [zenoh]
@@ -48,7 +49,7 @@ services:
       # only EGM packets from this address are accepted; resolved once at start, hence an address
       CELL__EGM__CONTROLLER_HOST: "${CELL_CONTROLLER_HOST:-172.30.66.20}"
       CELL__EGM__RWS_URL: "${CELL_RWS_URL:-http://sim_robot:8880}"
-      CELL__EGM__ANSWER_DEADLINE_S:  # lock-step on a small host, as `make run` (docs/containers.md); unset: the default
+      CELL__EGM__ANSWER_DEADLINE_S:  # lock-step on a small host, as `make run-lockstep` (docs/containers.md); unset: the default
       CELL__EGM__PIPELINE:  # likewise (lock-step answers each packet with its own state's command); unset: 1
       # RWS credentials, passed through from the shell or .env when set (unset: the controller's default account)
       CELL_RWS_USER:
@@ -103,7 +104,7 @@ services:
     volumes: ["process-data:/cell/var/process"]  # the SQLite store: transitions, jobs, step poses, panel records
     environment:
       <<: *env
-      CELL__PROCESS__GUARD_STALE_S:  # lock-step on a small host, as `make run` (docs/containers.md); unset: the default
+      CELL__PROCESS__GUARD_STALE_S:  # lock-step on a small host, as `make run-lockstep` (docs/containers.md); unset: the default
     healthcheck:
       <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "process"]
@@ -161,11 +162,13 @@ services:
 
   sim_robot:
     <<: *service
+    image: panel-cell-sim:latest  # the cell's image and the simulator's dependencies (pybullet)
+    build: {context: ., target: sim}
     profiles: ["sim"]
     command: ["python", "-m", "services.sim_robot"]
     environment:
       <<: *env
-      CELL__SIM__MODE:  # "lockstep" on a small host, as `make run` (docs/containers.md); unset: the cell file's
+      CELL__SIM__MODE:  # "lockstep" on a small host, as `make run-lockstep` (docs/containers.md); unset: the cell file's
       CELL__SIM__LOCKSTEP_TIMEOUT_S:
       CELL__SIM__EGM_REMOTE: "172.30.66.10:6510"  # egm_gateway (resolved once at start, hence an address)
       CELL__SIM__EGM_BIND: "0.0.0.0:0"

@@ -3,11 +3,12 @@
 compose.yaml is parsed (PyYAML) and its ``${VAR...}`` references are resolved the way compose resolves
 them, so each service's environment is loaded through the cell's own configuration loader: a key the
 code does not know, an address the simulator and the gateway disagree on, or a state folder without a
-volume fails here rather than on a Docker host (none runs on our development machines).
+volume fails here, in a second, rather than on a Docker host (tests/test_containers.py runs them there).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import ipaddress
 import json
 import re
@@ -69,6 +70,15 @@ def _interpolate(node: Any, environ: Mapping[str, str]) -> Any:
     return _REF.sub(one, node)
 
 
+def _images() -> Any:
+    """docker/images.py, which builds the images compose.yaml runs (a script, not a package)."""
+    spec = importlib.util.spec_from_file_location("cell_images", ROOT / "docker" / "images.py")
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def _raw() -> dict[str, Any]:
     return yaml.safe_load((ROOT / "compose.yaml").read_text())
 
@@ -107,12 +117,17 @@ def _address(svc: dict[str, Any]) -> str:
 
 
 def test_services_and_commands_match_the_launcher() -> None:
-    """Every launcher service is a compose service with the identical command, and nothing else but the router."""
+    """Every launcher service is a compose service with the identical command, and nothing else but the router.
+    Each runs the real cell's image (the Dockerfile's target cell), the simulator the simulated cell's (target sim):
+    the names docker/images.py builds."""
     services = _compose()["services"]
+    images = _images()
     assert set(services) - {"zenoh"} == set(SERVICES)
     for name, argv in SERVICES.items():
         assert services[name]["command"] == argv, name
-        assert services[name]["image"] == services["api"]["image"], f"{name}: one image for every Python service"
+        sim = name in SIM_SERVICES
+        assert services[name]["image"] == (images.SIM_IMAGE if sim else images.CELL_IMAGE), name
+        assert services[name]["build"] == {"context": ".", "target": "sim" if sim else "cell"}, name
 
 
 def test_simulator_is_a_profile() -> None:
@@ -342,13 +357,41 @@ def test_image_layout_matches_the_volumes() -> None:
 
 
 def test_dockerfile_installs_what_the_services_import() -> None:
-    """The one image copies schemas, services and config, installs the project's dependencies from pyproject.toml
-    (not a second list that can drift), and the system library pinocchio's wheel links (libgomp1)."""
+    """The cell's image copies schemas, services and config, installs the project's dependencies from pyproject.toml
+    (not a second list that can drift), and the system library pinocchio's wheel links (libgomp1); the simulator's
+    image is the same code over the same dependencies and the `sim` extra."""
     text = (ROOT / "Dockerfile").read_text()
     for needed in ("COPY schemas ./schemas", "COPY services ./services", "COPY config ./config", "COPY pyproject.toml",
-                   "['project']['dependencies']", "pip install", "libgomp1"):
+                   "['project']['dependencies']", "['project']['optional-dependencies']['sim']", "pip install", "libgomp1",
+                   "FROM deps AS cell", "FROM deps AS sim-deps", "FROM sim-deps AS sim", "COPY --from=cell /cell /cell"):
         assert needed in text, needed
     assert (ROOT / "config" / "cell.toml").is_file()
+
+
+def test_only_the_simulator_needs_the_sim_extra() -> None:
+    """pybullet is the `sim` extra (not in the cell's image): no module outside the simulator imports it, and the
+    development extra pulls the simulator in, so `make test` installs it."""
+    import tomllib
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert not any(d.startswith("pybullet") for d in project["dependencies"])
+    assert any(d.startswith("pybullet") for d in project["optional-dependencies"]["sim"])
+    assert "panel-cell[sim]" in project["optional-dependencies"]["dev"]
+    importing = {p.relative_to(ROOT).parts[:2] for p in [*(ROOT / "services").rglob("*.py"), *(ROOT / "schemas").rglob("*.py")]
+                 if re.search(r"^\s*(import|from) pybullet", p.read_text(), re.M)}
+    assert importing == {("services", name) for name in SIM_SERVICES}, importing
+
+
+def test_the_pages_lockstep_settings_are_the_launchers() -> None:
+    """The lock-step settings docs/containers.md puts in .env are localcell.LOCKSTEP, which `cell up --lockstep` and
+    the tests use, and compose passes each one to the service that reads it."""
+    from tests.test_containers import doc_steps
+
+    lines = [line for line in doc_steps()["lockstep"].splitlines() if re.fullmatch(r"CELL__\w+=\S+", line)]
+    assert dict(line.split("=", 1) for line in lines) == LOCKSTEP
+    services = _raw()["services"]
+    for name in LOCKSTEP:
+        assert any(name in (svc.get("environment") or {}) for svc in services.values()), name
 
 
 def test_dockerignore_keeps_secrets_and_state_out() -> None:
