@@ -7,7 +7,7 @@ FROM python:3.11-slim AS deps
 # user is made here, where both images get it.
 RUN apt-get update \
     && apt-get install -y --no-install-recommends libgomp1 \
-    && rm -rf /var/lib/apt/lists/* \
+    && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin \
     && useradd --system --uid 10001 --home-dir /cell --shell /usr/sbin/nologin cell
 
 ENV PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1 PYTHONPATH=/cell
@@ -25,7 +25,8 @@ RUN python -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml
         python -c "import sys, urllib.request; urllib.request.urlretrieve(sys.argv[1], '/tmp/pip-cert.pem')" "$PIP_CERT_URL" \
         && export PIP_CERT=/tmp/pip-cert.pem; fi \
     && pip install -r /tmp/requirements.txt \
-    && rm -f /tmp/pip-cert.pem /tmp/requirements.txt
+    && rm -f /tmp/pip-cert.pem /tmp/requirements.txt \
+    && python /usr/local/bin/cell-slim-site  # the wheels' C++ headers, static and duplicate libraries
 
 FROM deps AS cell
 # The code runs from /cell (PYTHONPATH): config/ and var/ are found beside services/ as in the repository.

@@ -37,8 +37,14 @@ BASE_TAG = "python:3.11-slim"
 SUITE, MIRROR = "bookworm", "http://deb.debian.org/debian"
 PACKAGES = ["python3.11", "python3-pip", "ca-certificates"]
 # python:3.11-slim's python and pip on PATH; pip may install into the system's Python (the image is the venv)
+# apt and dpkg as in Debian's own images: no package caches, no manuals, documentation or translations
 FIXUP = ("ln -sf /usr/bin/python3.11 /usr/local/bin/python && ln -sf /usr/bin/pip3 /usr/local/bin/pip "
-         "&& rm -f /usr/lib/python3.11/EXTERNALLY-MANAGED && apt-get clean && rm -rf /var/lib/apt/lists/*")
+         "&& rm -f /usr/lib/python3.11/EXTERNALLY-MANAGED "
+         "&& printf 'Dir::Cache::pkgcache \"\";\nDir::Cache::srcpkgcache \"\";\n' > /etc/apt/apt.conf.d/docker-clean "
+         "&& printf 'path-exclude /usr/share/doc/*\npath-include /usr/share/doc/*/copyright\npath-exclude /usr/share/man/*\n"
+         "path-exclude /usr/share/locale/*\npath-exclude /usr/share/info/*\n' > /etc/dpkg/dpkg.cfg.d/docker "
+         "&& find /usr/share/doc -type f ! -name copyright -delete && rm -rf /usr/share/man/* /usr/share/locale/* "
+         "/usr/share/info/* && apt-get clean && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin")
 CHANGES = ["ENV LANG=C.UTF-8", "ENV PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin", 'CMD ["python"]']
 BUILD_TIMEOUT_S = 1200.0  # debootstrap, or one image's build [s]
 CELL_IMAGE, SIM_IMAGE = "panel-cell:latest", "panel-cell-sim:latest"  # the Dockerfile's targets cell and sim
@@ -138,7 +144,7 @@ def build_options() -> Iterator[list[str]]:
 
 def docker_build(*args: str) -> None:
     with build_options() as opts:
-        run(["docker", "build", *opts, *args])
+        run(["docker", "build", "--force-rm", *opts, *args])  # no container left by a failed step
 
 
 def build_router(version: str | None = None, base: str = BASE_TAG, say=print) -> bool:

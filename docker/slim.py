@@ -1,5 +1,6 @@
 """Slim an installed site-packages in the image's pip step (Dockerfile): the C++ headers and static libraries the
-wheels of pinocchio, coal and their cmeel dependencies ship for building against them (nothing runs them), and
+wheels of pinocchio, coal and their cmeel dependencies ship for building against them (nothing runs them), the test
+suites of scipy and numpy, and
 one copy of each shared library the wheels carry several times under their versioned names (a wheel has no
 symlinks): identical files become hard links, which a layer stores once.
 
@@ -21,6 +22,10 @@ def slim(site: Path) -> int:
     for headers in site.glob("cmeel.prefix/include"):
         saved += sum(f.stat().st_size for f in headers.rglob("*") if f.is_file())
         shutil.rmtree(headers)
+    for tests in [*site.glob("scipy/**/tests"), *site.glob("numpy/**/tests")]:  # their own test suites
+        if tests.is_dir():
+            saved += sum(f.stat().st_size for f in tests.rglob("*") if f.is_file())
+            shutil.rmtree(tests)
     for archive in site.glob("cmeel.prefix/lib*/*.a"):
         saved += archive.stat().st_size
         archive.unlink()

@@ -467,3 +467,8 @@ def test_every_real_time_service_may_take_sched_fifo() -> None:
             assert "SYS_NICE" in svc.get("cap_add", []) and svc["ulimits"]["rtprio"] >= 99, name
         else:
             assert "cap_add" not in svc, name  # nothing more than it needs
+    from tests.test_containers import doc_steps
+
+    # docs/containers.md lowers the limit of exactly these where the host's hard limit is lower
+    listed = re.search(r"for s in ([\w ]+); do", doc_steps()["rtprio"])
+    assert listed and set(listed[1].split()) == rt

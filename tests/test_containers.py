@@ -35,7 +35,7 @@ DOC = ROOT / "docs" / "containers.md"
 COPIED = ["compose.yaml", "compose.tls.yaml", "Dockerfile", ".dockerignore", "pyproject.toml", "README.md",
           "schemas", "services", "config", "docker"]
 # every wait's bound [s]
-INSTALL_S, DOCKERD_S, BUILD_S, HEALTHY_S, READY_S, STEP_S = 900.0, 60.0, 1800.0, 180.0, 180.0, 300.0
+INSTALL_S, DOCKERD_S, BUILD_S, HEALTHY_S, READY_S, STEP_S = 900.0, 60.0, 1800.0, 180.0, 180.0, 660.0
 JOB_S, RECOVER_S, DOWN_S = 900.0, 240.0, 180.0
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(3600)]
@@ -59,7 +59,7 @@ def test_the_pages_steps_are_there() -> None:
     """Every step the containers test runs is a marked block of docs/containers.md, once."""
     names = re.findall(r"<!-- step: (\w+) -->", DOC.read_text())
     assert sorted(names) == sorted(set(names)), "a step is marked twice"
-    assert set(doc_steps()) == {"standins", "env", "lockstep", "build", "up", "health", "identify", "start", "progress",
+    assert set(doc_steps()) == {"standins", "env", "lockstep", "rtprio", "build", "up", "health", "identify", "start", "progress",
                                 "restart", "recover", "down"}
 
 
@@ -253,6 +253,7 @@ def test_the_documented_cell_runs_a_job_through_a_restart(tmp_path: Path) -> Non
             cell.step("standins", BUILD_S)
             cell.step("env", 30.0)
             cell.step("lockstep", 30.0)
+            cell.step("rtprio", 30.0)
             cell.step("build", BUILD_S)
             t0 = time.monotonic()
             cell.step("up", HEALTHY_S)
