@@ -1,7 +1,7 @@
 # The cell's images; compose.yaml picks each service's command (docs/containers.md):
 #   --target cell  panel-cell:latest      every service of a real cell (no simulator, no benchmarks' dependencies)
 #   --target sim   panel-cell-sim:latest  the same and the simulator's dependencies (pybullet): sim_robot
-FROM python:3.11-slim AS deps
+FROM python:3.11-slim AS base
 
 # pinocchio's wheel links the system OpenMP runtime, which the slim image leaves out. The services' unprivileged
 # user is made here, where both images get it.
@@ -15,18 +15,23 @@ WORKDIR /cell
 
 # The dependencies first, from pyproject.toml alone, so a code change does not reinstall them. PIP_CERT_URL: where
 # pip's CA bundle is served during the build behind a TLS-inspecting proxy (docker/images.py), fetched and deleted
-# in the same step, so no layer keeps it.
+# in the same step, so no layer keeps it. binutils strips the wheels' libraries (docker/slim.py) and goes again in
+# the same step.
+FROM base AS deps
 ARG PIP_CERT_URL=""
 COPY pyproject.toml ./
 COPY docker/slim.py /usr/local/bin/cell-slim-site
 RUN python -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml', 'rb'))['project']['dependencies']))" \
         > /tmp/requirements.txt \
+    && apt-get update \
+    && apt-get install -y --no-install-recommends binutils \
     && if [ -n "$PIP_CERT_URL" ]; then \
         python -c "import sys, urllib.request; urllib.request.urlretrieve(sys.argv[1], '/tmp/pip-cert.pem')" "$PIP_CERT_URL" \
         && export PIP_CERT=/tmp/pip-cert.pem; fi \
     && pip install -r /tmp/requirements.txt \
-    && rm -f /tmp/pip-cert.pem /tmp/requirements.txt \
-    && python /usr/local/bin/cell-slim-site  # the wheels' C++ headers, static and duplicate libraries
+    && python /usr/local/bin/cell-slim-site \
+    && apt-get purge -y --auto-remove binutils \
+    && rm -rf /tmp/pip-cert.pem /tmp/requirements.txt /var/lib/apt/lists/* /var/cache/apt/*.bin
 
 FROM deps AS cell
 # The code runs from /cell (PYTHONPATH): config/ and var/ are found beside services/ as in the repository.

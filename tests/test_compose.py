@@ -384,14 +384,17 @@ def test_only_the_simulator_needs_the_sim_extra() -> None:
 
 def test_the_pages_lockstep_settings_are_the_launchers() -> None:
     """The lock-step settings docs/containers.md puts in .env are localcell.LOCKSTEP, which `cell up --lockstep` and
-    the tests use, and compose passes each one to the service that reads it."""
+    the tests use (and the process's wall-clock bounds, which a loaded host needs), and compose passes each one to
+    the service that reads it."""
     from tests.test_containers import doc_steps
 
     lines = [line for line in doc_steps()["lockstep"].splitlines() if re.fullmatch(r"CELL__\w+=\S+", line)]
-    assert dict(line.split("=", 1) for line in lines) == LOCKSTEP
+    settings = dict(line.split("=", 1) for line in lines)
+    assert {k: settings.get(k) for k in LOCKSTEP} == LOCKSTEP
     services = _raw()["services"]
-    for name in LOCKSTEP:
+    for name in settings:
         assert any(name in (svc.get("environment") or {}) for svc in services.values()), name
+    _config("process", settings)  # the process's bounds are settings it knows
 
 
 def test_dockerignore_keeps_secrets_and_state_out() -> None:

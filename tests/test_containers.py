@@ -29,6 +29,7 @@ import httpx
 import pytest
 
 from services.common.localcell import free_port
+from services.process.machine import CYCLE
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "containers.md"
@@ -37,6 +38,7 @@ COPIED = ["compose.yaml", "compose.tls.yaml", "Dockerfile", ".dockerignore", "py
 # every wait's bound [s]
 INSTALL_S, DOCKERD_S, BUILD_S, HEALTHY_S, READY_S, STEP_S = 900.0, 60.0, 1800.0, 180.0, 180.0, 660.0
 JOB_S, RECOVER_S, DOWN_S = 900.0, 240.0, 180.0
+ENDS = frozenset({"fault", "stopped", "complete"})  # the process states a job does not leave by itself
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(3600)]
 
@@ -200,15 +202,15 @@ class Cell:
             time.sleep(1.0)
         raise AssertionError(f"the cell is not ready within {timeout:.0f} s: {seen}")
 
-    def wait_state(self, wanted: set[str], timeout: float, step: str = "") -> dict[str, Any]:
-        """Until the process's state is one of ``wanted`` (with ``step``: in that step), or fault/stopped/complete."""
+    def wait_state(self, wanted: set[str], timeout: float, ends: frozenset[str] = ENDS) -> dict[str, Any]:
+        """Until the process's state is one of ``wanted``; one of ``ends`` fails."""
         deadline = time.monotonic() + timeout
         st: dict[str, Any] = {}
         while time.monotonic() < deadline:
             st = json.loads(self.step("progress", 30.0))
-            if st["state"] in wanted and (not step or st["step"] == step):
+            if st["state"] in wanted:
                 return st
-            if st["state"] in {"fault", "stopped", "complete"} - wanted:
+            if st["state"] in ends - wanted:
                 raise AssertionError(f"the job ended {st['state']} while waiting for {wanted}: {st}")
             time.sleep(1.0)
         raise AssertionError(f"not {wanted} within {timeout:.0f} s: {st}")
@@ -250,11 +252,11 @@ def test_the_documented_cell_runs_a_job_through_a_restart(tmp_path: Path) -> Non
     cell = Cell(where)
     with docker_engine(tmp_path / "dockerd.log"):
         try:
-            cell.step("standins", BUILD_S)
+            print(cell.step("standins", BUILD_S), end="")  # what was built, and how long it took
             cell.step("env", 30.0)
             cell.step("lockstep", 30.0)
             cell.step("rtprio", 30.0)
-            cell.step("build", BUILD_S)
+            print(cell.step("build", BUILD_S), end="")
             t0 = time.monotonic()
             cell.step("up", HEALTHY_S)
             services = len(cell.compose("config", "--services").split())
@@ -268,12 +270,12 @@ def test_the_documented_cell_runs_a_job_through_a_restart(tmp_path: Path) -> Non
             cell.wait_state({"transport"}, JOB_S)
             t1 = time.monotonic()
             cell.step("restart", STEP_S)
-            after = cell.wait_state({"fault", "held"}, RECOVER_S)
-            assert after["step"] == "transport", after
+            after = cell.wait_state({"fault"}, RECOVER_S)  # the page: the step faults, naming the service it lost
+            assert after["step"] == "transport" and "motion" in after["reason"], after
             cell.wait_healthy(HEALTHY_S, services)
             cell.wait_ready(READY_S)
             cell.step("recover", 60.0)
-            cell.wait_state({"transport", "pre_place", "place"}, RECOVER_S)
+            cell.wait_state(set(CYCLE), RECOVER_S, ends=frozenset({"stopped", "complete"}))  # a step runs again
             cell.timings["restart-recovery"] = round(time.monotonic() - t1, 1)
             done = cell.wait_state({"complete"}, JOB_S)
             cell.timings["job"] = round(time.monotonic() - t0, 1)
