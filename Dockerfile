@@ -30,6 +30,7 @@ RUN python -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml
         && export PIP_CERT=/tmp/pip-cert.pem; fi \
     && pip install -r /tmp/requirements.txt \
     && python /usr/local/bin/cell-slim-site \
+    && python -c "import numpy, scipy.sparse, pinocchio, coal, piqp, ruckig, cv2, zenoh, foxglove, cryptography, asyncua" \
     && apt-get purge -y --auto-remove binutils \
     && rm -rf /tmp/pip-cert.pem /tmp/requirements.txt /var/lib/apt/lists/* /var/cache/apt/*.bin
 

@@ -1,10 +1,10 @@
-"""Slim an installed site-packages in the image's pip step (Dockerfile): the C++ headers and static libraries the
-wheels of pinocchio, coal and their cmeel dependencies ship for building against them (nothing runs them), the test
-suites of scipy and numpy, and
-the libraries of the wheels' shared prefix no extension module loads, the symbols nothing links by (with
-binutils' strip, where it is installed), and one copy of each shared library the wheels carry several times under
-their versioned names (a wheel has no symlinks): the others become symbolic links to it, as an installed library's
-names are.
+"""Slim an installed site-packages in the image's pip step (Dockerfile): the C++ headers, static libraries, CMake
+files and tools the wheels of pinocchio, coal and their cmeel dependencies ship for building against them (nothing
+runs them), C sources, Cython declarations and type stubs, OpenCV's Haar cascades (the cell uses ArUco), the test
+suites of scipy and numpy, the libraries of the wheels' shared prefix no extension module loads, the symbols
+nothing links by (with binutils' strip, where it is installed), and one copy of each shared library the wheels
+carry several times under their versioned names (a wheel has no symlinks): the others become symbolic links to it,
+as an installed library's names are.
 
     python docker/slim.py          # every site-packages of this Python
 """
@@ -19,27 +19,29 @@ import site
 import subprocess
 from pathlib import Path
 
+# the cmeel prefix's folders for building against its libraries (headers, CMake and pkg-config files) and its tools
+BUILD_ONLY = ("include", "bin", "share", "lib/cmake", "lib/pkgconfig")
+SOURCES = {".h", ".hpp", ".c", ".cpp", ".pxd", ".pyx", ".pyi"}  # what a compiler or a type checker reads
+
 
 def slim(site: Path) -> int:
     """Remove the build-only files and link duplicates under ``site``; the bytes saved."""
     saved = 0
-    for headers in site.glob("cmeel.prefix/include"):
-        saved += sum(f.stat().st_size for f in headers.rglob("*") if f.is_file())
-        shutil.rmtree(headers)
-    for tests in [*site.glob("scipy/**/tests"), *site.glob("numpy/**/tests")]:  # their own test suites
-        if tests.is_dir():
-            saved += sum(f.stat().st_size for f in tests.rglob("*") if f.is_file())
-            shutil.rmtree(tests)
-    for archive in site.glob("cmeel.prefix/lib*/*.a"):
-        saved += archive.stat().st_size
-        archive.unlink()
+    for folder in [*(site / "cmeel.prefix" / d for d in BUILD_ONLY), site / "include",
+                   *site.glob("scipy/**/tests"), *site.glob("numpy/**/tests")]:
+        if folder.is_dir():
+            saved += sum(f.stat().st_size for f in folder.rglob("*") if f.is_file())
+            shutil.rmtree(folder)
+    unused = [*site.glob("cmeel.prefix/lib*/*.a"), *site.glob("cv2/data/*.xml"),
+              *(f for f in site.rglob("*") if f.suffix in SOURCES and f.is_file())]
+    for path in unused:
+        saved += path.stat().st_size
+        path.unlink()
     saved += prune_unlinked(site)
     libraries = [p for p in sorted(site.rglob("*.so*")) if p.is_file() and not p.is_symlink()]
     if shutil.which("strip"):  # the symbols no one loads by (debugging information, local symbols)
         for path in libraries:
-            size = path.stat().st_size
-            subprocess.run(["strip", "--strip-unneeded", str(path)], capture_output=True, timeout=120)
-            saved += size - path.stat().st_size
+            saved += strip(path)
     first: dict[tuple[int, str], Path] = {}
     for path in libraries:
         size = path.stat().st_size
@@ -51,6 +53,23 @@ def slim(site: Path) -> int:
         else:
             first[key] = path
     return saved
+
+
+def strip(path: Path) -> int:
+    """Strip a copy of the library and keep it if the loader still maps it (a library auditwheel patched with
+    patchelf can come out of strip with misaligned segments: then the original stays); the bytes saved."""
+    copy = path.with_name(path.name + ".stripped")
+    shutil.copy2(path, copy)
+    try:
+        stripped = subprocess.run(["strip", "--strip-unneeded", str(copy)], capture_output=True, timeout=120)
+        loads = subprocess.run(["ldd", str(copy)], capture_output=True, text=True, timeout=60)
+        if stripped.returncode != 0 or loads.returncode != 0 or "not a dynamic executable" in loads.stdout + loads.stderr:
+            return 0
+        saved = path.stat().st_size - copy.stat().st_size
+        os.replace(copy, path)
+        return saved
+    finally:
+        copy.unlink(missing_ok=True)
 
 
 def prune_unlinked(site: Path) -> int:

@@ -61,8 +61,8 @@ def test_the_pages_steps_are_there() -> None:
     """Every step the containers test runs is a marked block of docs/containers.md, once."""
     names = re.findall(r"<!-- step: (\w+) -->", DOC.read_text())
     assert sorted(names) == sorted(set(names)), "a step is marked twice"
-    assert set(doc_steps()) == {"standins", "env", "lockstep", "rtprio", "build", "up", "health", "identify", "start", "progress",
-                                "restart", "recover", "down"}
+    assert set(doc_steps()) == {"standins", "env", "lockstep", "rtprio", "build", "up", "health", "identify", "snapshot",
+                                "start", "progress", "restart", "recover", "down"}
 
 
 # ---- the engine ----------------------------------------------------------------------------------------------
@@ -264,6 +264,8 @@ def test_the_documented_cell_runs_a_job_through_a_restart(tmp_path: Path) -> Non
             cell.wait_ready(READY_S)
             cell.timings["up to healthy"] = round(time.monotonic() - t0, 1)
             assert json.loads(cell.step("identify", STEP_S))["ok"]
+            cell.step("snapshot", STEP_S)
+            assert (cell.dir / "overhead.jpg").read_bytes()[:2] == b"\xff\xd8", "the snapshot is no JPEG"
             t0 = time.monotonic()
             started = json.loads(cell.step("start", 30.0))
             assert started["accepted"], started
