@@ -107,6 +107,7 @@ services:
       CELL__PROCESS__GUARD_STALE_S:  # lock-step on a small host, as `make run-lockstep` (docs/containers.md); unset: the default
       CELL__PROCESS__GOAL_TIMEOUT_S:  # likewise: lock-step on a loaded host runs robot time slower than the wall
       CELL__PROCESS__STEP_DEADLINE_S:
+      CELL__PROCESS__TRANSPORT_MARGIN_S:
     healthcheck:
       <<: *health
       test: ["CMD", "python", "-m", "services.healthcheck", "process"]

@@ -235,6 +235,7 @@ class FtConfig(_Strict):
 class ProcessConfig(_Strict):
     job: str = "skeleton"
     goal_timeout_s: float = 60.0  # a step's motion deadline
+    transport_margin_s: float = 30.0  # transport's wall-clock allowance beyond its path's duration [s]
     service_timeout_s: float = 2.0  # deadline of each query to another service
     db: str = "var/process/process.db"  # SQLite (WAL): transitions, jobs, step start poses, panel records
     # the 'assembly' job: (panel type, assembly nest, reference board PBVS aligns to)

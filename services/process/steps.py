@@ -437,7 +437,8 @@ def transport(ctx: Context) -> None:
         raise ctx.StepFailed(f"transport not feasible: {plan.reason}")
     ctx.context["transport"] = {"duration": plan.duration, "min_clearance": plan.min_clearance,
                                 "waypoints": len(todo)}
-    ctx.move(schemas.FollowPath(path_id=plan.path_id), timeout=plan.duration / ctx.pc.transport_speed_scale + 30.0)
+    timeout = plan.duration / ctx.pc.transport_speed_scale + ctx.pc.transport_margin_s
+    ctx.move(schemas.FollowPath(path_id=plan.path_id), timeout=timeout)
 
 
 def pre_place(ctx: Context) -> None:
