@@ -242,6 +242,9 @@ def _copy(dst: Path) -> None:
             shutil.copy2(src, dst / name)
 
 
+# opt-in (CELL_TEST_CONTAINERS=1): 9-9.5 min on 2 cores, cached or not, where the whole suite must stay within 20 min
+@pytest.mark.skipif(not os.environ.get("CELL_TEST_CONTAINERS"),
+                    reason="opt-in: CELL_TEST_CONTAINERS=1 make test (9-9.5 min on 2 cores; installs Docker as root)")
 def test_the_documented_cell_runs_a_job_through_a_restart(tmp_path: Path) -> None:
     """The page's steps bring a simulated cell up (every container healthy), identify the gripper's load, run the
     two-panel job to complete through a restart of motion in its first transport, as *Restarts* documents (the step
