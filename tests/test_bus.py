@@ -58,7 +58,11 @@ def test_a_typed_key_pairs_only_with_its_own_types(cell) -> None:
     with pytest.raises(TypeError, match="takes a GuardSet request, not ArmRequest"):
         a.query(keys.ft_guard(cid), schemas.ArmRequest(stamp=0.0, state_seq=0, position=[0.0] * 6),
                 schemas.GuardReply, 0.1)
-    # a union request (every motion goal) takes each of its members
+    # a union request (every motion goal) takes each of its members; a queryable may take one member only
+    other = f"{cid}x"  # (a second queryable on this cell's key would answer the query below)
+    a.queryable(keys.motion_goal(other), schemas.MoveJoints, lambda g: schemas.GoalReply(accepted=False, goal_id="-"))
+    with pytest.raises(TypeError, match="as its request, not PlanRequest"):
+        a.queryable(keys.motion_goal(other), schemas.PlanRequest, lambda r: None)
     b.queryable(keys.motion_goal(cid), schemas.MotionGoal, lambda g: schemas.GoalReply(accepted=True, goal_id="x"))
     assert a.query(keys.motion_goal(cid), schemas.Halt(), schemas.GoalReply, 5.0).accepted
     assert keys.robot_state(cid) == f"cell/{cid}/v1/egm_gateway/robot/state"  # still the key expression

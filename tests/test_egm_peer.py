@@ -104,8 +104,9 @@ def test_move_through_an_independent_controller(cell) -> None:
 
 
 def test_watchdog_trip_and_rearm(cell) -> None:
-    """Motion stopped (SIGSTOP): the watchdog trips and the robot is held still; motion continued (SIGCONT):
-    it re-arms from the measured position with no jump, and a new goal runs."""
+    """Motion stopped (SIGSTOP): the watchdog trips, the robot brakes to rest along its last command and is held
+    still there; motion continued (SIGCONT): it re-arms from the measured position with no jump, and a new goal
+    runs."""
     cfg, bus, ctl, stats, events, status, procs = cell
     reply = bus.query(keys.motion_goal(cfg.cell_id), schemas.MoveJoints(target=np.radians([20, 0, 0, 0, 90, 0]).tolist(),
                       speed_scale=0.2), schemas.GoalReply, 5)
@@ -113,6 +114,14 @@ def test_watchdog_trip_and_rearm(cell) -> None:
     procs["motion"].send_signal(signal.SIGSTOP)
     try:
         cellkit.wait_until(lambda: any(e.kind == "watchdog" and e.fault for e in events), 3, what="watchdog trip")
+        seen = [ctl.q_deg.copy()]
+
+        def at_rest() -> bool:  # the brake's end: the same position over 0.1 s
+            time.sleep(0.1)
+            seen.append(ctl.q_deg.copy())
+            return bool(np.allclose(seen[-1], seen[-2], rtol=0.0, atol=1e-9))
+
+        cellkit.wait_until(at_rest, 3, what="the brake's end")
         q_held = ctl.q_deg.copy()
         time.sleep(0.3)
         assert np.allclose(ctl.q_deg, q_held), f"the robot moved while motion was stopped: {events}"

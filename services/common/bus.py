@@ -20,6 +20,7 @@ import secrets
 import socket
 import threading
 import time
+import typing
 from collections.abc import Callable
 from concurrent.futures import Executor
 from typing import Any, TypeVar
@@ -329,10 +330,12 @@ def _name(t: Any) -> str:
 
 def _same_type(key: str, what: str, given: Any) -> None:
     """A typed key (:class:`keys.Topic`, :class:`keys.Query`) pairs only with its own types: raise TypeError when
-    ``given`` is not the key's ``what`` ('message', 'request' or 'reply'). A plain string key is not checked, nor a
-    queryable taking ``msgspec.Raw`` (its handler decodes the request itself, to answer a malformed one in kind)."""
+    ``given`` is not the key's ``what`` ('message', 'request' or 'reply'). A plain string key is not checked. A
+    queryable may take a member of a union request (it refuses the others as bad requests) or ``msgspec.Raw`` (its
+    handler decodes the request itself, to answer a malformed one in kind)."""
     declared = getattr(key, what, None) if isinstance(key, keys.Topic | keys.Query) else None
-    if declared is not None and given is not declared and not (what == "request" and given is msgspec.Raw):
+    narrower = what == "request" and (given is msgspec.Raw or given in typing.get_args(declared))
+    if declared is not None and given is not declared and not narrower:
         raise TypeError(f"{key} carries {_name(declared)} as its {what}, not {_name(given)}")
 
 
