@@ -35,6 +35,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from typing import Any
 
 import cv2
 import msgspec
@@ -228,17 +229,23 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
     return out
 
 
-def pbvs_pair(frames: int, refine: str) -> dict[str, object]:
-    """The gripper's PBVS pair (aspect_scenes) on tests/renderer.py's frames at blur σ 0.5-1.5 px: the held board's
-    pose in the reference board's frame against the truth, in its plane (x, y) [mm], about its normal [deg] and along
-    it [mm] (issue 17, item 4: ≤ 0.05 mm, ≤ 0.02°, ≤ 0.1 mm), median and max over ``frames`` seeds."""
+def _pair_scene() -> tuple[Any, Any, Any, list[tuple[BoardSpec, np.ndarray]], Any]:
+    """The gripper's PBVS pair at 0.5 m on tests/renderer.py: (renderer, camera spec, its renderer camera, the placed
+    boards, the scene's light)."""
     r = _renderer()
     cfg = config_mod.load(environ={})
     cam_name, placed = aspect_scenes(cfg)["gripper, PBVS pair at 0.5 m"]
     cam = cfg.cell().camera(cam_name)
     camera = r.Camera(cam.width, cam.height, np.asarray(cam.K(), float), np.asarray(cam.distortion, float))  # type: ignore[attr-defined]
     drawn = [(r.Board(b.cols, b.rows, b.marker_length, b.gap, b.first_id), T) for b, T in placed]  # type: ignore[attr-defined]
-    light = r.scene(camera, drawn)  # type: ignore[attr-defined]
+    return r, cam, camera, placed, r.scene(camera, drawn)  # type: ignore[attr-defined]
+
+
+def pbvs_pair(frames: int, refine: str) -> dict[str, object]:
+    """The gripper's PBVS pair (aspect_scenes) on tests/renderer.py's frames at blur σ 0.5-1.5 px: the held board's
+    pose in the reference board's frame against the truth, in its plane (x, y) [mm], about its normal [deg] and along
+    it [mm] (issue 17, item 4: ≤ 0.05 mm, ≤ 0.02°, ≤ 0.1 mm), median and max over ``frames`` seeds."""
+    r, cam, camera, placed, light = _pair_scene()
     settings = VisionConfig(corner_refinement=refine, corner_refinement_by_camera={})  # type: ignore[arg-type]
     (moving, T_cam_moving), (reference, T_cam_ref) = placed
     truth = inverse(T_cam_ref) @ T_cam_moving
@@ -265,13 +272,7 @@ def pbvs_pair(frames: int, refine: str) -> dict[str, object]:
 def detect_times(frames: int, refinements: list[str]) -> dict[str, object]:
     """BoardDetector.detect [ms] on the PBVS pair's frame (32 markers, 2448 x 2048), one core, the refinements taken
     in turn on each frame so that the machine's load falls on all alike: median and minimum."""
-    r = _renderer()
-    cfg = config_mod.load(environ={})
-    cam_name, placed = aspect_scenes(cfg)["gripper, PBVS pair at 0.5 m"]
-    cam = cfg.cell().camera(cam_name)
-    camera = r.Camera(cam.width, cam.height, np.asarray(cam.K(), float), np.asarray(cam.distortion, float))  # type: ignore[attr-defined]
-    drawn = [(r.Board(b.cols, b.rows, b.marker_length, b.gap, b.first_id), T) for b, T in placed]  # type: ignore[attr-defined]
-    light = r.scene(camera, drawn)  # type: ignore[attr-defined]
+    r, cam, camera, placed, light = _pair_scene()
     detectors = {name: BoardDetector([b for b, _ in placed], CameraCalibration.nominal(cam), VisionConfig(
         corner_refinement=name, corner_refinement_by_camera={})) for name in refinements}  # type: ignore[arg-type]
     times: dict[str, list[float]] = {name: [] for name in refinements}
