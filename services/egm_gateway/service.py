@@ -148,6 +148,7 @@ class Gateway:
         # [rad], the speed it began at [rad/s]), and the steps answered on it so far
         self.brake: tuple[float, np.ndarray, np.ndarray] | None = None
         self.brake_k = 0
+        self.brake_n = 0  # the steps the brake takes to stand still (its last one at rest)
         self.braked = False  # the hold keeps where a brake of its own ended
         self.forwarded: tuple[float, np.ndarray, np.ndarray] | None = None  # (stamp [s], position, velocity)
         # the last command of motion's own forwarded (``forwarded`` moves on with each coast): the command after a coast
@@ -283,7 +284,7 @@ class Gateway:
                 if not self.standing and self.sent_speed is not None and self.sent_speed.any():
                     # past the coast at speed: brake along the last command (standing at once asked the drives for
                     # the whole speed in one cycle: 392.7 rad/s^2 on joint 1 from full speed)
-                    self.brake, self.brake_k = (pkt.robot_time, q_last.copy(), self.sent_speed.copy()), 0
+                    self._start_brake(pkt, q_last, self.sent_speed)
                     self.stats["brakes"] += 1
                     return self._brake_past_coast(pkt)
                 if not self.standing:
@@ -304,7 +305,7 @@ class Gateway:
                     return q_cmd, speed
         if self.brake is not None:
             q, v = self._brake_step(pkt)
-            if self.brake_k >= brake_steps(self.brake[2], self.a_max, self.dt):
+            if self.brake_k >= self.brake_n:
                 self.brake, self.hold_q, self.braked = None, q, True  # stood still: keep where it ended
             return q, v
         if self.hold_q is None or (not self.braked and np.abs(velocity).max() > HOLD_SETTLED_RAD_S):
@@ -313,6 +314,11 @@ class Gateway:
             # own its end is kept: the lagging robot comes to rest there.)
             self.hold_q = pkt.q.copy()
         return self.hold_q, np.zeros(6)
+
+    def _start_brake(self, pkt: RobotPacket, q0: np.ndarray, v0: np.ndarray) -> None:
+        """Brake from target ``q0`` at speed ``v0``, step 1 answering this packet (lock held)."""
+        self.brake, self.brake_k = (pkt.robot_time, q0.copy(), v0.copy()), 0
+        self.brake_n = brake_steps(v0, self.a_max, self.dt)
 
     def _brake_step(self, pkt: RobotPacket) -> tuple[np.ndarray, np.ndarray]:
         """The brake's next target and speed (lock held): the stop along the line the robot was commanded on, every
@@ -332,7 +338,7 @@ class Gateway:
         next state says so (``JointState.repeated``): motion restarts from the brake's end at rest."""
         assert self.brake is not None
         q, v = self._brake_step(pkt)
-        if self.brake_k >= brake_steps(self.brake[2], self.a_max, self.dt):
+        if self.brake_k >= self.brake_n:
             self.brake, self.unused = None, 0
             self.forwarded, self.standing, self.repeated = (pkt.robot_time, q, np.zeros(6)), True, True
         return q, v
@@ -377,7 +383,7 @@ class Gateway:
                 # the stream tripped while it moved (a command that cannot be sent, or none fresh while coasting):
                 # brake from the last target sent, at its speed, instead of a target at the measured position (a
                 # stop in one cycle from full speed). A stream standing still already (past the coast) has none left
-                self.brake, self.brake_k = (pkt.robot_time, self.sent[1].copy(), speed.copy()), 0
+                self._start_brake(pkt, self.sent[1], speed)
             how = "braking along the last command" if self.brake is not None else "holding the measured position"
             self._event(pkt.robot_time, kind, f"{reason}: {how}", True)
         self.hold_reason = reason
