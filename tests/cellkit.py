@@ -15,7 +15,7 @@ from services.common.config import CellConfig
 from services.common.localcell import ROOT, cell_env, free_port, load, router, services
 
 __all__ = ["ROOT", "bus", "cell_env", "egm_robot", "free_port", "load", "npm_packages", "router", "services",
-           "wait_until"]
+           "wait_served", "wait_until"]
 
 
 @contextmanager
@@ -35,6 +35,16 @@ def wait_until(predicate: Callable[[], object], timeout: float, period: float = 
             return
         time.sleep(period)
     raise AssertionError(f"{what} not reached within {timeout} s")
+
+
+def wait_served(bus: Bus, key: str, timeout: float = 10.0) -> None:
+    """Wait until a queryable on ``key`` is known to ``bus``'s session: a queryable just declared elsewhere
+    reaches this session through the router some time later, and a query before that has nobody to answer it."""
+    querier = bus.session.declare_querier(key)
+    try:
+        wait_until(lambda: querier.matching_status.matching, timeout, 0.02, f"a queryable on {key}")
+    finally:
+        querier.undeclare()
 
 
 def egm_robot(seq: int, t: float, q_deg, motors_on: bool = True, rapid_running: bool = True,

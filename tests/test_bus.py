@@ -64,6 +64,7 @@ def test_a_typed_key_pairs_only_with_its_own_types(cell) -> None:
     with pytest.raises(TypeError, match="as its request, not PlanRequest"):
         a.queryable(keys.motion_goal(other), schemas.PlanRequest, lambda r: None)
     b.queryable(keys.motion_goal(cid), schemas.MotionGoal, lambda g: schemas.GoalReply(accepted=True, goal_id="x"))
+    cellkit.wait_served(a, keys.motion_goal(cid))
     assert a.query(keys.motion_goal(cid), schemas.Halt(), schemas.GoalReply, 5.0).accepted
     assert keys.robot_state(cid) == f"cell/{cid}/v1/egm_gateway/robot/state"  # still the key expression
 
@@ -115,14 +116,14 @@ def test_query_replies_and_errors(cell) -> None:
         return schemas.GoalReply(accepted=True, goal_id="x", duration=1.5)
 
     a.queryable(key, schemas.MotionGoal, handler)
-    time.sleep(0.2)
+    cellkit.wait_served(b, key)
     assert b.query(key, schemas.MoveJoints(target=[0.0] * 6), schemas.GoalReply, 2.0).duration == 1.5
     with pytest.raises(QueryFailed, match="bad request"):  # the plain key: a peer the typed keys do not check
         b.query(str(key), schemas.ProcessCommand(command=schemas.ProcessCommandKind.START), schemas.GoalReply, 2.0)
     with pytest.raises(QueryFailed, match="cannot halt now"):
         b.query(key, schemas.Halt(), schemas.GoalReply, 2.0)
-    with pytest.raises(QueryTimeout):
-        b.query(keys.key(cfg.cell_id, "nobody", "goal"), schemas.Halt(), schemas.GoalReply, 0.3)
+    with pytest.raises(QueryTimeout, match="nobody serves"):  # ends at once, and says so
+        b.query(keys.key(cfg.cell_id, "nobody", "goal"), schemas.Halt(), schemas.GoalReply, 5.0)
 
 
 def test_slow_queryable_is_a_timeout(cell) -> None:
@@ -142,7 +143,7 @@ def test_slow_queryable_is_a_timeout(cell) -> None:
     deadline_s = 0.3
     with ThreadPoolExecutor(1) as pool:
         a.queryable(key, schemas.ProcessCommand, slow, executor=pool)
-        time.sleep(0.2)
+        cellkit.wait_served(b, key)
         t0 = time.monotonic()
         try:
             with pytest.raises(QueryTimeout):
@@ -202,7 +203,7 @@ def test_a_reply_is_not_held_back_by_the_query_object(cell) -> None:
         return schemas.CommandReply(accepted=False, state="idle", reason=str(kept))
 
     a.queryable(key, schemas.ProcessCommand, handler)
-    time.sleep(0.2)
+    cellkit.wait_served(b, key)
     request = schemas.encode(schemas.ProcessCommand(command=schemas.ProcessCommandKind.START))
     gc.disable()
     try:
@@ -228,7 +229,7 @@ def test_a_reply_is_returned_before_its_query_is_finished(cell) -> None:
     queryable = a.session.declare_queryable(key, on_query)
     deadline_s = 10.0
     try:
-        time.sleep(0.2)
+        cellkit.wait_served(b, key)
         t0 = time.monotonic()
         reply = b.query(key, schemas.ProcessCommand(command=schemas.ProcessCommandKind.START), schemas.CommandReply,
                         deadline_s)

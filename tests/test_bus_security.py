@@ -130,6 +130,7 @@ def test_only_the_owner_answers_and_only_the_allowed_ask(cell: CellConfig) -> No
         with pytest.raises((QueryTimeout, QueryFailed)):
             process.query(keys.io_query(cid), schemas.IoRequest(signal="Vacuum_enable"), schemas.IoReply, 2.0)
         assert asked == []
+        cellkit.wait_served(process, keys.motion_goal(cid))
         reply = process.query(keys.motion_goal(cid), schemas.MoveJoints(target=[0.0] * 6), schemas.GoalReply, 5.0)
         assert reply.accepted
         with pytest.raises((QueryTimeout, QueryFailed)):

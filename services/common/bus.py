@@ -276,6 +276,7 @@ class Bus:
         _same_type(key, "reply", reply_type)
         if isinstance(key, keys.Query) and not isinstance(request, key.request):
             raise TypeError(f"{key} takes a {_name(key.request)} request, not {type(request).__name__}")
+        t0 = time.monotonic()
         replies = self.session.get(key, payload=schemas.encode(request), timeout=timeout,
                                    consolidation=zenoh.ConsolidationMode.NONE)
         for reply in replies:
@@ -288,6 +289,8 @@ class Bus:
             if err == "Timeout":  # zenoh's own answer when the queryable did not reply in time
                 raise QueryTimeout(f"no answer on {key} within {timeout:.3f} s")
             raise QueryFailed(f"{key}: {err}")
+        if time.monotonic() - t0 < 0.5 * timeout:  # ended at once: no queryable this session knows of
+            raise QueryTimeout(f"nobody serves {key} (the query ended with no reply, before its {timeout:.3f} s)")
         raise QueryTimeout(f"no answer on {key} within {timeout:.3f} s")
 
     # ---- liveliness ---------------------------------------------------------------------------
