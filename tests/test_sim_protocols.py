@@ -161,6 +161,10 @@ def test_camera_frames_are_published(tmp_path) -> None:
             assert got.wait(30), f"frames from {sorted(frames)} only"
             time.sleep(1.0)
             assert set(frames) == streaming, "a trigger-only camera streamed"
+            # ready only once the cameras are warm: a trigger then costs a render, never the caches' build
+            cellkit.wait_until(lambda: health and health[-1].counters["cameras_ready"] == 1.0, 30,
+                               what=f"sim_robot's cameras warm: {health[-1:]}")
+            assert all(("building their caches" in h.detail) == (h.counters["cameras_ready"] == 0.0) for h in health)
             for cam in cfg.description.cameras:
                 shot = bus.query(keys.camera_trigger(cfg.cell_id, cam.name), schemas.CameraTrigger(publish=False),
                                  schemas.CameraFrame, 20)

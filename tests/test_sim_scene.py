@@ -60,3 +60,14 @@ def test_overhead_camera_sees_the_true_board_pose(sim) -> None:
     assert np.linalg.norm(measured[:3, 3] - truth[:3, 3]) < 0.010
     angle = np.degrees(np.arccos(np.clip((np.trace(measured[:3, :3].T @ truth[:3, :3]) - 1) / 2, -1, 1)))
     assert angle < 0.5
+
+
+def test_warming_the_rig_builds_every_cameras_caches_and_changes_no_frame(sim) -> None:
+    """CameraRig.warm builds each camera's canvas (the overhead's takes seconds) before any frame is asked for, and
+    draws nothing from the rig's random stream: a warmed rig renders the same frame as a cold one of the same seed."""
+    cold, warmed = (CameraRig(sim.config, sim.nests, np.random.default_rng(0)) for _ in range(2))
+    assert not any("canvas" in cam.model.__dict__ for cam in warmed.cameras)
+    warmed.warm()
+    assert all("canvas" in cam.model.__dict__ for cam in warmed.cameras)
+    gripper = [next(c for c in rig.cameras if c.name == "gripper") for rig in (cold, warmed)]
+    assert np.array_equal(cold.render(gripper[0], sim.snapshot), warmed.render(gripper[1], sim.snapshot))

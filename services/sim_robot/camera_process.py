@@ -54,14 +54,20 @@ class CameraProcess:
         self._stop = _CTX.Event()
         self._names = [c.name for c in config.description.cameras]
         self._lost: Any = _CTX.Array("b", len(self._names))  # fault injection: 1 for a lost camera, shared
-        self._proc = _CTX.Process(target=_run, args=(config, nests, self._queue, self._stop, self._lost), name="sim-cameras",
-                                  daemon=True)
+        self._ready = _CTX.Event()  # the child's caches are built and its triggers served
+        self._proc = _CTX.Process(target=_run, args=(config, nests, self._queue, self._stop, self._lost, self._ready),
+                                  name="sim-cameras", daemon=True)
         self._proc.start()
         self.dropped = 0
 
     @property
     def alive(self) -> bool:
         return self._proc.is_alive()
+
+    @property
+    def ready(self) -> bool:
+        """Every camera warm and its trigger declared: a frame now costs a render, never the caches' build."""
+        return self._ready.is_set()
 
     def set_lost(self, lost: frozenset[str]) -> None:
         """Fault injection (sim/fault): these cameras give no frame from now on (the others again)."""
@@ -88,6 +94,7 @@ class _Cameras:
         self.names = [c.name for c in config.description.cameras]
         self.lost = lost
         self.rig = CameraRig(config, nests, np.random.default_rng(config.sim.seed + 3))
+        self.rig.warm()  # before the triggers: a trigger's deadline never pays for the caches
         self.pubs = {c.name: bus.publisher(keys.camera_image(config.cell_id, c.name)) for c in self.rig.cameras}
         self.seq = dict.fromkeys(self.pubs, 0)
         self.snapshot: Snapshot | None = None
@@ -122,7 +129,8 @@ class _Cameras:
         return frame
 
 
-def _run(config: CellConfig, nests: dict[str, np.ndarray], snapshots: Any, stop: Any, lost: Any = None) -> None:
+def _run(config: CellConfig, nests: dict[str, np.ndarray], snapshots: Any, stop: Any, lost: Any = None,
+         ready: Any = None) -> None:
     import os
 
     import cv2
@@ -140,6 +148,8 @@ def _run(config: CellConfig, nests: dict[str, np.ndarray], snapshots: Any, stop:
         child = msgspec.structs.replace(config, bus=config.bus.for_child())
         with Bus(child, "sim_cameras") as bus:
             cams = _Cameras(config, nests, bus, lost)
+            if ready is not None:
+                ready.set()
             due = dict.fromkeys(cams.pubs, 0.0)
             parent = mp.parent_process()
             while not stop.is_set() and (parent is None or parent.is_alive()):  # never outlive the simulator

@@ -15,7 +15,7 @@ import numpy as np
 from services.common.cell import BoardSpec, CameraSpec
 from services.common.config import CellConfig
 from services.common.frames import inverse
-from services.sim_robot.cameras import CameraModel, render
+from services.sim_robot.cameras import CameraModel, render, warm
 from services.sim_robot.snapshot import perturb
 
 if TYPE_CHECKING:
@@ -52,6 +52,11 @@ class CameraRig:
         hx, hy = bx / 2, by / 2  # the gripper box's top face (tool z = -box height), in the tool frame
         self.gripper_top = np.array([[x, y, -bz, 1.0] for x, y in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))])
         self.rng = rng
+
+    def warm(self) -> None:
+        """Every camera's caches built, so that no first frame pays for them."""
+        for cam in self.cameras:
+            warm(cam.model)
 
     def render(self, cam: RigCamera, snap: Snapshot) -> np.ndarray:
         T_world_camera = (snap.T_world_tool if cam.spec.mount == "tool" else np.eye(4)) @ cam.T_mount_camera

@@ -104,6 +104,13 @@ class CameraModel:
         return Canvas(K, int(width), int(height), maps, coarse, 2.0 * float(step_reach) + 2.0)
 
 
+def warm(camera: CameraModel) -> None:
+    """Build a camera's caches (its canvas and remap maps, its noise bank) ahead of its first frame: 2.4 s for the
+    overhead camera, which a trigger would otherwise wait for inside its deadline."""
+    _ = camera.canvas
+    _noise_bank(camera.width)
+
+
 def render(
     camera: CameraModel,
     T_camera_world: np.ndarray,

@@ -402,14 +402,17 @@ def main(config: CellConfig, stop: threading.Event) -> None:
             def probe() -> dict[str, object]:
                 dead = [name for name, alive in (("the F/T box", rdt.alive), ("the cameras", cameras is None or cameras.alive))
                         if not alive]
-                problems = [f"{name} process died" for name in dead] + ([] if sim.session_active else ["no EGM session"])
+                warming = cameras is not None and cameras.alive and not cameras.ready
+                problems = ([f"{name} process died" for name in dead] + ([] if sim.session_active else ["no EGM session"])
+                            + (["the cameras are building their caches"] if warming else []))
                 detail = "; ".join(problems)
-                return {"ok": sim.session_active and not dead, "detail": detail,
+                return {"ok": not problems, "detail": detail,
                         "loop_hz": 1.0 / sim.dt, "deadline_misses": int(sim.stats["missed_ticks"]),
                         "counters": sim.figures() | {"rdt_records": float(rdt.stats["records_sent"]),
                                                      "rdt_missed": float(rdt.stats["missed"]),
                                                      "rdt_max_gap_ms": rdt.stats["max_gap_us"] / 1e3,
                                                      "cameras_alive": float(cameras is not None and cameras.alive),
+                                                     "cameras_ready": float(cameras is not None and cameras.ready),
                                                      "cameras_lost": float(len(sim.cameras_lost)),
                                                      "obstacles_injected": float(len(sim.injected))}}
 
