@@ -49,7 +49,8 @@ def load(env: dict[str, str]) -> CellConfig:
 router = localcell.router
 
 
-def services(names: list[str], env: dict[str, str]) -> contextlib.AbstractContextManager[dict[str, subprocess.Popen[bytes]]]:
+def services(names: list[str],
+             env: dict[str, str]) -> contextlib.AbstractContextManager[dict[str, subprocess.Popen[bytes]]]:
     """``python -m services.<name>`` for each name, output to stderr; SIGTERM, then SIGKILL, at the end."""
     return localcell.services(names, env)
 
@@ -137,7 +138,8 @@ def distribution_ms(seconds: list[float]) -> dict[str, float]:
 
 
 def over_windows(windows: list[tuple[float, float, float]]) -> dict[str, float | int | None]:
-    """Summary of per-window (median, p99, max) [ms]: median of the medians, max and median of the p99s, max of the maxima."""
+    """Summary of per-window (median, p99, max) [ms]: median of the medians, max and median of the p99s, max of the
+    maxima."""
     if not windows:
         return {"median_ms": None, "p99_ms": None, "p99_ms_median_window": None, "max_ms": None, "windows": 0}
     med, p99, top = (np.asarray(c) for c in zip(*windows, strict=True))

@@ -15,7 +15,8 @@ def pose(T: np.ndarray, child: str = "tool") -> schemas.Pose:
     return schemas.Pose(parent="world", child=child, p=list(p), q=list(q))
 
 
-def transport_request(cell: Cell, nest: str = "assembly_a", panel: str = "tip", **kw) -> tuple[np.ndarray, schemas.PlanRequest]:
+def transport_request(cell: Cell, nest: str = "assembly_a", panel: str = "tip",
+                      **kw) -> tuple[np.ndarray, schemas.PlanRequest]:
     """Start configuration (above the pick-up nest) and the six-waypoint transport to above ``nest``."""
     q0 = cell.joint_pose("above_pickup")
     wps = default_transport(cell, cell.kinematics.fk(q0, "tool"), nest, panel)

@@ -58,7 +58,8 @@ def percentiles(values_s: list[float]) -> dict[str, float]:
     if not values_s:
         return {"n": 0}
     ms = np.asarray(values_s) * 1e3
-    return {"n": int(ms.size), "p50_ms": round(float(np.percentile(ms, 50)), 3), "p99_ms": round(float(np.percentile(ms, 99)), 3),
+    return {"n": int(ms.size), "p50_ms": round(float(np.percentile(ms, 50)), 3),
+            "p99_ms": round(float(np.percentile(ms, 99)), 3),
             "max_ms": round(float(ms.max()), 3)}  # fmt: skip
 
 
@@ -184,14 +185,16 @@ class Loop:
             self.seq += 1
             ticks += 1
             self.sent[self.seq] = time.monotonic()
-            self.pub.put(schemas.JointState(stamp=self.seq * PERIOD_S, seq=self.seq, position=[0.001 * (self.seq % 1000)] * 6,
+            self.pub.put(schemas.JointState(stamp=self.seq * PERIOD_S, seq=self.seq,
+                                            position=[0.001 * (self.seq % 1000)] * 6,
                                             velocity=[0.0] * 6, received_at=time.monotonic(), armed=True))  # fmt: skip
             next_t += PERIOD_S
             time.sleep(max(0.0, next_t - time.monotonic()))
         time.sleep(0.05)
         lost = len(self.sent)
         self.sent.clear()
-        return {"states": ticks, "unanswered": lost, "late_ticks": self.late_ticks, "round_trip": percentiles(self.rtts)}
+        return {"states": ticks, "unanswered": lost, "late_ticks": self.late_ticks,
+                "round_trip": percentiles(self.rtts)}
 
 
 CLK_TCK = os.sysconf("SC_CLK_TCK")

@@ -105,9 +105,11 @@ def round_figures(result: dict[str, Any]) -> list[dict[str, Any]]:
             if series is not None and len(series):
                 t = series[:, 0]
                 window = series[(t > tr["t1"]) & (t <= tr["t1"] + RESIDUAL_WINDOW_S)]
-                entry["after_transport_max_mm"] = round(float(np.abs(window[:, 4]).max()) * 1000, 3) if len(window) else None
+                entry["after_transport_max_mm"] = round(float(np.abs(window[:, 4]).max()) * 1000,
+                                                        3) if len(window) else None
         if "place" in by_name:
-            entry["place_start_vibration_mm"] = by_name["place"]["start_amplitude_mm"]  # as the panel goes down onto the nest
+            # as the panel goes down onto the nest
+            entry["place_start_vibration_mm"] = by_name["place"]["start_amplitude_mm"]
         out.append(entry)
     return out
 
@@ -147,7 +149,8 @@ def traces(result: dict[str, Any]) -> dict[str, Any]:
         if s["step"] == "transport":
             t = series[:, 0]
             rows = series[(t >= s["t0"]) & (t <= s["t1"] + RESIDUAL_WINDOW_S)][::2]
-            out.setdefault(name, {})["transport"] = {"t": _r(rows[:, 0] - s["t0"], 3), "vibration_mm": _r(rows[:, 4] * 1000, 3),
+            out.setdefault(name, {})["transport"] = {"t": _r(rows[:, 0] - s["t0"], 3),
+                                                     "vibration_mm": _r(rows[:, 4] * 1000, 3),
                                                      "path_end_s": round(s["t1"] - s["t0"], 3)}
     return out
 
@@ -179,7 +182,8 @@ def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int | list[int]) 
         band = GOALS["force_band"] * GOALS["force_n"]
         out[name] = {
             "rounds": len(entries), "placed": len(placed),
-            "cycle_s": _stats(cyc), "cycle_max_s": _max(cyc), "cycle_goal_met": bool(len(cyc) and cyc.max() <= GOALS["cycle_s"]),
+            "cycle_s": _stats(cyc), "cycle_max_s": _max(cyc),
+            "cycle_goal_met": bool(len(cyc) and cyc.max() <= GOALS["cycle_s"]),
             "stage_s": {st: _stats(np.array([e["stage_s"][st] for e in timed])) for st in STAGES},
             "step_s": {n: _stats(np.array([e["step_s"].get(n, 0.0) for e in timed]))
                        for n in (timed[0]["step_s"] if timed else {})},
@@ -187,7 +191,8 @@ def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int | list[int]) 
             "placement_mean_mm": _r(xy.mean(axis=0), 3) if len(xy) else None,
             "placement_std_mm": _r(xy.std(axis=0), 3) if len(xy) else None,
             "placement_max_radial_mm": _max(radial), "placement_max_abs_yaw_deg": _max(np.abs(yaw), 4),
-            "placement_yaw_mean_std_deg": [round(float(yaw.mean()), 4), round(float(yaw.std()), 4)] if len(yaw) else None,
+            "placement_yaw_mean_std_deg": [round(float(yaw.mean()), 4),
+                                           round(float(yaw.std()), 4)] if len(yaw) else None,
             "placement_goal_met": bool(len(radial) and radial.max() <= GOALS["placement_mm"]
                                        and np.abs(yaw).max() <= GOALS["placement_deg"]),
             "placement_over_goal": int(np.sum((radial > GOALS["placement_mm"]) | (np.abs(yaw) > GOALS["placement_deg"]))),
@@ -197,7 +202,8 @@ def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int | list[int]) 
             "place_settled_force_n": _stats(settled), "place_settled_range_n": [_min(settled), _max(settled)],
             "place_peak_force_max_n": _max(peak),
             "placement_peaks_over_limit": int(np.sum(peak > GOALS["peak_force_n"])),
-            "release_peak_force_n": _stats(np.array([e.get("peak_force_by_step_n", {}).get("release", np.nan) for e in placed])),
+            "release_peak_force_n": _stats(np.array([e.get("peak_force_by_step_n",
+                                                           {}).get("release", np.nan) for e in placed])),
             "force_goal_met": bool(len(settled) and np.nanmax(np.abs(settled - GOALS["force_n"])) <= band
                                    and np.nanmax(peak) <= GOALS["peak_force_n"]),
             "pickup_peak_force_max_n": _max(np.array([e.get("pickup_peak_force_n", np.nan) for e in placed])),
@@ -205,8 +211,10 @@ def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int | list[int]) 
             "residual_vibration_mm": _stats(residual), "residual_vibration_max_mm": _max(residual, 3),
             "vibration_goal_met": bool(len(residual) and np.nanmax(residual) <= GOALS["vibration_mm"]),
             "transport_vibration_max_mm": _max(np.array([e.get("transport_vibration_mm", np.nan) for e in placed]), 3),
-            "place_start_vibration_max_mm": _max(np.array([e.get("place_start_vibration_mm", np.nan) for e in placed]), 3),
-            "transport_min_clearance_m": _min(np.array([e.get("transport_min_clearance_m", np.nan) for e in placed]), 4),
+            "place_start_vibration_max_mm": _max(np.array([e.get("place_start_vibration_mm", np.nan) for e in placed]),
+                                                 3),
+            "transport_min_clearance_m": _min(np.array([e.get("transport_min_clearance_m", np.nan) for e in placed]),
+                                              4),
         }
     return out
 
@@ -243,7 +251,8 @@ def main() -> None:
     ap.add_argument("--timeout", type=float, default=900.0, help="per round [s, wall]")
     ap.add_argument("--out", type=Path)
     ap.add_argument("--resummarise", type=Path, help="recompute this JSON's summary only (no rounds are run)")
-    ap.add_argument("--timing-rounds", default="", help="with --resummarise: the rounds (from 1, comma separated) timed")
+    ap.add_argument("--timing-rounds", default="",
+                    help="with --resummarise: the rounds (from 1, comma separated) timed")
     ap.add_argument("--timing-note", default="", help="with --resummarise: why those")
     args = ap.parse_args()
     if args.resummarise:
@@ -261,7 +270,8 @@ def main() -> None:
                 result = job.run(Path(d), args.timeout, trace_on=True, CELL__SIM__SEED=str(seed))
             except Exception as exc:  # a round that could not run is a result too: recorded, and the next one runs
                 print(f"round {k + 1}/{n} seed {seed}: could not run: {exc}", file=sys.stderr)
-                runs.append({"round": k, "seed": seed, "final": "error", "reason": str(exc), "wall_s": 0.0, "panels": [],
+                runs.append({"round": k, "seed": seed, "final": "error", "reason": str(exc), "wall_s": 0.0,
+                             "panels": [],
                              "events": []})
                 rounds.append([])
                 continue
@@ -274,10 +284,12 @@ def main() -> None:
             first_traces = traces(result)
         brief = [(f["panel"], f["cycle_s"], f["error_xy_mm"], f["error_yaw_deg"]) for f in figures]
         why = f" ({result['reason']})" if result["final"] != "complete" else ""
-        print(f"round {k + 1}/{n} seed {seed}: {result['final']}{why} in {result['wall_s']:.0f} s wall; {brief}", file=sys.stderr)
+        print(f"round {k + 1}/{n} seed {seed}: {result['final']}{why} in {result['wall_s']:.0f} s wall; {brief}",
+              file=sys.stderr)
     out = {"bench": "assembly", "rounds": n, "timing_rounds": list(range(min(args.rounds, n))), "first_seed": args.seed,
            "wall_s": round(time.monotonic() - t_start, 1), "completed": sum(r["final"] == "complete" for r in runs),
-           "goals": GOALS, "paper": PAPER, "summary": summary(rounds, args.rounds), "runs": runs, "traces": first_traces}
+           "goals": GOALS, "paper": PAPER, "summary": summary(rounds, args.rounds), "runs": runs,
+           "traces": first_traces}
     emit(out, args.out, indent=1)
 
 

@@ -87,7 +87,8 @@ def queries(n: int, deadline_s: float, timeouts: int) -> dict[str, Any]:
         release.set()
         pool.shutdown(wait=True)
         kept_open_queryable.undeclare()
-    return {"query": distribution_ms(answered), "query_kept_open": distribution_ms(kept_open) | {"deadline_s": deadline_s},
+    return {"query": distribution_ms(answered),
+            "query_kept_open": distribution_ms(kept_open) | {"deadline_s": deadline_s},
             "timeout": {"deadline_s": deadline_s, "after_deadline": distribution_ms(overshoot)}}  # fmt: skip
 
 

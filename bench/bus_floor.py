@@ -116,7 +116,8 @@ def run_case(case: str, seconds: float, rate: float) -> dict[str, object]:
     endpoint = f"tcp/127.0.0.1:{_free_port()}"
     me = [sys.executable, str(Path(__file__).resolve())]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    pub = subprocess.Popen([*me, "--role", "pub", "--endpoint", endpoint, "--seconds", str(seconds), "--rate", str(rate)],
+    pub = subprocess.Popen([*me, "--role", "pub", "--endpoint", endpoint, "--seconds", str(seconds), "--rate",
+                            str(rate)],
                            stdout=subprocess.PIPE, env=env)
     time.sleep(0.5)
     sub = subprocess.run([*me, "--role", "sub", "--case", case, "--endpoint", endpoint, "--seconds", str(seconds)],

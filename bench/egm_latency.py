@@ -118,7 +118,8 @@ def loop_phase(mode: str, seconds: float) -> dict[str, Any]:
         with services(LOOP_SERVICES, env) as procs:
             wait_until(lambda: set(LOOP_SERVICES) <= bus.alive_services(timeout=0.3), STARTUP_TIMEOUT_S,
                        "all three services alive", procs)
-            wait_until(lambda: all((h := book.latest(s)) is not None and h.ok for s in LOOP_SERVICES), STARTUP_TIMEOUT_S,
+            wait_until(lambda: all((h := book.latest(s)) is not None and h.ok for s in LOOP_SERVICES),
+                       STARTUP_TIMEOUT_S,
                        "EGM session up and motion armed", procs)
             cell = cfg.cell()
             mover = GoalMover(bus, [cell.joint_pose("home"), cell.joint_pose("above_pickup")])
@@ -155,7 +156,8 @@ def loop_phase(mode: str, seconds: float) -> dict[str, Any]:
             "armed_at_end": gw1.armed,
         },
         "cpu_cores": {name: round((cpu1[name][0] - cpu0[name][0]) / wall, 3) for name in roots},
-        "motion_goals": {**mover.results, "failures_by_state": mover.by_state, "failure_reasons": sorted(mover.reasons)},
+        "motion_goals": {**mover.results, "failures_by_state": mover.by_state,
+                         "failure_reasons": sorted(mover.reasons)},
     }
 
 
@@ -225,7 +227,8 @@ def gateway_udp(cfg: CellConfig, packets: int) -> dict[str, Any]:
             except queue.Empty:
                 pass
 
-    threads = [threading.Thread(target=gw.run, args=(stop,), daemon=True), threading.Thread(target=respond, daemon=True)]
+    threads = [threading.Thread(target=gw.run, args=(stop,), daemon=True),
+               threading.Thread(target=respond, daemon=True)]
     controller = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     controller.bind(("127.0.0.1", 0))
     rtts: list[float] = []
@@ -253,7 +256,8 @@ def gateway_udp(cfg: CellConfig, packets: int) -> dict[str, Any]:
             t.join(timeout=2.0)
         controller.close()
         gw.close()
-    return {"round_trip": distribution_ms(rtts[1:]), "gateway_receive_to_sent_last_2500": distribution_ms(list(gw.latencies)),
+    return {"round_trip": distribution_ms(rtts[1:]),
+            "gateway_receive_to_sent_last_2500": distribution_ms(list(gw.latencies)),
             "no_answer_within_100ms": lost, "armed_at_end": gw.armed,
             **{k: gw.stats[k] for k in ("late", "watchdog_trips", "refused")}}
 
@@ -299,7 +303,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=600.0, help="realtime phase, moving [s]")
     parser.add_argument("--lockstep-seconds", type=float, default=600.0, help="lock-step phase, moving [s]")
     parser.add_argument("--packets", type=int, default=100_000, help="packets through Gateway.handle in-process")
-    parser.add_argument("--udp-packets", type=int, default=15_000, help="packets over UDP loopback, one per 4 ms (0: none)")
+    parser.add_argument("--udp-packets", type=int, default=15_000,
+                        help="packets over UDP loopback, one per 4 ms (0: none)")
     parser.add_argument("--skip", action="append", default=[], choices=["realtime", "lockstep", "gateway_alone"],
                         help="leave a phase out (repeatable)")
     args = parser.parse_args(argv)

@@ -240,7 +240,8 @@ class TruthMonitor:
         for phase, e in self.snapshot().items():
             for axis, f, limit in zip("xyz", e.force_tool_n, force_limit_n, strict=True):
                 if f > limit:
-                    out.append(f"{phase}: true contact force {f:.0f} N along tool {axis} over the guard's {limit:.0f} N")
+                    out.append(f"{phase}: true contact force {f:.0f} N along tool {axis} over the guard's {limit:.0f} "
+                               "N")
             if e.clearance_m < security_m:
                 out.append(f"{phase}: true clearance {e.clearance_m:.3f} m ({e.clearance_pair}) under {security_m} m")
             if e.obstacle_clearance_m <= obstacle_security_m:
@@ -266,7 +267,8 @@ class Cell:
     """``cell up`` on the lock-step simulator (or, ``realtime``, against the wall clock) with proxies in the EGM and RDT
     links; see the module docstring."""
 
-    def __init__(self, work: Path, seed: int = 0, realtime: bool = False, sim_apart: bool = False, **extra: str) -> None:
+    def __init__(self, work: Path, seed: int = 0, realtime: bool = False, sim_apart: bool = False,
+                 **extra: str) -> None:
         self.work = work
         self.realtime = realtime
         # sim_apart: the simulated controller runs as a process of its own and the launcher without it (--no-sim), as
@@ -619,7 +621,8 @@ def _obstacle() -> Fault:
         ahead = a + turn * OBSTACLE_AHEAD_RAD
         last = a1 - turn * OBSTACLE_BEFORE_END_RAD
         ahead = min(ahead, last) if turn > 0 else max(ahead, last)
-        pose = schemas.Pose(parent="world", child="box", p=[1.7 * float(np.cos(ahead)), 1.7 * float(np.sin(ahead)), 1.3],
+        pose = schemas.Pose(parent="world", child="box",
+                            p=[1.7 * float(np.cos(ahead)), 1.7 * float(np.sin(ahead)), 1.3],
                             q=[1.0, 0.0, 0.0, 0.0])
         box = schemas.SceneObject(name=OBSTACLE, size=[0.4, 0.4, 0.4], pose=pose)
         c.sim_fault(schemas.SimFault(add=[box]))
@@ -629,7 +632,8 @@ def _obstacle() -> Fault:
         c.scene(schemas.SceneUpdate(remove=[OBSTACLE]))
         c.sim_fault(schemas.SimFault(remove=[OBSTACLE]))
 
-    return Fault("obstacle_in_path", ("transport",), inject, undo, ("blocked", OBSTACLE, "feasible"), delay_s=(0.0, 0.3))
+    return Fault("obstacle_in_path", ("transport",), inject, undo, ("blocked", OBSTACLE, "feasible"),
+                 delay_s=(0.0, 0.3))
 
 
 CARRIED = ("lift", "transport", "pre_place")  # steps that carry the panel through free space
@@ -816,8 +820,10 @@ def run_job(c: Cell, faults: list[Fault], rng: random.Random, panels: list[schem
         if arm(c, job, plan, fault, index, limit, rng):
             outcomes.append(inject_and_recover(c, fault, rng))
         else:
-            outcomes.append(Outcome(fault.kind, "", "not injected", problems=[f"the job ended before a step of {fault.steps}"]))
-    unprompted(c.wait_state(lambda s: s.job == job and s.state in ("complete", "fault", "held", "stopped"), "the job ended"))
+            outcomes.append(Outcome(fault.kind, "", "not injected",
+                                    problems=[f"the job ended before a step of {fault.steps}"]))
+    unprompted(c.wait_state(lambda s: s.job == job and s.state in ("complete", "fault", "held", "stopped"),
+                            "the job ended"))
     assert c.current().state == "complete", f"job ended {c.current().state}: {c.current().reason}"
     return job, outcomes
 

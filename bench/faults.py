@@ -110,7 +110,8 @@ def counts(rounds: list[dict[str, Any]]) -> dict[str, Any]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--rounds", type=int, default=2, help="fresh cells, each running the two-panel job with every fault")
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="fresh cells, each running the two-panel job with every fault")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", type=Path)
     ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
@@ -120,7 +121,8 @@ def main() -> None:
     rounds = []
     for r in range(args.rounds):
         rounds.append(run_round(r, args.seed, args.mode == "realtime"))
-        print(json.dumps({"round": r, "wall_s": rounds[-1]["wall_s"], "completed": [j["completed"] for j in rounds[-1]["jobs"]],
+        print(json.dumps({"round": r, "wall_s": rounds[-1]["wall_s"],
+                          "completed": [j["completed"] for j in rounds[-1]["jobs"]],
                           "errors": [j.get("error", "") for j in rounds[-1]["jobs"] if not j["completed"]]}),
               file=sys.stderr, flush=True)
     jobs = [j for rnd in rounds for j in rnd["jobs"]]

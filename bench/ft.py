@@ -126,7 +126,8 @@ def simulated_cell(n_poses: int) -> dict[str, object]:
                 "com_error_pct": _r(100 * np.linalg.norm(np.asarray(est.com) - com_true) / np.linalg.norm(com_true)),
                 "force_bias_error_n": _r(np.linalg.norm(np.asarray(est.force_bias) - bias[:3])),
                 "torque_bias_error_nm": _r(np.linalg.norm(np.asarray(est.torque_bias) - bias[3:]), 5),
-                "residual_force_rms_n": _r(est.residual_force_rms), "residual_torque_rms_nm": _r(est.residual_torque_rms, 5),
+                "residual_force_rms_n": _r(est.residual_force_rms),
+                "residual_torque_rms_nm": _r(est.residual_torque_rms, 5),
                 "poses": est.poses, "settle_s": 0.5, "average_s": 0.5, "wall_s": _r(wall, 1),
             }
             rng = np.random.default_rng(1)
@@ -136,7 +137,8 @@ def simulated_cell(n_poses: int) -> dict[str, object]:
                 q = np.radians([0.0, rng.uniform(-10, 10), rng.uniform(-10, 10), rng.uniform(-90, 90),
                                 rng.uniform(25, 110), rng.uniform(-90, 90)])
                 goal_id = f"bench-ft-{k}"
-                r = bus.query(keys.motion_goal(cid), schemas.MoveJoints(target=q.tolist(), speed_scale=0.3, goal_id=goal_id),
+                r = bus.query(keys.motion_goal(cid),
+                              schemas.MoveJoints(target=q.tolist(), speed_scale=0.3, goal_id=goal_id),
                               schemas.GoalReply, 5.0)
                 if not r.accepted:
                     raise _cell.BenchError(f"pose {k} refused: {r.reason}")
@@ -160,7 +162,8 @@ def simulated_cell(n_poses: int) -> dict[str, object]:
     compensation = {
         "poses": n_poses, "poses_in_contact_left_out": in_contact, "samples": int(ts.shape[0]),
         "tool_force_rms_n": _r(np.sqrt(np.mean(ts[:, :3] ** 2))), "tool_force_max_n": _r(np.abs(ts[:, :3]).max()),
-        "tool_torque_rms_nm": _r(np.sqrt(np.mean(ts[:, 3:] ** 2)), 5), "tool_torque_max_nm": _r(np.abs(ts[:, 3:]).max()),
+        "tool_torque_rms_nm": _r(np.sqrt(np.mean(ts[:, 3:] ** 2)), 5),
+        "tool_torque_max_nm": _r(np.abs(ts[:, 3:]).max()),
         "sensor_force_rms_n": _r(np.sqrt(np.mean(ss[:, :3] ** 2))),
         "sensor_torque_rms_nm": _r(np.sqrt(np.mean(ss[:, 3:] ** 2)), 5),
         "pose_mean_force_max_n": _r(max(np.linalg.norm(m) for m in pose_means)),
@@ -177,7 +180,8 @@ def press_on_cell(bus: Bus, cfg, rec: Recorder, procs) -> dict[str, object]:
         r = bus.query(keys.motion_goal(cid), g, schemas.GoalReply, 10.0)
         if not r.accepted:
             raise _cell.BenchError(f"{gid} refused: {r.reason}")
-        _cell.wait_until(lambda: gid in rec.status and rec.status[gid].state != schemas.GoalState.ACTIVE, 60, gid, procs)
+        _cell.wait_until(lambda: gid in rec.status and rec.status[gid].state != schemas.GoalState.ACTIVE, 60, gid,
+                         procs)
         if rec.status[gid].state != schemas.GoalState.SUCCEEDED:
             raise _cell.BenchError(f"{gid}: {rec.status[gid].reason}")
 
@@ -187,19 +191,23 @@ def press_on_cell(bus: Bus, cfg, rec: Recorder, procs) -> dict[str, object]:
     top = nest[2, 3] + cfg.description.panels[0].thickness
     start = schemas.Pose(parent="world", child="tool", p=[float(nest[0, 3]), float(nest[1, 3]), float(top + 0.03)],
                          q=[0.0, 0.0, 1.0, 0.0])
-    goal(schemas.MoveTool(target=start, speed_scale=0.3, goal_id="press-start", ignore_obstacles=["pickup"]), "press-start")
-    sel = bus.query(keys.ft_payload(cid), schemas.PayloadSelect(payload="gripper", tare=True), schemas.IdentifyReply, 10.0)
+    goal(schemas.MoveTool(target=start, speed_scale=0.3, goal_id="press-start", ignore_obstacles=["pickup"]),
+         "press-start")
+    sel = bus.query(keys.ft_payload(cid), schemas.PayloadSelect(payload="gripper", tare=True), schemas.IdentifyReply,
+                    10.0)
     if not sel.ok:
         raise _cell.BenchError(f"tare: {sel.reason}")
     law = schemas.ComplianceSet(enabled=True)  # the defaults: 150 N, then 200 N after contact
     settled: list[schemas.ComplianceState] = []
-    bus.subscribe(keys.ft_compliance_state(cid), schemas.ComplianceState, lambda st: settled.append(st) if st.settled else None)
+    bus.subscribe(keys.ft_compliance_state(cid), schemas.ComplianceState,
+                  lambda st: settled.append(st) if st.settled else None)
     on = bus.query(keys.ft_compliance(cid), law, schemas.ComplianceReply, 5.0)
     if not on.accepted:
         raise _cell.BenchError(f"compliance: {on.reason}")
     with rec.lock:
         t_start = rec.truth[-1].stamp if rec.truth else 0.0
-    bus.query(keys.motion_goal(cid), schemas.Servo(sources=["compliance"], ignore_obstacles=["pickup"], goal_id="press"),
+    bus.query(keys.motion_goal(cid),
+              schemas.Servo(sources=["compliance"], ignore_obstacles=["pickup"], goal_id="press"),
               schemas.GoalReply, 5.0)
     _cell.wait_until(lambda: bool(settled), 90, "compliance settled", procs)
     t_settled = settled[0].stamp
@@ -227,7 +235,8 @@ def press_on_cell(bus: Bus, cfg, rec: Recorder, procs) -> dict[str, object]:
 # ---- the guard, in process ----------------------------------------------------------------------------------
 
 class StepSource:
-    """The simulated sensor's sample function: zero, or a 300 N push once ``step`` is set (records when it sampled it)."""
+    """The simulated sensor's sample function: zero, or a 300 N push once ``step`` is set (records when it sampled
+    it)."""
 
     def __init__(self) -> None:
         self.step = threading.Event()

@@ -43,7 +43,8 @@ def lockstep_env(work: Path, realtime: bool = False, **extra: str) -> dict[str, 
     cfg0 = load({})
     tool = cfg0.description.tool
     nominal = {"payload": "gripper", "mass": tool.mass, "com": list(tool.com_in_ft), "force_bias": [0.0] * 3,
-               "torque_bias": [0.0] * 3, "residual_force_rms": 0.0, "residual_torque_rms": 0.0, "poses": 0, "stamp": 0.0}
+               "torque_bias": [0.0] * 3, "residual_force_rms": 0.0, "residual_torque_rms": 0.0, "poses": 0,
+               "stamp": 0.0}
     (ft / "gripper.json").write_text(json.dumps(nominal))
     # lock-step, the F/T guard's staleness included (localcell.LOCKSTEP)
     env = cell_env("job", **({} if realtime else LOCKSTEP), CELL__FT__DATA_DIR=str(ft),
@@ -62,7 +63,8 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
     what an OPC UA client subscribed to the PackML state saw (``out["api"]["opcua"]``). With ``tls`` the bus runs on
     Zenoh's TLS and access control, certificates made in ``work/certs`` (services/common/bus_security.py)."""
     if api:
-        extra = {"CELL__API__RECORDINGS_DIR": str(work / "recordings"), "CELL__API__AUDIT_LOG": str(work / "audit.jsonl"),
+        extra = {"CELL__API__RECORDINGS_DIR": str(work / "recordings"),
+                 "CELL__API__AUDIT_LOG": str(work / "audit.jsonl"),
                  "CELL__API__AUTH": "dev", "CELL__OPCUA__DATA_DIR": str(work / "opcua"), "CELL__OPCUA__AUTH": "dev",
                  **extra}
     env = lockstep_env(work, **extra)
@@ -102,7 +104,8 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
     def on_comp(c: schemas.ComplianceState) -> None:
         with lock:
             if not comp or c.stamp - comp[-1][0] >= 0.1:
-                comp.append([round(c.stamp, 2), round(c.force, 1), float(c.contact), float(c.settled), round(c.speed, 4)])
+                comp.append([round(c.stamp, 2), round(c.force, 1), float(c.contact), float(c.settled),
+                             round(c.speed, 4)])
 
     modes: list[list[float]] = []  # ft's identified panel modes: robot time, step, frequency [Hz], damping, confidence
     pbvs: list[list[float]] = []  # robot time, step, translation error x, y [m], rotation error about z [rad]
@@ -127,7 +130,8 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
             bus.subscribe(keys.ft_compliance_state(cid), schemas.ComplianceState, on_comp)
             bus.subscribe(keys.pbvs_error(cid), schemas.PbvsError, on_pbvs)
             bus.subscribe(keys.ft_mode(cid), schemas.VibrationMode,
-                          lambda m: modes.append([round(m.stamp, 2), where["step"], round(m.frequency_hz, 3), round(m.damping, 4),
+                          lambda m: modes.append([round(m.stamp, 2), where["step"], round(m.frequency_hz, 3),
+                                                  round(m.damping, 4),
                                                   round(m.confidence, 2)]))
         bus.subscribe(keys.process_panels(cid), schemas.PanelRecord, lambda r: records.__setitem__(r.panel_index, r))
         bus.subscribe(keys.process_events(cid), schemas.ProcessEvent, lambda e: events.append(f"{e.kind}: {e.text}"))
@@ -143,7 +147,8 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
         warm_until = time.monotonic() + 120
         while True:  # the camera's queryable comes up after the simulator's liveliness token
             try:
-                bus.query(keys.camera_trigger(cid, "overhead"), schemas.CameraTrigger(publish=False), schemas.CameraFrame, 60.0)
+                bus.query(keys.camera_trigger(cid, "overhead"), schemas.CameraTrigger(publish=False),
+                          schemas.CameraFrame, 60.0)
                 break
             except BusError:
                 if time.monotonic() > warm_until:
@@ -183,7 +188,8 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
                            "peak_contact_force_n": round(peak, 1), "trail": trail[-60:], "events": events[-40:]}
     if last_truth is not None:
         out["truth_at_end"] = {"contact_force_n": [round(x, 1) for x in last_truth.contact_force],
-                               "vacuum_kpa": [round(x, 1) for x in last_truth.vacuum_kpa], "held": last_truth.held_panel,
+                               "vacuum_kpa": [round(x, 1) for x in last_truth.vacuum_kpa],
+                               "held": last_truth.held_panel,
                                "T_world_tool_p": [round(x, 4) for x in last_truth.T_world_tool.p],
                                "panels_p": [[p.child, *[round(x, 4) for x in p.p]] for p in last_truth.panels]}
     if trace_on:
@@ -197,7 +203,8 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
     for i, rec in sorted(records.items()):
         entry: dict[str, Any] = {
             "panel": rec.panel, "nest": rec.nest, "reference": rec.reference, "status": rec.status,
-            "step_times_s": rec.step_times, "total_s": round(sum(rec.step_times.values()), 2), "peak_force_n": rec.peak_force,
+            "step_times_s": rec.step_times, "total_s": round(sum(rec.step_times.values()), 2),
+            "peak_force_n": rec.peak_force,
             "pbvs_error_m": rec.placement_error, "pbvs_rotation_error_rad": rec.rotation_error, "note": rec.note,
             **placement_errors(cfg, last_truth, records, i)}
         # the same at the end of each of the panel's last steps (the k-th 'place' of the plan is panel k's): where an
@@ -316,7 +323,8 @@ def _api_view(base: str, recordings: Path, job_id: str) -> dict[str, Any]:
         for topic, _schema, msg in messages(recordings / name):
             if topic == PANELS_TOPIC and msg["job"] == job_id:
                 mcap[int(msg["panel_index"])] = msg
-    per_step = {name: httpx.get(f"{base}/recordings/{name}/panels.csv", timeout=10.0) for name in job.get("recordings", [])}
+    per_step = {name: httpx.get(f"{base}/recordings/{name}/panels.csv",
+                                timeout=10.0) for name in job.get("recordings", [])}
     return {"job": job, "records": httpx.get(f"{base}/jobs/{job_id}/records", timeout=10.0).json(),
             "recording_csv": {name: (r.status_code, r.text) for name, r in per_step.items()},
             "csv": httpx.get(f"{base}/jobs/{job_id}/records", params={"format": "csv"}, timeout=10.0).text,
@@ -354,7 +362,8 @@ def modal_amplitude(t: np.ndarray, u: np.ndarray, i: int, mode_hz: float = 2.23)
     return float(np.hypot(u[i], du[i] / (2 * np.pi * mode_hz)))
 
 
-def placement_errors(cfg: Any, truth: schemas.SimTruth | None, records: dict[int, schemas.PanelRecord], i: int) -> dict[str, Any]:
+def placement_errors(cfg: Any, truth: schemas.SimTruth | None, records: dict[int, schemas.PanelRecord],
+                     i: int) -> dict[str, Any]:
     """Panel ``i``'s placement error in one truth sample (:func:`services.common.sim_placement.placement`): in its
     nest's true frame, and, placed against the panel before it, relative to that panel as it lies then, minus the
     nominal relative pose."""

@@ -42,7 +42,8 @@ def main() -> None:
     med = float(np.median(times))
     print(json.dumps({
         "bench": "plan", "goal_s": GOAL_S, "planning_time_s": {"median": round(med, 3), "max": round(max(times), 3)},
-        "met": med <= GOAL_S, "deterministic": len(ids) == 1, "feasible": reply.feasible, "waypoints": len(reply.waypoints),
+        "met": med <= GOAL_S, "deterministic": len(ids) == 1, "feasible": reply.feasible,
+        "waypoints": len(reply.waypoints),
         "worst_waypoint_error_mm": round(max(w.position_error for w in reply.waypoints) * 1e3, 2),
         "worst_waypoint_error_deg": round(float(np.degrees(max(w.rotation_error for w in reply.waypoints))), 3),
         "min_clearance_m": round(reply.min_clearance, 3), "clearance_pair": reply.clearance_pair,

@@ -54,11 +54,11 @@ Modes
   subscribed to every channel viz advertises) watching, then ``--ua-jobs`` skeleton jobs while they watch: the cost of
   the watchers on the loop, and the latency from the process publishing a state to a watcher receiving it.
 
-``--quick``: still 5 s, plans 2, moving 30 s, job runs 1, churn visits 5. ``--commit REV``: the services (and the launcher) run
-from ``git archive REV`` in a temporary directory instead of the working tree, so a measurement of committed code
-does not pick up someone's edits in progress (the bench's own figures of the cell — limits, home, deadline — still
-come from the working tree's configuration). The JSON names the code measured (``code``). A missed goal never fails
-the bench: the exit code is 0 unless the bench itself could not measure.
+``--quick``: still 5 s, plans 2, moving 30 s, job runs 1, churn visits 5. ``--commit REV``: the services (and the
+launcher) run from ``git archive REV`` in a temporary directory instead of the working tree, so a measurement of
+committed code does not pick up someone's edits in progress (the bench's own figures of the cell — limits, home,
+deadline — still come from the working tree's configuration). The JSON names the code measured (``code``). A missed goal
+never fails the bench: the exit code is 0 unless the bench itself could not measure.
 
     .venv/bin/python bench/realtime.py --scenario all [--lag-ms 20] [--quick] [--out docs/bench/realtime.json]
     .venv/bin/python bench/realtime.py --scenario job --runs 10 [--commit HEAD]
@@ -474,9 +474,11 @@ def motion_figures(before: schemas.ServiceHealth, window: list[schemas.ServiceHe
         "cycle_ms_last_cycle": {"median": round(float(np.median(cyc)), 4) if cyc else None,
                                 "max": round(float(max(cyc)), 4) if cyc else None, "samples": len(cyc),
                                 "what": "cycle_ms: the compute time of the last cycle, sampled by health at 1 Hz"},
-        "cycle_p50_ms": worst("cycle_p50_ms"), "cycle_p99_ms": worst("cycle_p99_ms"), "cycle_max_ms": worst("cycle_max_ms"),
+        "cycle_p50_ms": worst("cycle_p50_ms"), "cycle_p99_ms": worst("cycle_p99_ms"),
+        "cycle_max_ms": worst("cycle_max_ms"),
         "cycle_percentiles_published": any("cycle_p99_ms" in h.counters for h in window),
-        **{n: last.counters.get(n, 0.0) - before.counters.get(n, 0.0) for n in ("arms", "protective_stops", "qp_failures")},
+        **{n: last.counters.get(n, 0.0) - before.counters.get(n, 0.0) for n in ("arms", "protective_stops",
+                                                                                "qp_failures")},
         "ok_at_end": last.ok, "detail_at_end": last.detail,
     }
 
@@ -686,7 +688,8 @@ class NoSimBench:
                             raise BenchError(f"the cell stopped during {name} (exit {cell.proc.returncode})")
                 finally:
                     op.close()
-                out["service_restarts"] = [s for _, s in cell.lines if " restarted (pid " in s or " exited with code " in s]
+                out["service_restarts"] = [s for _, s in cell.lines if " restarted (pid " in s or " exited with code "
+                                                                                                  "" in s]
         finally:
             code = cell.stop()
             self.peer.stop()
@@ -706,7 +709,8 @@ class NoSimBench:
                 break
             if cell.proc.poll() is not None or time.monotonic() > deadline:
                 raise BenchError("motion did not arm the gateway: "
-                                 f"gateway {gw.detail if gw else 'no health'}; motion {mo.detail if mo else 'no health'}")
+                                 f"gateway {gw.detail if gw else 'no health'}; motion "
+                                 f"{mo.detail if mo else 'no health'}")
             time.sleep(0.2)
         # the launcher's verdict, and every service's own health as it stands
         t_end = time.monotonic() + 90.0
@@ -877,7 +881,8 @@ class NoSimBench:
             out_file = Path(d) / "watched.json"
             fig, jobs, jobs_s, clients_cpu, watched = self._watched(
                 op, "Foxglove", ["node", str(ROOT / "bench" / "_foxclients.js"), f"ws://127.0.0.1:{cfg.viz.port}",
-                                 str(args.fox_clients), str(out_file)], dict(os.environ, NODE_PATH=str(modules)), out_file)
+                                 str(args.fox_clients), str(out_file)], dict(os.environ, NODE_PATH=str(modules)),
+                out_file)
         # /process/state repeats the current state; a watcher sees a change when the state differs from the last
         changes = [[ts for i, ts in enumerate(c["states"]) if i and ts[1] != c["states"][i - 1][1]]
                    for c in watched["clients"]]
@@ -1032,9 +1037,11 @@ def job_run(i: int, args: argparse.Namespace) -> dict[str, Any]:
             "identify_s": round(ident1[0][0] - ident0[0][0], 1) if ident0 and ident1 else None,
             "job_s": round(ended[0][0] - started[0][0], 1) if started and ended else None,
             "gateway_last_health": counters,
-            "gateway_fault_events": {"watchdog": ev["by_kind"].get("watchdog", 0), "refused": ev["by_kind"].get("refused", 0),
+            "gateway_fault_events": {"watchdog": ev["by_kind"].get("watchdog", 0),
+                                     "refused": ev["by_kind"].get("refused", 0),
                                      "all": ev["faults"], "reasons": ev["reasons"]},
-            "last_health_counters": {n: {k: round(v, 3) for k, v in h.counters.items()} for n, h in last_health.items()},
+            "last_health_counters": {n: {k: round(v,
+                                                  3) for k, v in h.counters.items()} for n, h in last_health.items()},
             "machine_cores": {k: round((machine1[k] - machine0[k]) / wall, 3) for k in ("busy", "steal")},
         }
     finally:
@@ -1062,7 +1069,8 @@ def job_bench(args: argparse.Namespace) -> dict[str, Any]:
         "summary": {"runs": len(runs), "completed": completed, "faulted_or_stopped": len(runs) - completed,
                     "watchdog_trips_total": trips, "refused_total": refused,
                     "late_total": sum((r["gateway_last_health"] or {}).get("late", 0) for r in runs)},
-        "goals": {"every_run_completes": goal("every run completes", f"{completed}/{len(runs)}", completed == len(runs)),
+        "goals": {"every_run_completes": goal("every run completes", f"{completed}/{len(runs)}",
+                                              completed == len(runs)),
                   "watchdog_trips": goal("0", trips, trips == 0), "refused": goal("0", refused, refused == 0)},
     }
 
@@ -1096,7 +1104,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ua-clients", type=int, default=10, help="OPC UA clients subscribed (--scenario opcua)")
     parser.add_argument("--ua-jobs", type=int, default=5, help="skeleton jobs watched (--scenario opcua, foxglove)")
     parser.add_argument("--fox-clients", type=int, default=5, help="Foxglove clients watching (--scenario foxglove)")
-    parser.add_argument("--visits", type=int, default=20, help="visitor sessions joining and leaving (--scenario churn)")
+    parser.add_argument("--visits", type=int, default=20,
+                        help="visitor sessions joining and leaving (--scenario churn)")
     parser.add_argument("--visitor-peer", action="store_true", help="the visitors join as peers, not clients (churn)")
     parser.add_argument("--still-seconds", type=float, default=30.0)
     parser.add_argument("--plans", type=int, default=5, help="path plans in the plans scenario")
@@ -1105,7 +1114,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--job-timeout", type=float, default=900.0, help="longest one job run may take [s]")
     parser.add_argument("--lag-ms", type=float, default=20.0, help="the peer's servo lag (pure delay) [ms], 10-40")
     parser.add_argument("--servo-bandwidth-hz", type=float, default=12.0,
-                        help="the peer servo's position-correction bandwidth after the delay [Hz] (the simulator's: 12)")
+                        help="the peer servo's position-correction bandwidth after the delay [Hz] (the simulator's: "
+                             "12)")
     parser.add_argument("--jog-every", type=int, default=3, help="a short jog every this many moving loops (0: none)")
     parser.add_argument("--peer-sched", choices=["fifo", "nice", "none"], default="fifo",
                         help="the peer's scheduling: SCHED_FIFO (where allowed), nice -15, or the default")
@@ -1113,7 +1123,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="a tick the peer sends later than this after it was due counts as a peer miss [ms]")
     parser.add_argument("--startup-timeout", type=float, default=STARTUP_TIMEOUT_S)
     parser.add_argument("--settle-s", type=float, default=5.0, help="wait this long once the cell is up [s]")
-    parser.add_argument("--tls", action="store_true", help="the bus on Zenoh's TLS with mutual authentication and access "
+    parser.add_argument("--tls", action="store_true",
+                        help="the bus on Zenoh's TLS with mutual authentication and access "
                         "control (bus_security; the no-sim scenarios still, plans, moving, all)")
     parser.add_argument("--quick", action="store_true", help="still 5 s, plans 2, moving 30 s, job runs 1")
     parser.add_argument("--commit", metavar="REV", help="run the services of this commit (git archive into a temporary "
@@ -1150,9 +1161,11 @@ def main(argv: list[str] | None = None) -> int:
 def run(args: argparse.Namespace, code: dict[str, Any], t0: float) -> int:
     result: dict[str, Any] = {
         "bench": "realtime", "controller": CONTROLLER, "lag_ms": args.lag_ms,
-        "mode": {"scenario": args.scenario, "quick": args.quick, "bus": "tls + access control" if args.tls else "plaintext",
+        "mode": {"scenario": args.scenario, "quick": args.quick,
+                 "bus": "tls + access control" if args.tls else "plaintext",
                  "cell": "cell up --identify --run-job --job assembly --exit-when-done (simulator in real time)"
-                 if args.scenario == "job" else "cell up --no-sim (bench/_rtpeer.py is the controller and the F/T box)"},
+                 if args.scenario == "job" else "cell up --no-sim (bench/_rtpeer.py is the controller and the F/T "
+                                                "box)"},
         "machine": {"cpus": os.cpu_count(), "loadavg_at_start": list(os.getloadavg())},
         "code": code,
     }

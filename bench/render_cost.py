@@ -96,7 +96,8 @@ def _detected(image: np.ndarray, boards: list[Board]) -> dict[str, str]:
 
 
 def _stats(ms: list[float]) -> dict[str, float]:
-    return {"median": round(float(np.median(ms)), 1), "p90": round(float(np.percentile(ms, 90)), 1), "max": round(max(ms), 1)}
+    return {"median": round(float(np.median(ms)), 1), "p90": round(float(np.percentile(ms, 90)), 1),
+            "max": round(max(ms), 1)}
 
 
 def measure(description: CellDescription, name: str, frames: int) -> dict[str, object]:
@@ -135,7 +136,8 @@ def _ticker(stop: threading.Event, late_ms: list[float]) -> None:
 
 
 def _late(ms: list[float]) -> dict[str, float]:
-    late = {"median": round(float(np.median(ms)), 2), "p99": round(float(np.percentile(ms, 99)), 2), "max": round(max(ms), 2)}
+    late = {"median": round(float(np.median(ms)), 2), "p99": round(float(np.percentile(ms, 99)), 2),
+            "max": round(max(ms), 2)}
     return late | {"over_1ms_pct": round(100.0 * float(np.mean(np.asarray(ms) > 1.0)), 2)}
 
 
@@ -151,7 +153,8 @@ def _ticking(work: float) -> list[float]:
 
 
 def at_rates(description: CellDescription, seconds: float) -> dict[str, object]:
-    """Both cameras at their rates in this thread, the ticker in another: CPU share, frames per second, ticks' lateness."""
+    """Both cameras at their rates in this thread, the ticker in another: CPU share, frames per second, ticks'
+    lateness."""
     scenes = {}
     for name in RATES_HZ:
         camera = CameraModel.from_spec(next(c for c in description.cameras if c.name == name))
@@ -200,7 +203,8 @@ def main(frames: int, seconds: float) -> dict[str, object]:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=20)
-    parser.add_argument("--seconds", type=float, default=10.0, help="both cameras at their rates, beside the ticker; 0: skip")
+    parser.add_argument("--seconds", type=float, default=10.0,
+                        help="both cameras at their rates, beside the ticker; 0: skip")
     parser.add_argument("--threads", type=int, default=None, help="cv2.setNumThreads (default: OpenCV's choice)")
     args = parser.parse_args()
     if args.threads is not None:

@@ -42,7 +42,8 @@ SETTLE_S = 3.0
 GOAL_MM = 0.5
 # what ft published in a two-panel job on the lock-step simulator, while no panel was held (localize, panel 2):
 # motion shaped the next transport for it and the panel kept 9 mm of swing; motion now leaves such a fit out
-BAD_FIT = schemas.VibrationMode(stamp=55.48, frequency_hz=1.966, damping=0.8456, amplitude=1.0, confidence=0.8, cycles=6.0)
+BAD_FIT = schemas.VibrationMode(stamp=55.48, frequency_hz=1.966, damping=0.8456, amplitude=1.0, confidence=0.8,
+                                cycles=6.0)
 
 
 def run(cfg, timing: PathTiming | schemas.PlanRequest, q0: np.ndarray, then: schemas.MoveTool | None = None,

@@ -148,7 +148,8 @@ def process(seconds: float) -> dict[str, Any]:
         counter = FrameCounter(bus, list(cameras))
         with services(["sim_robot"], env) as procs:
             log.info("process: sim_robot alone, waiting for a first frame of %s", ", ".join(cameras))
-            wait_until(lambda: min(counter.now()[0].values()) > 0, 180.0, "a first frame of every streaming camera", procs)
+            wait_until(lambda: min(counter.now()[0].values()) > 0, 180.0, "a first frame of every streaming camera",
+                       procs)
             roots = {"sim_robot": procs["sim_robot"].pid}
             h0 = book.next("sim_robot")
             t0, c0, (n0, s0), cpu0 = time.monotonic(), time.process_time(), counter.now(), sample(roots)

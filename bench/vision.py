@@ -76,7 +76,8 @@ def gripper(cfg: config_mod.CellConfig, rig: CameraRig, frames: int) -> dict[str
     boards = [b for p in d.panels for b in p.boards] + [b for n in d.nests for b in n.boards]
     detector = BoardDetector(boards, CameraCalibration.nominal(cam.spec), VisionConfig())
     rng = np.random.default_rng(7)
-    images = [render(cam.model, np.eye(4), [(moving, T_cam_moving), (reference, T_cam_ref)], [], rng) for _ in range(frames)]
+    images = [render(cam.model, np.eye(4), [(moving, T_cam_moving), (reference, T_cam_ref)], [],
+                     rng) for _ in range(frames)]
     cv2.setNumThreads(1)
     times, rel, absolute = [], [], []
     for image in images:
@@ -215,7 +216,8 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
             "found": len(e), "missed": missed,
             "lateral_mm": {"median": round(float(np.median(lateral)), 4), "max": round(float(lateral.max()), 4)}
             if len(e) else None,
-            "depth_mm": {"median": round(float(np.median(e[:, 2])), 4), "max_abs": round(float(np.abs(e[:, 2]).max()), 4)}
+            "depth_mm": {"median": round(float(np.median(e[:, 2])), 4),
+                         "max_abs": round(float(np.abs(e[:, 2]).max()), 4)}
             if len(e) else None,
             "depth_bias_ppm": round(1e3 * float(np.median(e[:, 2])) / z) if len(e) else None,
             # of the true error against the reported covariance, mean: 3 (position) and 6 (pose) if honest
@@ -315,7 +317,8 @@ def aspect_scenes(cfg: config_mod.CellConfig) -> dict[str, tuple[str, list[tuple
     T_camera_panel = inverse(overhead.T_mount_camera.matrix()) @ pickup.T_world_nest.matrix() @ PoseSpec(
         xyz=[0.01, -0.02, 0.0], rpy_deg=[0.5, -0.3, 2.0]).matrix()  # a panel laid a little off the nest's centre
     on_nest = [(b, T_camera_panel @ b.T_carrier_board.matrix()) for b in panel.boards]
-    return {"gripper, PBVS pair at 0.5 m": ("gripper", gripper_pair), "overhead, tip panel at 3.2 m": ("overhead", on_nest)}
+    return {"gripper, PBVS pair at 0.5 m": ("gripper", gripper_pair),
+            "overhead, tip panel at 3.2 m": ("overhead", on_nest)}
 
 
 def _xi(T: np.ndarray, T_true: np.ndarray) -> np.ndarray:
@@ -404,12 +407,14 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=20)
     parser.add_argument("--independent", action="store_true", help="the issue-17 table on tests/renderer.py's frames")
-    parser.add_argument("--aspect", action="store_true", help="the aspect refinement on an exact calibration (issue 17)")
+    parser.add_argument("--aspect", action="store_true",
+                        help="the aspect refinement on an exact calibration (issue 17)")
     parser.add_argument("--refine", choices=["subpix", "apriltag", "apriltag_roi", "edges"], default="subpix",
                         help="with --independent: vision.corner_refinement")
     parser.add_argument("--times", type=str, default="",
                         help="comma-separated refinements: detect times on the PBVS pair's frame, in turn")
-    parser.add_argument("--decimate", type=float, default=0.0, help="with --refine apriltag: vision.apriltag_quad_decimate")
+    parser.add_argument("--decimate", type=float, default=0.0, help="with --refine apriltag: "
+                                                                    "vision.apriltag_quad_decimate")
     args = parser.parse_args()
     if args.times:
         result = detect_times(args.frames, args.times.split(","))

@@ -27,7 +27,8 @@ Vec6 = Annotated[list[float], Meta(min_length=6, max_length=6)]
 Vec3 = Annotated[list[float], Meta(min_length=3, max_length=3)]
 Quat = Annotated[list[float], Meta(min_length=4, max_length=4, description="unit quaternion (w, x, y, z)")]
 
-Stamp = Annotated[float, _d("robot time [s] (controller clock from EGM; sender's monotonic clock where no robot time applies)")]
+Stamp = Annotated[float, _d("robot time [s] (controller clock from EGM; sender's monotonic clock where no robot time "
+                            "applies)")]
 
 
 class Message(Struct, kw_only=True, omit_defaults=False):
@@ -74,8 +75,10 @@ class JointState(Message):
     armed: Annotated[bool, _d("the gateway forwards motion's commands; False while it holds")] = False
     hold_reason: Annotated[str, _d("why the gateway holds the measured position; empty when armed")] = ""
     repeated: Annotated[bool, _d("the packet before this one was answered late with the target sent before it again: "
-                                 "the command stream stood still at sent_position (motion restarts from there, at rest)")] = False
-    sent_position: Annotated[list[float], _d("the joint target sent in answer to the packet before, when repeated [rad]")] = []
+                                 "the command stream stood still at sent_position (motion restarts from there, at "
+                                 "rest)")] = False
+    sent_position: Annotated[list[float],
+                             _d("the joint target sent in answer to the packet before, when repeated [rad]")] = []
     still_since: Annotated[float, _d("robot time of the packet from which the stream stood still at sent_position, "
                                      "when repeated [s]")] = 0.0
 
@@ -90,7 +93,8 @@ class JointCommand(Message):
     source: Annotated[str, _d("which motion mode produced it, e.g. 'trajectory', 'hold'")] = ""
     restart_of: Annotated[
         float, _d("the stand-still (JointState.still_since) this command's stream restarted from at rest; 0: none (the "
-                  "stream from the arm). While the stream stands still the gateway takes only a stream restarted from it")
+                  "stream from the arm). While the stream stands still the gateway takes only a stream restarted from "
+                  "it")
     ] = 0.0
     chain: Annotated[
         int, _d("which of motion's streams it belongs to: the seq of the state its restart began at, 0 from the arm. "
@@ -180,7 +184,8 @@ class GuardSet(Message):
         default_factory=lambda: [500.0, 500.0, 500.0])
     torque_limit: Annotated[Vec3, _d("largest |torque| per tool axis x, y, z [N m]")] = msgspec.field(
         default_factory=lambda: [200.0, 200.0, 200.0])
-    stale_s: Annotated[float, Meta(gt=0.0, le=1.0, description="no sample for this long while armed is a stop [s]")] = 0.02
+    stale_s: Annotated[float,
+                       Meta(gt=0.0, le=1.0, description="no sample for this long while armed is a stop [s]")] = 0.02
     step: Annotated[str, _d("process step that set the guard (named in the stop's reason)")] = ""
 
 
@@ -210,7 +215,8 @@ class IdentifyRequest(Message):
     payload: Annotated[str, _d("name the result is saved under, e.g. 'gripper' or 'gripper+tip'")]
     poses: Annotated[list[Vec6], _d("joint poses to measure in [rad]; empty: the configured set")] = []
     settle_s: Annotated[float, Meta(ge=0.0, le=10.0, description="wait after each move before averaging [s]")] = 0.5
-    average_s: Annotated[float, Meta(gt=0.0, le=10.0, description="average the wrench over this long at each pose [s]")] = 0.5
+    average_s: Annotated[float,
+                         Meta(gt=0.0, le=10.0, description="average the wrench over this long at each pose [s]")] = 0.5
     timeout_s: Annotated[float, Meta(gt=0.0, le=600.0, description="deadline of the whole identification [s]")] = 120.0
 
 
@@ -241,7 +247,9 @@ class PayloadSelect(Message):
 
     payload: Annotated[str, _d("name of a saved identification, e.g. 'gripper'")]
     tare: Annotated[bool, _d("also re-zero the force and torque bias at the current pose (no contact!)")] = False
-    select: Annotated[bool, _d("false: only say whether the load is saved (and give it); nothing is selected or tared")] = True
+    select: Annotated[bool,
+                      _d("false: only say whether the load is saved (and give it); nothing is selected or "
+                         "tared")] = True
 
 
 class VibrationMode(Message):
@@ -270,7 +278,8 @@ class ComplianceSet(Message):
     force_before: Annotated[float, Meta(ge=0.0, le=1000.0, description="force set point before contact [N]")] = 150.0
     force_after: Annotated[float, Meta(ge=0.0, le=1000.0, description="force set point after contact [N]")] = 200.0
     contact_force: Annotated[float, Meta(ge=0.0, le=1000.0, description="force that counts as contact [N]")] = 50.0
-    damping: Annotated[float, Meta(gt=0.0, description="generalised damper [N/(m/s)]; ≥ 20 kN s/m on 60 kN/m cups")] = 20000.0
+    damping: Annotated[float,
+                       Meta(gt=0.0, description="generalised damper [N/(m/s)]; ≥ 20 kN s/m on 60 kN/m cups")] = 20000.0
     max_speed: Annotated[float, Meta(gt=0.0, le=0.25, description="largest compliance speed [m/s]")] = 0.03
     torque_damping: Annotated[float, Meta(ge=0.0, description=(
         "levelling after contact: the tool turns about the two axes across ``axis`` at (measured torque) / this "
@@ -326,7 +335,8 @@ class BoardDetection(Message):
     T_camera_board: Annotated[Pose, _d("board pose in the camera's optical frame")]
     markers: Annotated[int, _d("number of markers of the board detected")]
     reprojection_error_px: Annotated[float, _d("RMS reprojection error [px]")]
-    covariance: Annotated[list[float], _d("6x6 pose covariance row-major [m^2, rad^2], (x y z rx ry rz); empty if unknown")] = []
+    covariance: Annotated[list[float],
+                          _d("6x6 pose covariance row-major [m^2, rad^2], (x y z rx ry rz); empty if unknown")] = []
 
 
 class BoardDetections(Message):
@@ -352,7 +362,8 @@ class PanelPose(Message):
 class LocaliseRequest(Message):
     """Ask vision where a panel (or a nest) is (query on ``vision/localise``; the reply is a LocaliseReply)."""
 
-    target: Annotated[Literal["panel", "nest"], _d("a panel (by its boards) or a nest (by its reference boards)")] = "panel"
+    target: Annotated[Literal["panel", "nest"],
+                      _d("a panel (by its boards) or a nest (by its reference boards)")] = "panel"
     name: Annotated[str, _d("panel type or nest name from the cell description; empty: the first panel type seen")] = ""
     camera: Annotated[str, _d("camera to use, e.g. 'overhead'")] = "overhead"
     frames: Annotated[int, Meta(ge=1, le=50, description="fresh frames to average over")] = 3
@@ -367,18 +378,23 @@ class LocaliseReply(Message):
     stamp: Annotated[float, _d("robot time of the last frame used [s]")] = 0.0
     panel: Annotated[PanelPose | None, _d("target 'panel': its pose, grasp pose and confidence")] = None
     T_world_nest: Annotated[Pose | None, _d("target 'nest': the nest frame in the world")] = None
-    confidence: Annotated[float, _d("0..1, from the markers seen, reprojection error and agreement of boards and frames")] = 0.0
+    confidence: Annotated[float,
+                          _d("0..1, from the markers seen, reprojection error and agreement of boards and "
+                             "frames")] = 0.0
     frames: Annotated[int, _d("frames in which the target was seen (of those asked for)")] = 0
     boards: Annotated[list[str], _d("boards the pose was computed from")] = []
-    position_spread_m: Annotated[float, _d("largest distance of one board's or frame's estimate from the mean [m]")] = 0.0
-    rotation_spread_rad: Annotated[float, _d("largest rotation of one board's or frame's estimate from the mean [rad]")] = 0.0
+    position_spread_m: Annotated[float,
+                                 _d("largest distance of one board's or frame's estimate from the mean [m]")] = 0.0
+    rotation_spread_rad: Annotated[float,
+                                   _d("largest rotation of one board's or frame's estimate from the mean [rad]")] = 0.0
 
 
 class PbvsTeach(Message):
     """Record the current relative pose of two boards as the desired one (query on ``vision/pbvs/teach``)."""
 
     moving: Annotated[str, _d("board that moves with the gripper (the held panel's board)")]
-    reference: Annotated[str, _d("board it is aligned to: a nest's reference board or the board of the panel placed before")]
+    reference: Annotated[str,
+                         _d("board it is aligned to: a nest's reference board or the board of the panel placed before")]
     camera: Annotated[str, _d("camera that sees both, e.g. 'gripper'")] = "gripper"
     frames: Annotated[int, Meta(ge=1, le=100, description="frames to average the taught pose over")] = 5
     timeout_s: Annotated[float, Meta(gt=0.0, le=60.0, description="deadline to collect them [s]")] = 5.0
@@ -397,10 +413,12 @@ class PbvsTrack(Message):
     reference: Annotated[str, _d("the reference board of the pair")] = ""
     camera: Annotated[str, _d("camera that sees both")] = "gripper"
     gain: Annotated[
-        float, Meta(ge=0.0, le=10.0, description="PBVS gain λ [1/s]: publish V = -λ e as servo source 'pbvs'; 0: error only")
+        float,
+        Meta(ge=0.0, le=10.0, description="PBVS gain λ [1/s]: publish V = -λ e as servo source 'pbvs'; 0: error only")
     ] = 0.0
     axes: Annotated[
-        list[bool], Meta(min_length=6, max_length=6, description="which of x y z rx ry rz (reference board frame) PBVS drives")
+        list[bool],
+        Meta(min_length=6, max_length=6, description="which of x y z rx ry rz (reference board frame) PBVS drives")
     ] = msgspec.field(default_factory=lambda: [True] * 6)
     max_linear_speed: Annotated[float, Meta(gt=0.0, le=0.1, description="largest PBVS speed [m/s]")] = 0.01
     max_angular_speed: Annotated[float, Meta(gt=0.0, le=0.2, description="largest PBVS angular speed [rad/s]")] = 0.02
@@ -411,7 +429,8 @@ class PbvsReply(Message):
 
     accepted: Annotated[bool, _d("the pose was taught / the tracking was set")]
     reason: Annotated[str, _d("why not, when not accepted")] = ""
-    T_ref_moving: Annotated[Pose | None, _d("the taught (desired) pose of the moving board in the reference board")] = None
+    T_ref_moving: Annotated[Pose | None,
+                            _d("the taught (desired) pose of the moving board in the reference board")] = None
     frames: Annotated[int, _d("frames averaged (teach)")] = 0
 
 
@@ -435,7 +454,8 @@ class PbvsError(Message):
         list[float], _d("p_measured - p_desired in the reference board's frame [m]; empty if invalid")
     ] = []
     rotation_error: Annotated[
-        list[float], _d("rotation vector of R_measured R_desired^T in the reference board's frame [rad]; empty if invalid")
+        list[float],
+        _d("rotation vector of R_measured R_desired^T in the reference board's frame [rad]; empty if invalid")
     ] = []
     frame_seq: Annotated[int, _d("seq of the CameraFrame it came from")] = 0
 
@@ -452,7 +472,8 @@ class MoveJoints(Message, tag="move_joints"):
     ] = 0.5
     tolerance: Annotated[float, Meta(gt=0.0, description="per-joint arrival tolerance [rad]")] = 1e-3
     goal_id: Annotated[str, _d("caller's id of the goal, echoed in status; generated if empty")] = ""
-    ignore_obstacles: Annotated[list[str], _d("obstacles the barriers leave out for this goal (the nest worked on)")] = []
+    ignore_obstacles: Annotated[list[str],
+                                _d("obstacles the barriers leave out for this goal (the nest worked on)")] = []
 
 
 class Jog(Message, tag="jog"):
@@ -465,10 +486,12 @@ class Jog(Message, tag="jog"):
     for the deadman time the robot stops; the goal ends only with another goal.
     """
 
-    frame: Annotated[Literal["joint", "tool", "world", "cylindrical", "spherical"], _d("how the six axes are read")] = "tool"
+    frame: Annotated[Literal["joint", "tool", "world", "cylindrical", "spherical"],
+                     _d("how the six axes are read")] = "tool"
     pivot: Annotated[Vec3, _d("cylindrical axis point / sphere centre in world [m]")] = msgspec.field(
         default_factory=lambda: [0.0, 0.0, 0.0])
-    speed_scale: Annotated[float, Meta(gt=0.0, le=1.0, description="full deflection as a fraction of the jog speeds")] = 0.25
+    speed_scale: Annotated[float,
+                           Meta(gt=0.0, le=1.0, description="full deflection as a fraction of the jog speeds")] = 0.25
     goal_id: Annotated[str, _d("caller's id of the goal, echoed in status; generated if empty")] = ""
 
 
@@ -491,11 +514,13 @@ class Servo(Message, tag="servo"):
 
     sources: Annotated[list[str], _d("sources summed, e.g. ['pbvs', 'compliance']")] = msgspec.field(
         default_factory=lambda: ["pbvs", "compliance"])
-    timeout_s: Annotated[float, Meta(gt=0.0, le=1.0, description="a twist expires this long after it arrived [s]")] = 0.15
+    timeout_s: Annotated[float,
+                         Meta(gt=0.0, le=1.0, description="a twist expires this long after it arrived [s]")] = 0.15
     max_linear_speed: Annotated[float, Meta(gt=0.0, le=0.5, description="largest tool speed [m/s]")] = 0.05
     max_angular_speed: Annotated[float, Meta(gt=0.0, le=1.0, description="largest tool angular speed [rad/s]")] = 0.1
     goal_id: Annotated[str, _d("caller's id of the goal, echoed in status; generated if empty")] = ""
-    ignore_obstacles: Annotated[list[str], _d("obstacles the barriers leave out for this goal (the nest worked on)")] = []
+    ignore_obstacles: Annotated[list[str],
+                                _d("obstacles the barriers leave out for this goal (the nest worked on)")] = []
 
 
 class ServoTwist(Message):
@@ -516,7 +541,8 @@ class MoveTool(Message, tag="move_tool"):
     speed_scale: Annotated[float, Meta(gt=0.0, le=1.0, description="fraction of the joint limits")] = 0.5
     tolerance: Annotated[float, Meta(gt=0.0, description="arrival tolerance of the tool position [m]")] = 5e-4
     goal_id: Annotated[str, _d("caller's id of the goal, echoed in status; generated if empty")] = ""
-    ignore_obstacles: Annotated[list[str], _d("obstacles the barriers leave out for this goal (the nest worked on)")] = []
+    ignore_obstacles: Annotated[list[str],
+                                _d("obstacles the barriers leave out for this goal (the nest worked on)")] = []
 
 
 class FollowPath(Message, tag="follow_path"):
@@ -524,9 +550,12 @@ class FollowPath(Message, tag="follow_path"):
 
     path_id: Annotated[str, _d("id from the PlanReply")]
     speed_scale: Annotated[float, Meta(gt=0.0, le=1.0, description="constant speed scaling along the path")] = 1.0
-    shared: Annotated[bool, _d("shared control: SpeedOverride on motion/speed scales the speed along the path (deadman)")] = False
+    shared: Annotated[bool,
+                      _d("shared control: SpeedOverride on motion/speed scales the speed along the path "
+                         "(deadman)")] = False
     goal_id: Annotated[str, _d("caller's id of the goal, echoed in status; generated if empty")] = ""
-    ignore_obstacles: Annotated[list[str], _d("obstacles the barriers leave out for this goal (the nest worked on)")] = []
+    ignore_obstacles: Annotated[list[str],
+                                _d("obstacles the barriers leave out for this goal (the nest worked on)")] = []
 
 
 class SpeedOverride(Message):
@@ -546,7 +575,8 @@ class SpeedLimit(Message):
 
     stamp: Annotated[float, _d("sender's clock [s]")]
     source: Annotated[str, _d("who caps, e.g. 'vacuum': one cap per source")]
-    scale: Annotated[float, Meta(ge=0.0, le=1.0, description="share of the robot's axis speeds allowed; 1 lifts the cap")]
+    scale: Annotated[float,
+                     Meta(ge=0.0, le=1.0, description="share of the robot's axis speeds allowed; 1 lifts the cap")]
     reason: Annotated[str, _d("why, for people: the cup pair and its vacuum")] = ""
 
 
@@ -554,7 +584,8 @@ class Halt(Message, tag="halt"):
     """Stop: decelerate within the acceleration limits and hold (keeping the obstacles the goal before left out)."""
 
     goal_id: Annotated[str, _d("caller's id of the goal, echoed in status; generated if empty")] = ""
-    ignore_obstacles: Annotated[list[str], _d("obstacles the barriers leave out while holding, besides the last goal's")] = []
+    ignore_obstacles: Annotated[list[str],
+                                _d("obstacles the barriers leave out while holding, besides the last goal's")] = []
 
 
 MotionGoal = MoveJoints | Halt | Jog | Servo | MoveTool | FollowPath
@@ -620,10 +651,12 @@ class SceneReply(Message):
 
 
 class SceneState(Message):
-    """What motion's collision model holds, on ``motion/scene/state`` after every change it accepts (for the 3D views)."""
+    """What motion's collision model holds, on ``motion/scene/state`` after every change it accepts (for the 3D
+    views)."""
 
     stamp: Stamp
-    obstacles: Annotated[list[SceneObject], _d("the obstacles added over the bus (the cell's own walls are not listed)")] = []
+    obstacles: Annotated[list[SceneObject],
+                         _d("the obstacles added over the bus (the cell's own walls are not listed)")] = []
     attached: Annotated[str, _d("panel type held by the gripper, '' for none")] = ""
     T_tool_panel: Annotated[Pose | None, _d("the held panel's pose in the tool frame")] = None
 
@@ -635,7 +668,8 @@ class PlanRequest(Message):
     start: Annotated[list[float], _d("joint configuration to start from [rad]; empty: where the robot is")] = []
     speed_scale: Annotated[float, Meta(gt=0.0, le=1.0, description="fraction of the joint v, a, j limits")] = 1.0
     shaping: Annotated[Literal["zv", "zvd", "none"], _d("input shaper at the panel's mode frequency")] = "zvd"
-    mode_hz: Annotated[float, Meta(ge=0.0, description="mode to shape for [Hz]; 0: identified by ft, else configured")] = 0.0
+    mode_hz: Annotated[float,
+                       Meta(ge=0.0, description="mode to shape for [Hz]; 0: identified by ft, else configured")] = 0.0
 
 
 class WaypointReport(Message):
@@ -706,7 +740,8 @@ class JobPanel(Message):
 
     panel: Annotated[str, _d("panel type from the cell description, e.g. 'tip'")]
     nest: Annotated[str, _d("assembly nest to place it in, e.g. 'assembly_a'")]
-    reference: Annotated[str, _d("board PBVS aligns to: the nest's reference board or a board of the panel placed before")] = ""
+    reference: Annotated[str, _d("board PBVS aligns to: the nest's reference board or a board of the panel placed "
+                                 "before")] = ""
 
 
 class ProcessCommand(Message):
@@ -718,7 +753,8 @@ class ProcessCommand(Message):
     panels: Annotated[
         list[JobPanel], _d("start/step: the panels of a new job (job 'assembly' when empty: the configured ones)")
     ] = []
-    job_id: Annotated[str, _d("start/step: the id of a job created on ``process/jobs`` (state 'created'), run as it was "
+    job_id: Annotated[str,
+                      _d("start/step: the id of a job created on ``process/jobs`` (state 'created'), run as it was "
                               "created; ``job`` and ``panels`` must then be empty")] = ""
 
 
@@ -782,7 +818,8 @@ class PanelRecord(Message):
     nest: Annotated[str, _d("nest it goes to")]
     reference: Annotated[str, _d("board it is aligned to")] = ""
     status: Annotated[str, _d("'pending', 'in progress', 'placed' or 'failed'")] = "pending"
-    step_times: Annotated[dict[str, float], _d("time spent in each step [s] (robot time where known), summed over attempts")] = {}
+    step_times: Annotated[dict[str, float],
+                          _d("time spent in each step [s] (robot time where known), summed over attempts")] = {}
     peak_force: Annotated[dict[str, float], _d("largest |force| at the tool in each step [N]")] = {}
     placement_error: Annotated[
         list[float], _d("last PBVS translation error at release, reference board frame [m]; empty if unknown")
@@ -921,9 +958,11 @@ class SimFault(Message):
 
     Each field left at its default changes nothing; the reply says what is injected now."""
 
-    camera: Annotated[str, _d("camera to change ('' for none): lost, it publishes no frame and fails every trigger")] = ""
+    camera: Annotated[str,
+                      _d("camera to change ('' for none): lost, it publishes no frame and fails every trigger")] = ""
     camera_lost: Annotated[bool, _d("with ``camera``: true loses it, false brings it back")] = False
-    add: Annotated[list[SceneObject], _d("box obstacles put into the world (or moved, by name); in sim/truth's clearance")] = []
+    add: Annotated[list[SceneObject],
+                   _d("box obstacles put into the world (or moved, by name); in sim/truth's clearance")] = []
     remove: Annotated[list[str], _d("names of injected obstacles to take out of the world")] = []
     vacuum_leak: Annotated[list[float], Meta(description="per cup pair, a leak [kPa/s] that lowers the vacuum the pump "
                                          "reaches from now on (0 mends it); empty: unchanged", max_length=16)] = []
@@ -949,10 +988,12 @@ ALL_MESSAGES: tuple[type[Message], ...] = (
     SceneState,
     Pose, JointState, JointCommand, ArmRequest, ArmReply, EgmStats, DeviceEvent, ControllerState,
     Wrench, GuardSet, GuardReply, ProtectiveStop, IdentifyRequest, LoadEstimate, IdentifyReply, PayloadSelect,
-    VibrationMode, ComplianceSet, ComplianceReply, ComplianceState, CameraFrame, CameraTrigger, BoardDetection, BoardDetections,
+    VibrationMode, ComplianceSet, ComplianceReply, ComplianceState, CameraFrame, CameraTrigger, BoardDetection,
+    BoardDetections,
     LocaliseRequest, LocaliseReply, PbvsTeach, PbvsTrack, PbvsReply, PbvsError,
     PanelPose, MoveJoints, SpeedLimit, Halt, Jog, TeleopInput, Servo, ServoTwist, MoveTool, FollowPath, SpeedOverride,
-    SceneObject, SceneUpdate, SceneReply, PlanRequest, WaypointReport, PlanReply, GoalReply, MotionStatus, IoRequest, IoReply,
+    SceneObject, SceneUpdate, SceneReply, PlanRequest, WaypointReport, PlanReply, GoalReply, MotionStatus, IoRequest,
+    IoReply,
     JobPanel, ProcessCommand,
     CommandReply, ProcessState, PanelEvent, SimPlacement, PanelRecord, JobInfo, JobCreate, JobList, JobGet, JobCancel,
     JobReply, ProcessEvent, ServiceHealth, SimTruth, SimFault,

@@ -49,7 +49,8 @@ SERVICES: dict[str, list[str]] = {
 SIM_SERVICES = {"sim_robot"}
 # Scheduling priority (nice) of each service: the EGM loop's three ahead of the rest on a small machine.
 # Raising priority needs the right (root or CAP_SYS_NICE); without it they run at the default.
-NICE: dict[str, int] = {"egm_gateway": -10, "motion": -10, "sim_robot": -5, "vision": 5, "api": 5, "opcua": 5, "viz": 10}
+NICE: dict[str, int] = {"egm_gateway": -10, "motion": -10, "sim_robot": -5, "vision": 5, "api": 5, "opcua": 5,
+                        "viz": 10}
 GRACE_S = 5.0
 BACKOFF_S = 0.5  # first restart after this [s]; doubles with each crash in a row
 BACKOFF_MAX_S = 30.0
@@ -271,7 +272,8 @@ def _ensure_gripper_load(bus: Bus, cfg: config_mod.CellConfig, launcher: Launche
     if not reply.ok or reply.load is None:
         launcher.say("cell", f"the identification of {payload!r} failed: {reply.reason}")
         return False
-    launcher.say("cell", f"{payload!r} identified: {reply.load.mass:.2f} kg, residual {reply.load.residual_force_rms:.2f} N")
+    launcher.say("cell", f"{payload!r} identified: {reply.load.mass:.2f} kg, residual "
+                         f"{reply.load.residual_force_rms:.2f} N")
     return True
 
 
@@ -313,7 +315,8 @@ def _run_job(bus: Bus, cfg: config_mod.CellConfig, job: str, launcher: Launcher,
     if identify and not _ensure_gripper_load(bus, cfg, launcher, stop):
         return False
     try:
-        reply = bus.query(keys.process_command(cell_id), schemas.ProcessCommand(command=schemas.ProcessCommandKind.START,
+        reply = bus.query(keys.process_command(cell_id),
+                          schemas.ProcessCommand(command=schemas.ProcessCommandKind.START,
                                                                                  job=job, user="launcher"),
                           schemas.CommandReply, 5.0)
     except BusError as exc:
@@ -354,13 +357,15 @@ def _certs(out: Path, hosts: list[str], days: int, owner: int | None = None) -> 
     except (bus_security.SecurityError, OSError) as exc:
         print(f"cell certs: {exc}", file=sys.stderr)
         return 2
-    print(f"cell certs: the CA and {len(written) - 2} certificates in {out} ({', '.join(bus_security.IDENTITIES)}), and "
+    print(f"cell certs: the CA and {len(written) - 2} certificates in {out} ({', '.join(bus_security.IDENTITIES)}), "
+          "and "
           f"zenoh-router.json5 for the router image; keys readable by their owner only")
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="cell", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(prog="cell", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     up = sub.add_parser("up", help="start the cell")
     up.add_argument("--no-sim", action="store_true", help="do not start the simulated cell (real robot)")
@@ -371,7 +376,8 @@ def main(argv: list[str] | None = None) -> int:
     up.add_argument("--job", default="", help="job to run (default: process.job of the configuration)")
     up.add_argument("--identify", action="store_true",
                     help="before the job: identify the empty gripper's load if ft has none saved (moves the robot)")
-    up.add_argument("--exit-when-done", action="store_true", help="stop the cell when the job ends (exit 0 if it completed)")
+    up.add_argument("--exit-when-done", action="store_true",
+                    help="stop the cell when the job ends (exit 0 if it completed)")
     up.add_argument("--startup-timeout", type=float, default=60.0, help="seconds to wait for every service to be alive")
     certs = sub.add_parser("certs", help="make the bus's CA and a certificate per identity (TLS and access control)")
     certs.add_argument("dir", type=Path, help="where: then set CELL__BUS__TLS_DIR to it (compose mounts it as secrets)")

@@ -67,8 +67,8 @@ def egm_robot(seq: int, t: float, q_deg, motors_on: bool = True, rapid_running: 
 
 
 def npm_packages(name: str, packages: list[str]) -> Path:
-    """The ``node_modules`` of ``packages`` (``pkg@version``) from the npm registry, cached in ~/.cache/panel-cell/<name>;
-    nodejs and npm from Debian when missing (root), else the test is skipped saying so."""
+    """The ``node_modules`` of ``packages`` (``pkg@version``) from the npm registry, cached in
+    ~/.cache/panel-cell/<name>; nodejs and npm from Debian when missing (root), else the test is skipped saying so."""
     import pytest
 
     if not (shutil.which("node") and shutil.which("npm")):

@@ -1,4 +1,5 @@
-"""An independent camera renderer for the vision tests and benchmark: not the simulator's (services/sim_robot/cameras.py).
+"""An independent camera renderer for the vision tests and benchmark: not the simulator's
+(services/sim_robot/cameras.py).
 
 Each board is OpenCV's own board image (``cv2.aruco.GridBoard.generateImage`` at ``PX_PER_MM``), laid on its plane
 and seen through the camera model (OpenCV's pinhole and distortion: each image pixel is sampled ``supersample`` ×

@@ -180,7 +180,8 @@ class FakeProcess:
         }
         before, after = allowed.get(cmd.command, ("", ""))
         if self.state != before:
-            return CommandReply(accepted=False, state=self.state, reason=f"cannot {cmd.command.value} in state {self.state}")
+            return CommandReply(accepted=False, state=self.state,
+                                reason=f"cannot {cmd.command.value} in state {self.state}")
         self.state = after
         self.publish_state()
         return CommandReply(accepted=True, state=self.state)
@@ -223,7 +224,8 @@ def endpoint() -> Iterator[str]:
 
 
 def cell_config(endpoint: str, cell_id: str) -> CellConfig:
-    return load(environ={"CELL__BUS__ROUTER_LISTEN": endpoint, "CELL__BUS__CONNECT": endpoint, "CELL__CELL_ID": cell_id})
+    return load(environ={"CELL__BUS__ROUTER_LISTEN": endpoint, "CELL__BUS__CONNECT": endpoint,
+                         "CELL__CELL_ID": cell_id})
 
 
 @contextlib.contextmanager
@@ -237,7 +239,8 @@ def api_on(cfg: CellConfig, clock: Callable[[], float] = time.monotonic, **overr
         )  # fmt: skip
         with Bus(cfg, "api") as bus:
             recorder = api_service.recorder_of(settings)
-            link = CellLink(bus, settings, clock=clock, recorder=recorder, cameras=[c.name for c in cfg.description.cameras])
+            link = CellLink(bus, settings, clock=clock, recorder=recorder,
+                            cameras=[c.name for c in cfg.description.cameras])
             bus.declare_alive()
             try:
                 with TestClient(create_app(link, settings, cfg)) as client:
@@ -460,7 +463,8 @@ def test_events_keep_the_last_200(client: TestClient, process: FakeProcess) -> N
     """GET /process/events returns the last 200 events oldest first; ``limit`` keeps the newest."""
     for i in range(250):
         process.publish_event(f"e{i}")
-    wait_until(lambda: [e["text"] for e in client.get("/api/v1/process/events?limit=1").json()["data"]] == ["e249"], "e249")
+    wait_until(lambda: [e["text"] for e in client.get("/api/v1/process/events?limit=1").json()["data"]] == ["e249"],
+               "e249")
     body = client.get("/api/v1/process/events").json()
     assert body["count"] == 200
     assert [e["text"] for e in body["data"]] == [f"e{i}" for i in range(50, 250)]
@@ -542,7 +546,8 @@ def test_openapi_has_examples(client: TestClient) -> None:
 
 
 def test_operator_page(client: TestClient) -> None:
-    """GET / serves the operator page: HTML using the API's routes, every process command as a button, no external assets."""
+    """GET / serves the operator page: HTML using the API's routes, every process command as a button, no external
+    assets."""
     response = client.get("/")
     assert response.status_code == 200
     assert response.headers["content-type"].startswith("text/html")
@@ -638,7 +643,8 @@ def test_ws_joint_state_is_decimated(endpoint: str) -> None:
             for seq in seqs:
                 put(joint_state(seq))
             # the latest is kept for REST
-            wait_until(lambda: link.joints is not None and link.joints.seq == seqs[-1], "the latest joint state at the link")
+            wait_until(lambda: link.joints is not None and link.joints.seq == seqs[-1],
+                       "the latest joint state at the link")
             received = [m["data"]["seq"] for m in reader.drain() if m["topic"] == "joints" and m["data"]["seq"] >= seqs[0]]
     assert n * period * rate_hz - 1 <= len(received) <= n * period * rate_hz + 2, received
     assert received == sorted(received)

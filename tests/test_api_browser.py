@@ -140,7 +140,8 @@ def test_operator_page_runs_a_job_and_jogs(endpoint: str, chromium: str) -> None
                         wait_until(lambda: "ft" in link.alive, "the fake ft's token")
                         page.once("dialog", lambda d: d.accept())
                         page.click("#identify")
-                        expect(page.locator("#reply")).to_contain_text("the process is running (localize)", timeout=10_000)
+                        expect(page.locator("#reply")).to_contain_text("the process is running (localize)",
+                                                                       timeout=10_000)
                         assert ft.requests == []
                         page.click('button[data-command="abort"]')
                         wait_until(lambda: link.process_state and link.process_state.packml != "Execute", "aborted")
@@ -218,7 +219,8 @@ ORANGE_BGR = (0, 110, 255)  # the robot's links, rgba (1.0, 0.43, 0.0) in servic
 
 
 def _robot_pixels(png: Path) -> tuple[np.ndarray, np.ndarray]:
-    """The screenshot (BGR) and the mask of its orange pixels: the robot's lit and shaded faces alike (hue, not value)."""
+    """The screenshot (BGR) and the mask of its orange pixels: the robot's lit and shaded faces alike (hue, not
+    value)."""
     img = cv2.imread(str(png))
     b, g, r = (img[..., i].astype(float) for i in range(3))
     return img, (r > 100) & (g > 0.3 * r) & (g < 0.6 * r) & (b < 0.15 * r)
@@ -275,10 +277,12 @@ def test_operator_page_draws_the_cell_in_3d(endpoint: str, chromium: str, tmp_pa
                     wait_until(lambda: scene.put(state) or link.scene()["scene"] == state, "the scene at the API")
                     expect(status).to_have_attribute("data-held", "tip", timeout=10_000)
                     expect(status).to_have_attribute("data-placed", "1")
-                    on_pickup = schemas.Pose(parent="world", child="panel", p=[0.9, -1.45, 0.512], q=[0.0, 0.0, 0.0, 1.0])
+                    on_pickup = schemas.Pose(parent="world", child="panel", p=[0.9, -1.45, 0.512],
+                                             q=[0.0, 0.0, 0.0, 1.0])
                     seen = schemas.PanelPose(stamp=1.0, panel="tip", T_world_panel=on_pickup, T_world_grasp=on_pickup,
                                              confidence=1.0)  # fmt: skip
-                    wait_until(lambda: located.put(seen) or link.scene()["located"] == seen, "the located panel at the API")
+                    wait_until(lambda: located.put(seen) or link.scene()["located"] == seen,
+                               "the located panel at the API")
                     expect(status).to_have_attribute("data-located", "tip", timeout=10_000)
                     before = show(2.0, q, "the robot before")
 
@@ -295,19 +299,22 @@ def test_operator_page_draws_the_cell_in_3d(endpoint: str, chromium: str, tmp_pa
                     moved = np.hypot(*(np.argwhere(robot2).mean(axis=0) - np.argwhere(robot).mean(axis=0)))
                     assert robot2.sum() > 2000 and moved > 20, f"the orange moved {moved:.1f} px"
                     changed = _changed(img2, img)
-                    assert 0.0 < changed < 0.15, f"{changed:.1%} of the view changed"  # the arm and what it holds, not the view
+                    # the arm and what it holds, not the view
+                    assert 0.0 < changed < 0.15, f"{changed:.1%} of the view changed"
 
                     page.click("#wp-here")
                     expect(status).to_have_attribute("data-waypoints", "2", timeout=10_000)
                     page.click("#wp-plan")
-                    expect(status).to_have_attribute("data-path-points", "2", timeout=10_000)  # the fake's path: the waypoints
+                    # the fake's path: the waypoints
+                    expect(status).to_have_attribute("data-path-points", "2", timeout=10_000)
                     canvas.hover()
                     box = canvas.bounding_box()
                     assert box is not None
                     page.mouse.down()
                     page.mouse.move(box["x"] + box["width"] / 2 + 150, box["y"] + box["height"] / 2 + 40, steps=5)
                     page.mouse.up()
-                    page.mouse.wheel(0, 300)  # orbited and zoomed out: most of the view changes, with nothing new from the cell
+                    # orbited and zoomed out: most of the view changes, with nothing new from the cell
+                    page.mouse.wheel(0, 300)
 
                     def orbited() -> bool:
                         canvas.screenshot(path=str(tmp_path / "orbited.png"))

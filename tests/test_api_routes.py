@@ -157,7 +157,8 @@ def ft(peers: dict[str, Any]) -> FakeFt:
 def process(peers: dict[str, Any], cell: Api) -> FakeProcess:
     fake: FakeProcess = peers["process"]
     fake.state, fake.commands = "home", []
-    wait_until(lambda: fake.publish_state() and cell.link.process_state and cell.link.process_state.state == "home", "home state")
+    wait_until(lambda: fake.publish_state() and cell.link.process_state and cell.link.process_state.state == "home",
+               "home state")
     return fake
 
 
@@ -182,7 +183,8 @@ def audit_actions(api: Api) -> list[str]:
 def test_teleop_starts_a_jog_and_forwards_samples(
     cell: Api, client: TestClient, motion: FakeMotion, process: FakeProcess
 ) -> None:
-    """POST /motion/teleop sends a Jog goal; samples (REST and WebSocket) reach motion/teleop as TeleopInput with the user."""
+    """POST /motion/teleop sends a Jog goal; samples (REST and WebSocket) reach motion/teleop as TeleopInput with the
+    user."""
     r = client.post(f"{V1}/motion/teleop", json={"frame": "cylindrical", "pivot": [0.0, 0.0, 1.0], "speed_scale": 0.1},
                     headers={"X-Operator": "ana"})  # fmt: skip
     assert r.status_code == 200, r.text
@@ -239,13 +241,15 @@ def test_home_and_halt(client: TestClient, motion: FakeMotion, process: FakeProc
 
 def test_speed_override_and_motion_status(cell: Api, client: TestClient, motion: FakeMotion) -> None:
     """Speed samples (REST and WebSocket) reach motion/speed with the user; GET /motion/status is motion's latest."""
-    assert client.post(f"{V1}/motion/speed", json={"scale": 0.4, "seq": 1}, headers={"X-Operator": "ana"}).status_code == 204
+    assert client.post(f"{V1}/motion/speed", json={"scale": 0.4, "seq": 1},
+                       headers={"X-Operator": "ana"}).status_code == 204
     with client.websocket_connect(f"{V1}/ws?operator=ana") as ws:
         ws.send_json({"speed": {"scale": 0.0, "seq": 2}})
         wait_until(lambda: len(motion.speeds) == 2, "two speed samples at motion")
     assert [(s.scale, s.seq, s.user) for s in motion.speeds] == [(0.4, 1, "ana"), (0.0, 2, "ana")]
     assert_problem(client.post(f"{V1}/motion/speed", json={"scale": 1.5}), 422)
-    status = schemas.MotionStatus(stamp=4.0, goal_id="g1", state=schemas.GoalState.ACTIVE, mode="jog", min_clearance=0.3)
+    status = schemas.MotionStatus(stamp=4.0, goal_id="g1", state=schemas.GoalState.ACTIVE, mode="jog",
+                                  min_clearance=0.3)
     wait_until(lambda: motion.status.put(status) or cell.link.motion_status == status, "the status at the link")
     assert client.get(f"{V1}/motion/status").json() == msgspec.to_builtins(status)
 
@@ -273,7 +277,8 @@ def test_waypoints_plan_preview_follow(client: TestClient, motion: FakeMotion, c
     r = client.post(f"{V1}/motion/plan", json={"speed_scale": 0.5, "shaping": "zv"})
     assert r.status_code == 200, r.text
     (req,) = motion.plans
-    assert [w.p for w in req.waypoints] == [[1.2, 0.2, 1.2], [1.5, 0.5, 1.0]] and req.shaping == "zv" and req.speed_scale == 0.5
+    assert [w.p for w in req.waypoints] == [[1.2, 0.2, 1.2],
+                                            [1.5, 0.5, 1.0]] and req.shaping == "zv" and req.speed_scale == 0.5
     assert client.get(f"{V1}/motion/preview").json() == r.json()
     r = client.post(f"{V1}/motion/follow", json={"speed_scale": 0.3})
     assert r.status_code == 200, r.text
@@ -288,7 +293,8 @@ def test_waypoint_here_is_the_tool_pose(cell: Api, client: TestClient) -> None:
         put = bus.publisher(keys.robot_state_decimated(cell.cfg.cell_id), drop=False).put
         q = [0.0, 0.0, 0.0, 0.0, np.pi / 2, 0.0]
         wait_until(
-            lambda: put(schemas.JointState(stamp=1.0, seq=1, position=q, velocity=[0.0] * 6)) or cell.link.joints, "joints"
+            lambda: put(schemas.JointState(stamp=1.0, seq=1, position=q, velocity=[0.0] * 6)) or cell.link.joints,
+            "joints"
         )
     body = client.post(f"{V1}/motion/waypoints", json={"here": True}).json()
     T = cell.cfg.cell().kinematics.fk(q, "tool")
@@ -297,7 +303,8 @@ def test_waypoint_here_is_the_tool_pose(cell: Api, client: TestClient) -> None:
 
 def test_motion_down_is_503_and_slow_is_504(bare: Api, endpoint: str) -> None:  # noqa: F811
     """Without motion, goals and plans are 503 problems; a motion that does not answer in time is 504."""
-    assert assert_problem(bare.client.post(f"{V1}/motion/teleop", json={}), 503)["type"] == "urn:cell:problem:service-down"
+    assert assert_problem(bare.client.post(f"{V1}/motion/teleop", json={}),
+                          503)["type"] == "urn:cell:problem:service-down"
     assert_problem(bare.client.post(f"{V1}/motion/teleop/input", json={"axes": [0] * 6, "deadman": False}), 503)
     assert_problem(bare.client.post(f"{V1}/motion/speed", json={"scale": 0.5}), 503)
     assert_problem(bare.client.get(f"{V1}/motion/status"), 503)
@@ -324,7 +331,8 @@ def test_motion_down_is_503_and_slow_is_504(bare: Api, endpoint: str) -> None:  
 def test_wrench_tare_identify(client: TestClient, ft: FakeFt, cell: Api) -> None:
     """GET /ft/wrench is the latest Wrench; tare sends PayloadSelect(tare=True); identify sends IdentifyRequest;
     refusals are 409."""
-    w = schemas.Wrench(stamp=2.0, frame="tool", force=[1.0, 2.0, 150.0], torque=[0.0, 0.1, 0.0], compensated=True, seq=9)
+    w = schemas.Wrench(stamp=2.0, frame="tool", force=[1.0, 2.0, 150.0], torque=[0.0, 0.1, 0.0], compensated=True,
+                       seq=9)
     wait_until(lambda: ft.wrench.put(w) or (cell.link.wrench == w), "the wrench at the link")
     assert client.get(f"{V1}/ft/wrench").json() == msgspec.to_builtins(w)
     assert client.post(f"{V1}/ft/tare", json={}).json()["ok"] is True
@@ -337,7 +345,8 @@ def test_wrench_tare_identify(client: TestClient, ft: FakeFt, cell: Api) -> None
     assert_problem(client.post(f"{V1}/ft/identify", json={"poses": [[0, 0, 0]]}), 422)
 
 
-def test_tare_and_identify_while_running_are_409(client: TestClient, ft: FakeFt, process: FakeProcess, cell: Api) -> None:
+def test_tare_and_identify_while_running_are_409(client: TestClient, ft: FakeFt, process: FakeProcess,
+                                                 cell: Api) -> None:
     """Identification moves the robot and a tare re-zeroes the force the job presses by: both are refused (409)
     while the process executes a job, without reaching ft; after an abort they are taken again."""
     assert client.post(f"{V1}/process/commands", json={"command": "start"}).status_code == 200
@@ -362,7 +371,8 @@ def test_ft_down_is_503(bare: Api) -> None:
 
 
 def test_snapshot_is_a_jpeg_with_the_boards_drawn(client: TestClient, peers: dict[str, Any]) -> None:
-    """The snapshot triggers the camera, waits for vision's detections of that frame, and draws them (colour on grey)."""
+    """The snapshot triggers the camera, waits for vision's detections of that frame, and draws them (colour on
+    grey)."""
     r = client.get(f"{V1}/vision/cameras/overhead/snapshot", params={"max_width": 400})
     assert r.status_code == 200, r.text
     assert r.headers["content-type"] == "image/jpeg" and r.headers["x-detections"] == "matched"
@@ -404,7 +414,8 @@ def test_steps_are_learned_from_the_states(client: TestClient, process: FakeProc
 def test_a_job_is_recorded_to_mcap(
     cell: Api, client: TestClient, process: FakeProcess, ft: FakeFt, peers: dict[str, Any]
 ) -> None:
-    """A job (state leaves Idle until Stopped) is one MCAP file with JSON schemas; it reads back with the mcap library."""
+    """A job (state leaves Idle until Stopped) is one MCAP file with JSON schemas; it reads back with the mcap
+    library."""
     from mcap.reader import make_reader
 
     before = {r["name"] for r in client.get(f"{V1}/recordings").json()["data"]}
@@ -442,7 +453,8 @@ def test_a_job_is_recorded_to_mcap(
         assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
         assert "$ref" not in schema.data.decode()
         topics.setdefault(channel.topic, []).append(json.loads(message.data))
-    assert {"/process/state", "/process/events", "/robot/state", "/ft/wrench", "/vision/overhead/boards"} <= topics.keys()
+    assert {"/process/state", "/process/events", "/robot/state", "/ft/wrench",
+            "/vision/overhead/boards"} <= topics.keys()
     assert [s["state"] for s in topics["/process/state"]][-1] == "stopped"
     assert any(e["text"] == "half way" for e in topics["/process/events"])
     assert all(e["kind"] in {"transition", "fault", "command", "info"} and e["text"] for e in topics["/process/events"])
@@ -512,10 +524,12 @@ def test_a_record_just_after_the_end_state_is_in_the_recording(tmp_path: Path, m
         r.on_state(schemas.ProcessState(stamp=0.0, state="home", packml="Execute", job="j2"))
         r.on_state(schemas.ProcessState(stamp=1.0, state="complete", packml="Complete", job="j2"))
         assert r.active is not None  # still open
-        r.offer(rec.PANELS_TOPIC, schemas.PanelRecord(stamp=1.0, job="j2", panel_index=1, panel="mid", nest="assembly_b",
+        r.offer(rec.PANELS_TOPIC,
+                schemas.PanelRecord(stamp=1.0, job="j2", panel_index=1, panel="mid", nest="assembly_b",
                                                       status="placed"))
         wait_until(lambda: r.active is None, "the recording to close after the post-roll")
-        r.offer(rec.PANELS_TOPIC, schemas.PanelRecord(stamp=2.0, job="j2", panel_index=9, panel="mid", nest="assembly_b"))
+        r.offer(rec.PANELS_TOPIC,
+                schemas.PanelRecord(stamp=2.0, job="j2", panel_index=9, panel="mid", nest="assembly_b"))
         assert r.flush()
     finally:
         r.close()
@@ -564,13 +578,15 @@ def test_no_token_is_401(secured: TestClient) -> None:
         assert_problem(r, 401)
         assert r.headers["www-authenticate"].startswith("Bearer")
     assert_problem(secured.get(f"{V1}/health", headers=bearer("guess")), 401)
-    assert_problem(secured.get(f"{V1}/health", headers={"X-Operator": "root"}), 401)  # no dev mode: the header is no login
+    # no dev mode: the header is no login
+    assert_problem(secured.get(f"{V1}/health", headers={"X-Operator": "root"}), 401)
 
 
 def test_wrong_role_is_403(secured: TestClient, motion: FakeMotion, process: FakeProcess) -> None:
     """A viewer may read but not command (403, naming the role needed); only admin reads the audit log."""
     assert secured.get(f"{V1}/health", headers=bearer("v-secret")).status_code == 200
-    body = assert_problem(secured.post(f"{V1}/process/commands", json={"command": "start"}, headers=bearer("v-secret")), 403)
+    body = assert_problem(secured.post(f"{V1}/process/commands", json={"command": "start"}, headers=bearer("v-secret")),
+                          403)
     assert body["needed"] == "operator" and body["role"] == "viewer"
     assert_problem(secured.post(f"{V1}/motion/teleop", json={}, headers=bearer("v-secret")), 403)
     assert_problem(secured.post(f"{V1}/motion/home", headers=bearer("v-secret")), 403)
@@ -627,7 +643,8 @@ def test_token_configuration_fails_fast() -> None:
     with pytest.raises(ConfigError, match="not on loopback"):
         Settings.from_config(load(environ={"CELL__API__HOST": "0.0.0.0"}), environ={})
     assert Settings.from_config(load(environ={}), environ={}).dev_mode  # loopback, no tokens: development mode
-    assert Settings.from_config(load(environ={"CELL__API__HOST": "0.0.0.0", "CELL__API__AUTH": "dev"}), environ={}).dev_mode
+    assert Settings.from_config(load(environ={"CELL__API__HOST": "0.0.0.0", "CELL__API__AUTH": "dev"}),
+                                environ={}).dev_mode
 
 
 # ---- bounds on what a client sends ------------------------------------------------------------------

@@ -89,6 +89,7 @@ def test_no_server_errors(api_schema: Any, operation_id: str, path: str, method:
     @given(case=operation.as_strategy())
     @settings(max_examples=MAX_EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck), database=None)
     def run(case: Any) -> None:
-        case.call_and_validate(headers={"Authorization": f"Bearer {TOKEN}"}, excluded_checks=EXCLUDED.get(operation_id, []))
+        case.call_and_validate(headers={"Authorization": f"Bearer {TOKEN}"},
+                               excluded_checks=EXCLUDED.get(operation_id, []))
 
     run()

@@ -14,7 +14,8 @@ def _entry(name: str, err: list[float], yaw: float, settled: float = 199.0, peak
            cycle: float = 40.0) -> dict:
     stages = {"pick-up": cycle * 0.4, "transport": cycle * 0.35, "placement": cycle * 0.25}
     return {"panel": name, "nest": "n", "reference": "r", "status": "placed", "cycle_s": cycle,
-            "step_s": {"home": 1.0, "place": 3.0}, "stage_s": stages, "nest_error_xy_mm": err, "nest_error_yaw_deg": yaw,
+            "step_s": {"home": 1.0, "place": 3.0}, "stage_s": stages, "nest_error_xy_mm": err,
+            "nest_error_yaw_deg": yaw,
             "error_xy_mm": err, "error_yaw_deg": yaw, "error_against": "nest n (true)", "place_peak_force_n": peak,
             "place_settled_force_n": settled, "place_settled_range_n": [settled - 1, settled + 1],
             "pickup_peak_force_n": 205.0, "pickup_settled_force_n": 198.0, "peak_force_by_step_n": {"place": peak},
@@ -43,7 +44,8 @@ def test_summary_meets_the_goals_only_when_every_trial_does() -> None:
 
 
 def test_round_figures_split_the_job_into_panels_and_stages() -> None:
-    steps = ["home", "localize", "contact", "transport", "place", "release", "home", "contact", "transport", "place", "home"]
+    steps = ["home", "localize", "contact", "transport", "place", "release", "home", "contact", "transport", "place",
+             "home"]
     t = np.arange(0.0, 11.0, 0.01)
     idx = np.minimum((t // 1.0).astype(int), len(steps) - 1)
     force = np.where(np.isin(idx, [4, 9]), 200.0, 0.0)
@@ -73,9 +75,11 @@ def test_results_page_and_plots_from_the_json(tmp_path) -> None:
     rounds = [[_entry("tip", [0.1, -0.2], 0.01), _entry("mid", [0.0, 0.3], -0.02)] for _ in range(3)]
     runs = [{"round": k, "seed": k + 1, "final": "complete", "reason": "", "wall_s": 90.0, "panels": r, "events": []}
             for k, r in enumerate(rounds)]
-    tr = {"t": [0.0, 0.01, 0.02], "force_n": [0.0, 150.0, 200.0], "pbvs_t": [0.0, 0.1], "pbvs_xy_mm": [[1.0, 0.1], [0.5, 0.0]],
+    tr = {"t": [0.0, 0.01, 0.02], "force_n": [0.0, 150.0, 200.0], "pbvs_t": [0.0, 0.1],
+          "pbvs_xy_mm": [[1.0, 0.1], [0.5, 0.0]],
           "pbvs_rz_deg": [0.02, 0.0]}
-    vib = {"t": list(np.arange(0, 3, 0.02)), "vibration_mm": list(np.sin(np.arange(0, 3, 0.02) * 14.0)), "path_end_s": 2.0}
+    vib = {"t": list(np.arange(0, 3, 0.02)), "vibration_mm": list(np.sin(np.arange(0, 3, 0.02) * 14.0)),
+           "path_end_s": 2.0}
     data = {"bench": "assembly", "rounds": 3, "timing_rounds": 3, "first_seed": 1, "wall_s": 300.0, "completed": 3,
             "goals": assembly.GOALS, "paper": assembly.PAPER, "summary": assembly.summary(rounds, 3), "runs": runs,
             "traces": {"tip": {"place": tr, "transport": vib}, "mid": {"place": tr, "transport": vib}}}
@@ -85,7 +89,8 @@ def test_results_page_and_plots_from_the_json(tmp_path) -> None:
     faults = {"rounds": 2, "jobs": 4, "jobs_completed": 4, "errors": [], "problems": [], "baseline_violations": [],
               "by_fault": {"kill_motion": {"injected": 2, "ended_held": 0, "ended_faulted": 2, "rode_out": 0,
                                            "completed_after_recovery": 2, "records_lost": 0, "limit_violations": 0,
-                                           "reasons": {"service motion lost": 2}, "recovery_s": {"mean": 6.1, "max": 7.0}}}}
+                                           "reasons": {"service motion lost": 2},
+                                           "recovery_s": {"mean": 6.1, "max": 7.0}}}}
     (bench_dir / "faults.json").write_text(json.dumps(faults))
     out = tmp_path / "results.md"
     results.main_with(bench_dir, out)

@@ -77,7 +77,8 @@ def test_no_link_without_a_certificate_of_the_cells_ca(cell: CellConfig, certs: 
     foreign = tmp_path / "foreign"
     bus_security.issue(foreign, names=["vision"])  # the same name, from a CA the cell does not know
     with pytest.raises(zenoh.ZError):
-        _raw_client(cell, bus_security.tls_block(str(foreign), "vision") | {"root_ca_certificate": str(certs / "ca.pem")})
+        _raw_client(cell,
+                    bus_security.tls_block(str(foreign), "vision") | {"root_ca_certificate": str(certs / "ca.pem")})
     _raw_client(cell, bus_security.tls_block(str(certs), "tools")).close()
     plain = cellkit.load(cellkit.cell_env("sec") | {"CELL__BUS__TLS_DIR": str(certs)})
     with pytest.raises(bus_security.SecurityError, match="every endpoint must be tls/"):

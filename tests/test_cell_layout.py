@@ -97,7 +97,8 @@ def test_panel_boards_lie_on_the_panel(panel: str) -> None:
     for b in spec.boards:
         P = b.T_carrier_board.matrix() @ _outline(b)
         assert (np.abs(P[0]) < spec.size[0] / 2).all() and (np.abs(P[1]) < spec.size[1] / 2).all(), b.name
-        assert b.T_carrier_board.matrix()[2, 2] == pytest.approx(-1.0), f"{b.name}: z into the carrier (printed face up)"
+        assert b.T_carrier_board.matrix()[2,
+                                          2] == pytest.approx(-1.0), f"{b.name}: z into the carrier (printed face up)"
 
 
 def test_nest_reference_boards_are_on_the_nest_outside_the_panel() -> None:

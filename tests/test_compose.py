@@ -231,7 +231,8 @@ def test_fixed_addresses_are_in_the_subnet_and_outside_the_dynamic_range() -> No
 def test_real_robot_addresses_come_from_the_shell() -> None:
     """Without the sim profile the controller's and the F/T box's addresses and the RWS URL are the variables the
     docs name; RWS credentials pass through when set and are otherwise unset (an empty user is not the default)."""
-    shell = {"CELL_CONTROLLER_HOST": "192.0.2.10", "CELL_RWS_URL": "http://192.0.2.10", "CELL_FT_RDT_ADDRESS": "192.0.2.20:49152",
+    shell = {"CELL_CONTROLLER_HOST": "192.0.2.10", "CELL_RWS_URL": "http://192.0.2.10",
+             "CELL_FT_RDT_ADDRESS": "192.0.2.20:49152",
              "CELL_RWS_USER": "cell", "CELL_RWS_PASSWORD": "secret"}
     gw = _config("egm_gateway", shell)
     assert (gw.egm.controller_host, gw.egm.rws_url) == ("192.0.2.10", "http://192.0.2.10")
@@ -244,9 +245,9 @@ def test_real_robot_addresses_come_from_the_shell() -> None:
 
 
 def test_lockstep_settings_pass_through() -> None:
-    """The lock-step settings `make run-lockstep` uses (`cell up --lockstep`: localcell.LOCKSTEP) reach the services that
-    read them when the shell (or .env) sets them, and leave the configuration's own values when it does not (no second
-    copy of the defaults in compose.yaml); docs/containers.md lists every one of them."""
+    """The lock-step settings `make run-lockstep` uses (`cell up --lockstep`: localcell.LOCKSTEP) reach the services
+    that read them when the shell (or .env) sets them, and leave the configuration's own values when it does not (no
+    second copy of the defaults in compose.yaml); docs/containers.md lists every one of them."""
     makefile = (ROOT / "Makefile").read_text()
     assert "--lockstep" in re.search(r"^run-lockstep:.*?\n((?:\t.*\n)+)", makefile, re.M)[1]
     assert "--lockstep" not in re.search(r"^run:.*?\n((?:\t.*\n)+)", makefile, re.M)[1]  # `make run` is real time
@@ -264,7 +265,8 @@ def test_lockstep_settings_pass_through() -> None:
         assert _env(svc, shell)[var] == value
         section, key = var.removeprefix("CELL__").lower().split("__")
         assert getattr(getattr(_config(owner, shell), section), key) == _value(value), var
-        assert getattr(getattr(defaults[owner], section), key) == getattr(getattr(config_mod.load(environ={}), section), key)
+        assert getattr(getattr(defaults[owner], section), key) == getattr(getattr(config_mod.load(environ={}), section),
+                                                                          key)
 
 
 def _value(text: str) -> Any:
@@ -362,8 +364,10 @@ def test_dockerfile_installs_what_the_services_import() -> None:
     image is the same code over the same dependencies and the `sim` extra."""
     text = (ROOT / "Dockerfile").read_text()
     for needed in ("COPY schemas ./schemas", "COPY services ./services", "COPY config ./config", "COPY pyproject.toml",
-                   "['project']['dependencies']", "['project']['optional-dependencies']['sim']", "pip install", "libgomp1",
-                   "FROM deps AS cell", "FROM deps AS sim-deps", "FROM sim-deps AS sim", "COPY --from=cell /cell /cell"):
+                   "['project']['dependencies']", "['project']['optional-dependencies']['sim']", "pip install",
+                   "libgomp1",
+                   "FROM deps AS cell", "FROM deps AS sim-deps", "FROM sim-deps AS sim",
+                   "COPY --from=cell /cell /cell"):
         assert needed in text, needed
     assert (ROOT / "config" / "cell.toml").is_file()
 
@@ -377,7 +381,8 @@ def test_only_the_simulator_needs_the_sim_extra() -> None:
     assert not any(d.startswith("pybullet") for d in project["dependencies"])
     assert any(d.startswith("pybullet") for d in project["optional-dependencies"]["sim"])
     assert "panel-cell[sim]" in project["optional-dependencies"]["dev"]
-    importing = {p.relative_to(ROOT).parts[:2] for p in [*(ROOT / "services").rglob("*.py"), *(ROOT / "schemas").rglob("*.py")]
+    importing = {p.relative_to(ROOT).parts[:2] for p in [*(ROOT / "services").rglob("*.py"),
+                                                         *(ROOT / "schemas").rglob("*.py")]
                  if re.search(r"^\s*(import|from) pybullet", p.read_text(), re.M)}
     assert importing == {("services", name) for name in SIM_SERVICES}, importing
 

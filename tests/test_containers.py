@@ -61,7 +61,8 @@ def test_the_pages_steps_are_there() -> None:
     """Every step the containers test runs is a marked block of docs/containers.md, once."""
     names = re.findall(r"<!-- step: (\w+) -->", DOC.read_text())
     assert sorted(names) == sorted(set(names)), "a step is marked twice"
-    assert set(doc_steps()) == {"standins", "env", "lockstep", "rtprio", "build", "up", "health", "identify", "snapshot",
+    assert set(doc_steps()) == {"standins", "env", "lockstep", "rtprio", "build", "up", "health", "identify",
+                                "snapshot",
                                 "start", "progress", "restart", "recover", "down"}
 
 
@@ -83,7 +84,8 @@ HOW = ("run the tests as root on Debian (the test installs docker.io, docker-com
 def docker_engine(log: Path) -> Iterator[None]:
     """A Docker engine for the block: the running one, else dockerd started here (installed first with apt, as CI
     does) and stopped at the end."""
-    needed = {"docker": "docker.io", "dockerd": "docker.io", "docker-compose": "docker-compose", "debootstrap": "debootstrap"}
+    needed = {"docker": "docker.io", "dockerd": "docker.io", "docker-compose": "docker-compose",
+              "debootstrap": "debootstrap"}
     missing = sorted({pkg for exe, pkg in needed.items() if shutil.which(exe) is None})
     if _docker_ok() and not missing:
         yield
@@ -99,7 +101,8 @@ def docker_engine(log: Path) -> Iterator[None]:
         try:
             env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
             subprocess.run(["apt-get", "update"], check=True, capture_output=True, timeout=INSTALL_S, env=env)
-            subprocess.run(["apt-get", "install", "-y", *missing], check=True, capture_output=True, timeout=INSTALL_S, env=env)
+            subprocess.run(["apt-get", "install", "-y", *missing], check=True, capture_output=True, timeout=INSTALL_S,
+                           env=env)
         finally:
             if not had_policy:
                 policy.unlink()
@@ -144,7 +147,8 @@ class Cell:
     def step(self, name: str, timeout: float) -> str:
         """Run the page's step ``name``; its output (it must succeed)."""
         t0 = time.monotonic()
-        proc = subprocess.run(["bash", "-c", _SHELL + self.steps[name]], cwd=self.dir, env=self.env, capture_output=True,
+        proc = subprocess.run(["bash", "-c", _SHELL + self.steps[name]], cwd=self.dir, env=self.env,
+                              capture_output=True,
                               text=True, timeout=timeout)
         self.timings[name] = round(time.monotonic() - t0, 1)
         assert proc.returncode == 0, f"step {name} exited {proc.returncode}:\n{(proc.stdout + proc.stderr)[-4000:]}"
@@ -153,7 +157,8 @@ class Cell:
         return proc.stdout
 
     def compose(self, *args: str, timeout: float = 120.0) -> str:
-        proc = subprocess.run(["bash", "-c", _SHELL + 'docker compose --profile sim "$@"', "compose", *args], cwd=self.dir,
+        proc = subprocess.run(["bash", "-c", _SHELL + 'docker compose --profile sim "$@"', "compose", *args],
+                              cwd=self.dir,
                               env=self.env, capture_output=True, text=True, timeout=timeout)
         assert proc.returncode == 0, (proc.stdout + proc.stderr)[-4000:]
         return proc.stdout
@@ -195,7 +200,8 @@ class Cell:
             try:
                 seen = self.get("/health")
                 services = seen.get("services", seen)
-                if services and all(s.get("ok") for s in (services.values() if isinstance(services, dict) else services)):
+                if services and all(s.get("ok") for s in (services.values() if isinstance(services,
+                                                                                          dict) else services)):
                     return
             except httpx.HTTPError as exc:
                 seen = repr(exc)
@@ -220,7 +226,8 @@ class Cell:
         out = {}
         for kind, argv in (("containers", ["docker", "ps", "-aq"]), ("networks", ["docker", "network", "ls", "-q"]),
                            ("volumes", ["docker", "volume", "ls", "-q"])):
-            out[kind] = subprocess.run([*argv, "--filter", label], capture_output=True, text=True, timeout=60).stdout.split()
+            out[kind] = subprocess.run([*argv, "--filter", label], capture_output=True, text=True,
+                                       timeout=60).stdout.split()
         return out
 
     def remove_leftovers(self) -> None:

@@ -285,7 +285,8 @@ class _HeldProcessBus(_FtBus):
             callback(schemas.ProcessState(stamp=1.0, state=self.state, packml="Held", job="assembly-1", step="place"))
 
 
-@pytest.mark.parametrize("state, says", [("held", "an earlier job, now 'held'"), ("stopped", "reset the process first")])
+@pytest.mark.parametrize("state, says",
+                         [("held", "an earlier job, now 'held'"), ("stopped", "reset the process first")])
 def test_identify_never_touches_ft_under_an_earlier_job(state: str, says: str) -> None:
     """``--run-job --identify`` with the process holding an earlier job, or stopped after an abort: nothing is asked
     of ft (selecting the empty gripper's load would make a held panel's weight read as a force) and no job is

@@ -109,7 +109,8 @@ def test_stale_command_trips_the_watchdog_until_rearmed(gw) -> None:
     assert gw.stats["watchdog_trips"] == 1 and not gw.armed
     assert any(e.fault and e.kind == "watchdog" for e in gw.events)
     gw.commands.put(command(11, [0.06, 0, 0, 0, 90, 0]))  # fresh again, but not re-armed
-    assert answer(gw.handle(packet(11, [0.05, 0, 0, 0, 90, 0]), CONTROLLER, 0.0)) == pytest.approx([0.05, 0, 0, 0, 90, 0])
+    assert answer(gw.handle(packet(11, [0.05, 0, 0, 0, 90, 0]), CONTROLLER,
+                            0.0)) == pytest.approx([0.05, 0, 0, 0, 90, 0])
     assert not gw.published[-1].armed and "watchdog" in gw.published[-1].hold_reason
     armed(gw, 12, [0.05, 0, 0, 0, 90, 0])
     gw.commands.put(command(13, [0.0505, 0, 0, 0, 90, 0]))

@@ -108,7 +108,8 @@ def test_watchdog_trip_and_rearm(cell) -> None:
     still there; motion continued (SIGCONT): it re-arms from the measured position with no jump, and a new goal
     runs."""
     cfg, bus, ctl, stats, events, status, procs = cell
-    reply = bus.query(keys.motion_goal(cfg.cell_id), schemas.MoveJoints(target=np.radians([20, 0, 0, 0, 90, 0]).tolist(),
+    reply = bus.query(keys.motion_goal(cfg.cell_id),
+                      schemas.MoveJoints(target=np.radians([20, 0, 0, 0, 90, 0]).tolist(),
                       speed_scale=0.2), schemas.GoalReply, 5)
     time.sleep(reply.duration / 3)
     procs["motion"].send_signal(signal.SIGSTOP)
@@ -133,7 +134,8 @@ def test_watchdog_trip_and_rearm(cell) -> None:
     assert np.allclose(ctl.q_deg, q_held, atol=1e-6), f"re-arming moved the robot: {events}"
     cellkit.wait_until(lambda: any(s.goal_id == reply.goal_id and s.state == "aborted" for s in status), 5,
                        what="the interrupted goal aborted")
-    again = bus.query(keys.motion_goal(cfg.cell_id), schemas.MoveJoints(target=np.radians([20, 0, 0, 0, 90, 0]).tolist()),
+    again = bus.query(keys.motion_goal(cfg.cell_id),
+                      schemas.MoveJoints(target=np.radians([20, 0, 0, 0, 90, 0]).tolist()),
                       schemas.GoalReply, 5)
     cellkit.wait_until(lambda: any(s.goal_id == again.goal_id and s.state == "succeeded" for s in status),
                        again.duration + 20, what="goal after re-arm")
@@ -176,7 +178,8 @@ def test_io_through_rws(tmp_path) -> None:
             assert not bad.ok and "not a valid digital value" in bad.reason
             unknown = bus.query(key, schemas.IoRequest(signal="Nope"), schemas.IoReply, 5)
             assert not unknown.ok and "Nope" in unknown.reason
-            cellkit.wait_until(lambda: any(c.reachable and c.motors_on for c in controllers), 5, what="controller polled")
+            cellkit.wait_until(lambda: any(c.reachable and c.motors_on for c in controllers), 5,
+                               what="controller polled")
             procs["sim_robot"].send_signal(signal.SIGSTOP)  # the controller stops answering
             try:
                 for _ in range(3):  # each one answered, none left open by the last (its frame in a cycle)

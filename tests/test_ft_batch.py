@@ -136,7 +136,8 @@ def test_the_mode_fed_in_batches_is_the_mode_fed_sample_by_sample() -> None:
     fits_one, fits_many = [], []
     for k in range(1500):
         t = k * 0.004
-        torques = np.array([[np.exp(-0.05 * t) * np.sin(w * (t + dt)), 0.1 * np.cos(w * t), 0.0] for dt in (0.0, 0.002)])
+        torques = np.array([[np.exp(-0.05 * t) * np.sin(w * (t + dt)), 0.1 * np.cos(w * t),
+                             0.0] for dt in (0.0, 0.002)])
         torques += noise.normal(0.0, 0.01, torques.shape)
         for row in torques:
             if (fit := one.add(t, row)) is not None:

@@ -63,7 +63,8 @@ def test_the_commanded_speed_changes_at_most_at_the_acceleration_limit() -> None
     step would be a step in the gripper's acceleration, which the sensor feels as its inertia."""
     law = AdmittanceLaw(schemas.ComplianceSet(enabled=True, damping=10000.0, max_speed=0.015), max_acceleration=0.5)
     speeds = [law.update(np.zeros(3), k * 0.004)[1].speed for k in range(20)]  # free air: towards 15 mm/s
-    speeds += [law.update(np.array([0.0, 0.0, -400.0]), 0.08 + k * 0.004)[1].speed for k in range(40)]  # pushed hard: back
+    # pushed hard: back
+    speeds += [law.update(np.array([0.0, 0.0, -400.0]), 0.08 + k * 0.004)[1].speed for k in range(40)]
     speeds += [law.update(None, 0.24 + k * 0.004)[1].speed for k in range(40)]  # no samples: to a stand
     assert np.max(np.abs(np.diff([0.0, *speeds]))) <= 0.5 * 0.004 + 1e-12
     assert speeds[19] == pytest.approx(0.015) and speeds[59] == pytest.approx(-0.015) and speeds[-1] == 0.0

@@ -52,7 +52,8 @@ def test_compliance_settles_at_200_n_and_never_exceeds_250(tmp_path) -> None:
         bus.subscribe(keys.motion_status(cid), schemas.MotionStatus, lambda s: status.__setitem__(s.goal_id, s))
         bus.subscribe(keys.health_all(cid), schemas.ServiceHealth, lambda h: health.__setitem__(h.service, h))
         cellkit.wait_until(lambda: set(SERVICES) <= bus.alive_services(), 30, 0.2, "all services alive")
-        cellkit.wait_until(lambda: all(s in health and health[s].ok for s in ("motion", "ft")), 30, what="motion and ft ok")
+        cellkit.wait_until(lambda: all(s in health and health[s].ok for s in ("motion", "ft")), 30,
+                           what="motion and ft ok")
 
         def goal(g, gid: str, timeout: float = 60.0) -> None:
             reply = bus.query(keys.motion_goal(cid), g, schemas.GoalReply, 5.0)
@@ -61,7 +62,8 @@ def test_compliance_settles_at_200_n_and_never_exceeds_250(tmp_path) -> None:
                                what=f"goal {gid}")
             assert status[gid].state == schemas.GoalState.SUCCEEDED, status[gid].reason
 
-        sel = bus.query(keys.ft_payload(cid), schemas.PayloadSelect(payload="gripper", tare=True), schemas.IdentifyReply, 10.0)
+        sel = bus.query(keys.ft_payload(cid), schemas.PayloadSelect(payload="gripper", tare=True),
+                        schemas.IdentifyReply, 10.0)
         assert sel.ok, sel.reason
         goal(schemas.MoveJoints(target=cfg.cell().joint_pose("above_pickup").tolist(), goal_id="above"), "above")
         nest = cfg.cell().nest("pickup").T_world_nest.matrix()
@@ -79,8 +81,10 @@ def test_compliance_settles_at_200_n_and_never_exceeds_250(tmp_path) -> None:
         try:
             cellkit.wait_until(lambda: any(s.settled for s in states), 60, 0.1, "compliance settled")
         except AssertionError:
-            raise AssertionError(f"not settled: last state {states[-1] if states else None}, press {status.get('press')}, "
-                                 f"peak true force {max(np.linalg.norm(t.contact_force) for t in truth):.0f} N") from None
+            raise AssertionError(f"not settled: last state {states[-1] if states else None}, press "
+                                 f"{status.get('press')}, "
+                                 f"peak true force {max(np.linalg.norm(t.contact_force) for t in truth):.0f} "
+                                 "N") from None
         with lock:
             t_settled = truth[-1].stamp
         cellkit.wait_until(lambda: truth[-1].stamp > t_settled + 1.0, 30, 0.1, "1 s more of robot time")

@@ -1,4 +1,5 @@
-"""ft's load model: the gravity regressor, the least-squares identification, compensation in any orientation, the files."""
+"""ft's load model: the gravity regressor, the least-squares identification, compensation in any orientation, the
+files."""
 
 from __future__ import annotations
 
@@ -126,7 +127,8 @@ def test_compensated_wrench_is_near_zero_in_any_orientation() -> None:
     contact, at 50 random joint configurations is within 3.5 σ of the sensor noise (single samples)."""
     sensor = SimSensor()
     poses = [np.radians(p) for p in CFG.ft.identify_poses_deg]
-    fit = fit_load(np.array([g_in_sensor(q) for q in poses]), np.array([sensor.still_at(q).mean(axis=0) for q in poses]))
+    fit = fit_load(np.array([g_in_sensor(q) for q in poses]),
+                   np.array([sensor.still_at(q).mean(axis=0) for q in poses]))
     core = FtCore(CFG)
     core.use_estimate(to_message("gripper", fit))
     rng = np.random.default_rng(RNG_SEED)
@@ -176,7 +178,8 @@ def test_store_names_the_missing_and_refuses_bad_names(tmp_path) -> None:
     """A payload never saved raises PayloadNotFound listing the saved ones; a name with a path is refused; a damaged
     file is an FtError naming it."""
     store = LoadStore(tmp_path)
-    store.save(schemas.LoadEstimate(payload="gripper", mass=1.0, com=[0, 0, 0], force_bias=[0, 0, 0], torque_bias=[0, 0, 0]))
+    store.save(schemas.LoadEstimate(payload="gripper", mass=1.0, com=[0, 0, 0], force_bias=[0, 0, 0],
+                                    torque_bias=[0, 0, 0]))
     with pytest.raises(PayloadNotFound, match="gripper"):
         store.load("gripper+mid")
     with pytest.raises(FtError, match="plain name"):
@@ -212,7 +215,8 @@ def test_a_load_is_looked_up_without_being_selected(tmp_path) -> None:
     from services.ft.service import select_payload
 
     cfg = config.load(environ={"CELL__FT__DATA_DIR": str(tmp_path)})
-    LoadStore(tmp_path).save(to_message("gripper+tip", Load(95.0, np.array([0.0, 0.0, 0.25]), np.zeros(3), np.zeros(3))))
+    LoadStore(tmp_path).save(to_message("gripper+tip",
+                                        Load(95.0, np.array([0.0, 0.0, 0.25]), np.zeros(3), np.zeros(3))))
     core = FtCore(cfg)
     seen = select_payload(core, schemas.PayloadSelect(payload="gripper+tip", select=False))
     assert seen.ok and seen.load is not None and seen.load.mass == 95.0

@@ -47,7 +47,8 @@ class FtCell:
         cid = self.cfg.cell_id
         self.bus.subscribe(keys.wrench(cid), schemas.Wrench, self._on_tool)
         for name, key in (("raw", keys.wrench_raw(cid)), ("sensor", keys.wrench_sensor(cid))):
-            self.bus.subscribe(key, schemas.Wrench, lambda w, n=name: self.diagnostics.__setitem__(n, self.diagnostics[n] + 1))
+            self.bus.subscribe(key, schemas.Wrench, lambda w,
+                               n=name: self.diagnostics.__setitem__(n, self.diagnostics[n] + 1))
         self.bus.subscribe(keys.protective_stop(cid, "ft"), schemas.ProtectiveStop, self.stops.append)
         self.bus.subscribe(keys.health_all(cid), schemas.ServiceHealth, lambda h: self.health.__setitem__(h.service, h))
         self._svc_cm = cellkit.services(SERVICES, self.env, self.tmp_path)
@@ -55,7 +56,8 @@ class FtCell:
         try:
             cellkit.wait_until(lambda: set(SERVICES) <= self.bus.alive_services(), 30, 0.2, "all services alive")
             cellkit.wait_until(lambda: "motion" in self.health and self.health["motion"].ok, 20, what="motion armed")
-            cellkit.wait_until(lambda: "ft" in self.health and self.health["ft"].ok, 20, what="ft streaming with robot state")
+            cellkit.wait_until(lambda: "ft" in self.health and self.health["ft"].ok, 20,
+                               what="ft streaming with robot state")
         except BaseException:
             self.__exit__()
             raise

@@ -45,7 +45,8 @@ class Cell:
         cellkit.wait_until(lambda: {"egm_gateway", "motion", "sim_robot"} <= self.bus.alive_services(), 30, 0.2,
                            "all three services alive")
         cellkit.wait_until(lambda: bool(self.truth) and self.truth[-1].egm_session, 10, what="EGM session up")
-        cellkit.wait_until(lambda: "motion" in self.health and self.health["motion"].ok, 10, what="motion armed the gateway")
+        cellkit.wait_until(lambda: "motion" in self.health and self.health["motion"].ok, 10,
+                           what="motion armed the gateway")
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -118,7 +119,8 @@ def test_killed_motion_robot_holds(tmp_path) -> None:
 
 def test_gateway_survives_garbage_datagrams(tmp_path) -> None:
     """Random bytes and truncated protobufs sent to the gateway are counted and dropped; EGM keeps running."""
-    with Cell(tmp_path, CELL__SIM__MODE="realtime", CELL__SIM__CAMERAS="false", CELL__EGM__WATCHDOG_CYCLES="25") as cell:
+    with Cell(tmp_path, CELL__SIM__MODE="realtime", CELL__SIM__CAMERAS="false",
+              CELL__EGM__WATCHDOG_CYCLES="25") as cell:
         rng = np.random.default_rng(1)
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
             for _ in range(200):

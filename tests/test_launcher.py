@@ -116,4 +116,5 @@ def test_readiness_says_each_change_once() -> None:
     r.report(cell)
     said = [line.split("|", 1)[1].strip() for line in out.getvalue().splitlines()]
     assert said == ["waiting for: egm_gateway: no EGM packets from the controller; motion: no robot state",
-                    "egm_gateway ready", "motion ready", "all 2 services ready", "motion not ready: no robot state"], said
+                    "egm_gateway ready", "motion ready", "all 2 services ready",
+                    "motion not ready: no robot state"], said

@@ -101,13 +101,15 @@ def test_only_a_plausible_mode_of_the_held_panel_reshapes_the_plans() -> None:
     configured = ctl.planner.mode
 
     def mode(hz: float, damping: float) -> schemas.VibrationMode:
-        return schemas.VibrationMode(stamp=1.0, frequency_hz=hz, damping=damping, amplitude=1.0, confidence=0.9, cycles=6.0)
+        return schemas.VibrationMode(stamp=1.0, frequency_hz=hz, damping=damping, amplitude=1.0, confidence=0.9,
+                                     cycles=6.0)
 
     ctl.on_mode(mode(2.1, 0.03))  # no panel held: not a panel's mode
     assert ctl.planner.mode == configured
     grasp = np.linalg.inv(cfg.cell().panel("tip").T_panel_grasp.matrix())
     p, q = matrix_to_pose(grasp)
-    attach = schemas.SceneUpdate(attach="tip", T_tool_panel=schemas.Pose(parent="tool", child="panel", p=list(p), q=list(q)))
+    attach = schemas.SceneUpdate(attach="tip",
+                                 T_tool_panel=schemas.Pose(parent="tool", child="panel", p=list(p), q=list(q)))
     assert ctl.scene(attach).accepted
     ctl.on_mode(mode(1.97, 0.85))  # what a job saw: no lightly damped panel mode
     ctl.on_mode(mode(6.0, 0.02))  # far from the panel's 2.23 Hz
@@ -170,7 +172,8 @@ def test_the_scene_state_follows_what_motion_accepted() -> None:
     ctl = MotionController(cfg)
     ctl.step(state(1, HOME))
     box = schemas.SceneObject(name="panel:tip-1", size=[2.0, 2.0, 0.012],
-                              pose=schemas.Pose(parent="world", child="panel:tip-1", p=[-1.1, 1.75, 0.506], q=[1, 0, 0, 0]))
+                              pose=schemas.Pose(parent="world", child="panel:tip-1", p=[-1.1, 1.75, 0.506],
+                                                q=[1, 0, 0, 0]))
     grasp = schemas.Pose(parent="tool", child="panel", p=[0.0, 0.0, 0.006], q=[0.0, 1.0, 0.0, 0.0])
     assert ctl.scene(schemas.SceneUpdate(add=[box], attach="tip", T_tool_panel=grasp)).accepted
     assert ctl.scene_now.obstacles == [box] and ctl.scene_now.attached == "tip" and ctl.scene_now.T_tool_panel == grasp

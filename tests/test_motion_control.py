@@ -32,7 +32,8 @@ def test_twist_objective_is_eq_1(safe: SafeController) -> None:
     for _ in range(10):
         x = rng.normal(size=o.c.size)
         dq, ar, ap = x[:NQ], x[I_AR], x[I_AP]
-        expected = np.sum((ctx.J_tool @ dq - np.concatenate([ap * v, ar * w])) ** 2) + 0.07 * (ar - 1) ** 2 + 0.05 * (ap - 1) ** 2
+        expected = np.sum((ctx.J_tool @ dq - np.concatenate([ap * v,
+                                                             ar * w])) ** 2) + 0.07 * (ar - 1) ** 2 + 0.05 * (ap - 1) ** 2
         assert 0.5 * x @ o.H @ x + o.c @ x == pytest.approx(expected - 0.12, rel=1e-9, abs=1e-9)
 
 

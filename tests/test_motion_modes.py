@@ -215,7 +215,8 @@ def test_move_tool_goes_in_a_straight_line() -> None:
     T1 = T0.copy()
     T1[2, 3] -= 0.2
     p, q = matrix_to_pose(T1)
-    robot.goal(schemas.MoveTool(target=schemas.Pose(parent="world", child="tool", p=list(p), q=list(q)), speed_scale=0.5,
+    robot.goal(schemas.MoveTool(target=schemas.Pose(parent="world", child="tool", p=list(p), q=list(q)),
+                                speed_scale=0.5,
                                 ignore_obstacles=["pickup"]))
     off_line = 0.0
     while robot.ctl.goal_active:
@@ -273,7 +274,8 @@ def test_a_hold_keeps_the_obstacles_its_goal_left_out() -> None:
     T = robot.tool()
     T[:3, 3] = [nest[0, 3], nest[1, 3], nest[2, 3] + 0.01]  # cup lips 1 cm above the table: inside its 2 cm buffer
     p, q = matrix_to_pose(T)
-    robot.goal(schemas.MoveTool(target=schemas.Pose(parent="world", child="tool", p=list(p), q=list(q)), speed_scale=0.3,
+    robot.goal(schemas.MoveTool(target=schemas.Pose(parent="world", child="tool", p=list(p), q=list(q)),
+                                speed_scale=0.3,
                                 ignore_obstacles=["pickup"]))
     assert robot.run().state == schemas.GoalState.SUCCEEDED, robot.ctl.status.reason
     here = robot.tool()[:3, 3].copy()
@@ -292,7 +294,8 @@ def test_a_fresh_motion_inside_a_buffer_stays_put() -> None:
     T = robot.tool()
     T[:3, 3] = [nest[0, 3], nest[1, 3], nest[2, 3] + 0.01]
     p, q = matrix_to_pose(T)
-    robot.goal(schemas.MoveTool(target=schemas.Pose(parent="world", child="tool", p=list(p), q=list(q)), speed_scale=0.3,
+    robot.goal(schemas.MoveTool(target=schemas.Pose(parent="world", child="tool", p=list(p), q=list(q)),
+                                speed_scale=0.3,
                                 ignore_obstacles=["pickup"]))
     assert robot.run().state == schemas.GoalState.SUCCEEDED, robot.ctl.status.reason
     restarted = Robot(robot.q.copy())

@@ -31,7 +31,8 @@ def _request() -> schemas.PlanRequest:
 
 def _attach() -> schemas.SceneUpdate:
     p, q = matrix_to_pose(np.linalg.inv(CELL.panel("tip").T_panel_grasp.matrix()))
-    return schemas.SceneUpdate(attach="tip", T_tool_panel=schemas.Pose(parent="tool", child="panel", p=list(p), q=list(q)))
+    return schemas.SceneUpdate(attach="tip",
+                               T_tool_panel=schemas.Pose(parent="tool", child="panel", p=list(p), q=list(q)))
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +49,8 @@ def test_a_plan_runs_in_another_process_and_matches_the_local_one(process: Plann
     for planning in (process, local):
         planning.scene(_attach())
         planning.set_mode(2.1, 0.03)
-    (remote_reply, remote_timing), (local_reply, local_timing) = process.plan(_request(), Q0), local.plan(_request(), Q0)
+    (remote_reply, remote_timing), (local_reply, local_timing) = process.plan(_request(),
+                                                                              Q0), local.plan(_request(), Q0)
     assert remote_reply.feasible and remote_reply.path_id == local_reply.path_id
     assert remote_reply.mode_hz == pytest.approx(2.1) and remote_reply.shaping == local_reply.shaping
     assert remote_timing is not None and local_timing is not None

@@ -30,7 +30,8 @@ from tests.test_api_jobs import ProcessOnBus
 pytestmark = pytest.mark.slow
 PACKML = "http://opcfoundation.org/UA/PackML/"
 CELL = "urn:panel-cell"
-USERS = [{"user": "olga", "role": "operator", "env": "T_OPCUA_OLGA"}, {"user": "vera", "role": "viewer", "env": "T_OPCUA_VERA"}]
+USERS = [{"user": "olga", "role": "operator", "env": "T_OPCUA_OLGA"},
+         {"user": "vera", "role": "viewer", "env": "T_OPCUA_VERA"}]
 PASSWORDS = {"olga": "olga-secret-1", "vera": "vera-secret-2"}
 JOB = [{"panel": "tip", "nest": "assembly_a", "reference": "nest_a_ref"},
        {"panel": "mid", "nest": "assembly_b", "reference": "tip_3x8"}]
@@ -46,7 +47,8 @@ def server_env(router: str, cell_id: str, port: int, data: Path) -> dict[str, st
     """The opcua service's environment on the test bus: users mode, the two users' passwords, its own data folder."""
     return {"CELL__BUS__ROUTER_LISTEN": router, "CELL__BUS__CONNECT": router, "CELL__CELL_ID": cell_id,
             "CELL__OPCUA__PORT": str(port), "CELL__OPCUA__DATA_DIR": str(data), "CELL__OPCUA__AUTH": "users",
-            "CELL__OPCUA__USERS": json.dumps(USERS), "T_OPCUA_OLGA": PASSWORDS["olga"], "T_OPCUA_VERA": PASSWORDS["vera"]}
+            "CELL__OPCUA__USERS": json.dumps(USERS), "T_OPCUA_OLGA": PASSWORDS["olga"],
+            "T_OPCUA_VERA": PASSWORDS["vera"]}
 
 
 def _serve(cfg: Any, env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
@@ -167,7 +169,8 @@ def test_the_packml_objects_browse_and_read(cell: Cell) -> None:
                                                                                   nodeclassmask=ua.NodeClass.Method)}
         assert {"Start", "Hold", "Unhold", "Suspend", "Unsuspend", "Reset"} <= methods
         vendor = {x.read_browse_name().Name for x in n["root"].get_children()}
-        assert {"Step", "Rewind", "CreateJob", "StartJob", "CancelJob", "ListJobs", "GetJob", "CurrentStep", "JobProgress",
+        assert {"Step", "Rewind", "CreateJob", "StartJob", "CancelJob", "ListJobs", "GetJob", "CurrentStep",
+                "JobProgress",
                 "PanelRecords"} <= vendor
 
 
@@ -206,7 +209,8 @@ def test_an_operator_runs_a_job_and_subscribers_see_it_complete(cell: Cell) -> N
         assert err.value.code == ua.StatusCodes.BadNotFound
         n["root"].call_method(f"{n['ns']}:StartJob", ua.Variant(job_id, ua.VariantType.String))
         cellkit.wait_until(lambda: cell.process.proc.state_name == m.COMPLETE, 30, what="the job complete")
-        cellkit.wait_until(lambda: seen.values and seen.values[-1][1].Text == "Complete", 10, what="Complete at the client")
+        cellkit.wait_until(lambda: seen.values and seen.values[-1][1].Text == "Complete", 10,
+                           what="Complete at the client")
         texts = [v.Text for _, v in seen.values]
         assert "Execute" in texts and texts.index("Execute") < texts.index("Complete")
         c.load_data_type_definitions()  # PackML's structures, from the server's own type dictionary
@@ -227,7 +231,8 @@ def test_an_operator_runs_a_job_and_subscribers_see_it_complete(cell: Cell) -> N
         sub.delete()
     audit = [json.loads(line) for line in (cell.data / "audit.jsonl").read_text().splitlines()]
     actions = [(a["user"], a["action"], a["outcome"].split(":")[0]) for a in audit]
-    assert ("olga", "opcua.StartJob", "accepted") in actions and ("olga", "opcua.ExecuteState.Hold", "refused") in actions
+    assert ("olga", "opcua.StartJob", "accepted") in actions and ("olga", "opcua.ExecuteState.Hold",
+                                                                  "refused") in actions
     assert ("vera", "opcua.ExecuteState.Hold", "refused") in actions  # the viewer's attempt, refused and audited
 
 
@@ -309,7 +314,8 @@ def node_opcua() -> Path:
 
 def node_client(modules: Path, cell: Cell, user: str, password: str, method: str = "") -> dict[str, Any]:
     script = Path(__file__).resolve().parent / "node" / "opcua_client.js"
-    r = subprocess.run(["node", str(script), cell.url, user, password, method], capture_output=True, text=True, timeout=120,
+    r = subprocess.run(["node", str(script), cell.url, user, password, method], capture_output=True, text=True,
+                       timeout=120,
                        env=dict(os.environ, NODE_PATH=str(modules)), cwd=modules.parent)
     assert r.returncode == 0, r.stderr[-2000:]
     out: dict[str, Any] = json.loads(r.stdout.strip().splitlines()[-1])

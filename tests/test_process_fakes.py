@@ -68,7 +68,8 @@ class FakeCell:
 
     def _joints(self) -> None:
         if self.proc is not None:
-            self.proc.on_joints(schemas.JointState(stamp=time.monotonic(), seq=0, position=list(self.q), velocity=[0.0] * 6))
+            self.proc.on_joints(schemas.JointState(stamp=time.monotonic(), seq=0, position=list(self.q),
+                                                   velocity=[0.0] * 6))
 
     def count(self, kind: type) -> int:
         with self.lock:
@@ -111,7 +112,8 @@ class FakeCell:
                     if target is not None:
                         self.q = target
                         self._joints()
-                    self.proc.on_status(schemas.MotionStatus(stamp=0.0, goal_id=gid, state=self.goal_outcome, mode="hold",
+                    self.proc.on_status(schemas.MotionStatus(stamp=0.0, goal_id=gid, state=self.goal_outcome,
+                                                             mode="hold",
                                                              reason="" if self.goal_outcome == "succeeded" else "injected"))
                 self._later(done)
             return schemas.GoalReply(accepted=True, goal_id=gid, duration=0.05)
@@ -135,7 +137,8 @@ class FakeCell:
                 self.proc.on_compliance(last)  # the law before's last state, still in flight as the new one starts
             if request.enabled:
                 def settled() -> None:
-                    self.compliance = schemas.ComplianceState(stamp=0.0, force=request.force_after, set_point=request.force_after,
+                    self.compliance = schemas.ComplianceState(stamp=0.0, force=request.force_after,
+                                                              set_point=request.force_after,
                                                               contact=True, speed=0.0, settled=True)
                     self.pressed = request.force_after
                     self.settled_at.append((time.monotonic(), request.force_after))
@@ -176,7 +179,8 @@ class FakeCell:
                 self.tracking = None
                 return schemas.PbvsReply(accepted=True, reason="tracking stopped")
             if (request.moving, request.reference) not in self.taught:
-                return schemas.PbvsReply(accepted=False, reason=f"no taught pose of {request.moving!r} in {request.reference!r}")
+                return schemas.PbvsReply(accepted=False, reason=f"no taught pose of {request.moving!r} in "
+                                                                f"{request.reference!r}")
 
             def error() -> None:
                 if self.camera_lost:
@@ -184,7 +188,8 @@ class FakeCell:
                 self.pbvs_seq += 1
                 self.proc.on_pbvs(schemas.PbvsError(stamp=0.0, camera=request.camera, moving=request.moving,
                                                     reference=request.reference, valid=True, frame_seq=self.pbvs_seq,
-                                                    translation_error=list(self.pbvs_error), rotation_error=[0.0, 0.0, 1e-4]))
+                                                    translation_error=list(self.pbvs_error),
+                                                    rotation_error=[0.0, 0.0, 1e-4]))
             self.tracking = error
             self._later(error, 0.03)
             return schemas.PbvsReply(accepted=True, T_ref_moving=self.taught[(request.moving, request.reference)])

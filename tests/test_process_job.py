@@ -45,7 +45,8 @@ def cmd(proc: Process, kind: Cmd, **kw) -> schemas.CommandReply:
 
 
 def until(proc: Process, state: str, what: str = "") -> None:
-    cellkit.wait_until(lambda: proc.state_name == state, 20, what=what or f"state {state} (now {proc.state_name}: {proc.reason})")
+    cellkit.wait_until(lambda: proc.state_name == state, 20,
+                       what=what or f"state {state} (now {proc.state_name}: {proc.reason})")
 
 
 def test_a_job_on_a_cell_with_no_identified_gripper_is_refused_at_start(env) -> None:
@@ -179,7 +180,8 @@ def test_teleop_and_back_to_automatic(env) -> None:
 
 
 def test_illegal_unknown_and_malformed_commands_change_nothing(env) -> None:
-    """resume in idle, an unknown job, a bad panel and undecodable bytes are refused with a reason; nothing is stored."""
+    """resume in idle, an unknown job, a bad panel and undecodable bytes are refused with a reason; nothing is
+    stored."""
     proc, _ = make(env)
     before = proc.store.transitions()
     r = cmd(proc, Cmd.RESUME)
@@ -243,10 +245,12 @@ def test_grip_retries_pressing_harder(env) -> None:
     seals, and the job goes on; the record says two attempts and why."""
     proc, fake = make(env)
     fake.seal_force = proc.pc.grip_retry_force_n
-    cmd(proc, Cmd.START, job="assembly", panels=[schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")])
+    cmd(proc, Cmd.START, job="assembly",
+        panels=[schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")])
     until(proc, m.COMPLETE)
     sets = [r.force_after for _, r in fake.requests if isinstance(r, schemas.ComplianceSet) and r.enabled]
-    assert sets[:3] == [proc.pc.contact_force_n, proc.pc.contact_force_n, proc.pc.grip_retry_force_n]  # contact, grip 1, 2
+    # contact, grip 1, 2
+    assert sets[:3] == [proc.pc.contact_force_n, proc.pc.contact_force_n, proc.pc.grip_retry_force_n]
     rec = proc.store.panel(proc.state().job, 0)
     assert rec["grip_attempts"] == 2 and f"attempt 1 at {proc.pc.contact_force_n:.0f} N" in rec["note"]
 
@@ -258,13 +262,15 @@ def held_before(proc: Process, step: str) -> None:
     until(proc, m.HELD)
     while proc.state().step != step:
         assert cmd(proc, Cmd.STEP).accepted
-        cellkit.wait_until(lambda: proc.state_name == m.HELD and proc.state().reason.startswith("step mode"), 20, what="held")
+        cellkit.wait_until(lambda: proc.state_name == m.HELD and proc.state().reason.startswith("step mode"), 20,
+                           what="held")
 
 
 def test_grip_holds_still_while_the_vacuum_rises(env) -> None:
     """The law is off before the vacuum goes on: the moment the panel hangs on the cups moves nothing."""
     proc, fake = make(env)
-    cmd(proc, Cmd.START, job="assembly", panels=[schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")])
+    cmd(proc, Cmd.START, job="assembly",
+        panels=[schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")])
     until(proc, m.COMPLETE)
     reqs = [r for _, r in fake.requests]
     on = next(i for i, r in enumerate(reqs) if isinstance(r, schemas.IoRequest) and r.op == "write" and r.value == 1.0)
@@ -301,7 +307,8 @@ def test_grip_re_run_after_a_partial_seal(env) -> None:
     after = [r for _, r in fake.requests[n:]]
     writes = [(i, r.value) for i, r in enumerate(after) if isinstance(r, schemas.IoRequest) and r.op == "write"]
     assert [v for _, v in writes[:2]] == [0.0, 1.0]
-    assert any(isinstance(r, schemas.ComplianceSet) and r.enabled for r in after[writes[0][0]:writes[1][0]])  # pressed between
+    # pressed between
+    assert any(isinstance(r, schemas.ComplianceSet) and r.enabled for r in after[writes[0][0]:writes[1][0]])
 
 
 def test_a_press_waits_for_its_own_law_to_settle(env) -> None:
@@ -309,7 +316,8 @@ def test_a_press_waits_for_its_own_law_to_settle(env) -> None:
     off only once the ease to its light touch has settled (and the grip's only after its own press)."""
     proc, fake = make(env)
     fake.stale_compliance = True
-    cmd(proc, Cmd.START, job="assembly", panels=[schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")])
+    cmd(proc, Cmd.START, job="assembly",
+        panels=[schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref")])
     until(proc, m.COMPLETE)
     off = next(t for t, v in reversed(fake.vacuum_writes) if v == 0.0)
     eased = next(t for t, f in fake.settled_at if f == proc.pc.release_force_n)
@@ -406,8 +414,8 @@ def test_motion_failure_faults(env) -> None:
 
 @pytest.mark.parametrize("step", CYCLE_STEPS)
 def test_killed_in_a_step_comes_back_held_there_and_finishes(env, step) -> None:
-    """A process that never gets past ``step`` of the first panel is abandoned; a new one on the same database comes back
-    held at that step of that job (Halt sent), and resume finishes the job."""
+    """A process that never gets past ``step`` of the first panel is abandoned; a new one on the same database comes
+    back held at that step of that job (Halt sent), and resume finishes the job."""
     proc, fake = make(env)
     fake.hang_steps = {step}
     cmd(proc, Cmd.START, job="assembly")

@@ -177,7 +177,8 @@ def test_a_record_holds_times_forces_vacuum_and_interventions(env) -> None:
     assert rec.step_start["transport"] <= rec.step_start["place"]
     assert {"contact", "grip", "place", "release"} <= set(rec.settled_force)
     assert rec.release_kpa and max(rec.release_kpa) < proc.pc.release_kpa
-    assert [(e.kind, e.step, e.user) for e in rec.events] == [("pause", "transport", "ann"), ("resume", "transport", "ann")]
+    assert [(e.kind, e.step, e.user) for e in rec.events] == [("pause", "transport", "ann"),
+                                                              ("resume", "transport", "ann")]
     assert rec.events[0].wall <= rec.events[1].wall and rec.sim_truth is None  # the fake cell has no truth
     stored = proc.store.panel(job.id, 0)
     assert {k: v for k, v in stored.items() if k != "context"} == {
@@ -213,7 +214,8 @@ def test_killed_mid_panel_keeps_the_partial_record_and_completes_it(env) -> None
     partial = proc2.jobs_request(schemas.JobGet(id=job.id)).job
     assert partial.state == "active" and partial.machine_state == m.HELD
     rec = partial.records[0]
-    assert rec.status == "in progress" and set(rec.step_times) == {"home", "localize", "approach", "contact", "grip", "lift"}
+    assert rec.status == "in progress" and set(rec.step_times) == {"home", "localize", "approach", "contact", "grip",
+                                                                   "lift"}
     assert rec.grip_kpa and rec.grip_attempts == 1 and "transport" not in rec.step_end
     assert [e.kind for e in rec.events] == ["restarted"]
     assert partial.records[1].status == "pending"

@@ -61,5 +61,7 @@ def test_two_panel_job_on_the_simulator(tmp_path) -> None:
         (str(r["panel_index"]), r["status"], str(r["stamp"])) for r in got["records"]]
     status, text = seen["recording_csv"][got["recordings"][0]]  # the recording's own CSV: a row per step of a panel
     per_step = list(csv.DictReader(io.StringIO(text)))
-    assert status == 200 and {r["panel_index"] for r in per_step} == {"0", "1"} and len(per_step) >= 2 * len(machine.CYCLE)
-    assert [r["sim_truth.error_xy"] for r in rows] == [" ".join(map(str, r["sim_truth"]["error_xy"])) for r in got["records"]]
+    assert status == 200 and {r["panel_index"] for r in per_step} == {"0",
+                                                                      "1"} and len(per_step) >= 2 * len(machine.CYCLE)
+    assert [r["sim_truth.error_xy"] for r in rows] == [" ".join(map(str,
+                                                                    r["sim_truth"]["error_xy"])) for r in got["records"]]

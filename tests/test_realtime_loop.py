@@ -100,7 +100,8 @@ def test_a_lagging_robot_at_full_speed_is_not_refused(lag_ms: int) -> None:
     is late and the goal succeeds."""
     loop = Loop(lag_ms / 1e3, pipeline=1, late_all=True)
     try:
-        assert loop.run_goal(schemas.MoveJoints(target=WRIST_A.tolist(), speed_scale=1.0)) == schemas.GoalState.SUCCEEDED
+        assert loop.run_goal(schemas.MoveJoints(target=WRIST_A.tolist(),
+                                                speed_scale=1.0)) == schemas.GoalState.SUCCEEDED
         start = len(loop.sent)
         state = loop.run_goal(schemas.MoveJoints(target=WRIST_B.tolist(), speed_scale=1.0))
         assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason
@@ -437,7 +438,8 @@ def test_motion_stalling_in_bursts_is_never_refused(seed: int) -> None:
 
     _deliver_late(loop, due)
     try:
-        for target in (HOME + np.radians([30, 20, -10, 150, 20, 200]), HOME + np.radians([-30, -10, 10, -150, -40, -200]),
+        for target in (HOME + np.radians([30, 20, -10, 150, 20, 200]),
+                       HOME + np.radians([-30, -10, 10, -150, -40, -200]),
                        HOME):
             state = loop.run_goal(schemas.MoveJoints(target=target.tolist(), speed_scale=1.0), limit_s=60.0)
             assert state == schemas.GoalState.SUCCEEDED, loop.ctl.status.reason

@@ -78,11 +78,13 @@ def solve_pose(camera: CameraModel, spec: BoardSpec, image: np.ndarray) -> tuple
 def pose_error(T_est: np.ndarray, T_true: np.ndarray) -> tuple[float, float]:
     """Translation error [mm] and rotation angle error [deg]."""
     cos = (np.trace(T_est[:3, :3].T @ T_true[:3, :3]) - 1.0) / 2.0
-    return float(np.linalg.norm(T_est[:3, 3] - T_true[:3, 3]) * 1e3), float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+    return float(np.linalg.norm(T_est[:3, 3] - T_true[:3,
+                                                      3]) * 1e3), float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
 
 
 def true_corners(
-    camera: CameraModel, spec: BoardSpec, T_camera_board: np.ndarray, ids: np.ndarray, distortion: np.ndarray | None = None
+    camera: CameraModel, spec: BoardSpec, T_camera_board: np.ndarray, ids: np.ndarray,
+    distortion: np.ndarray | None = None
 ) -> np.ndarray:
     """cv2.projectPoints of the corners (N, 4, 2) of the markers ids, with the camera's distortion unless given."""
     board = board_object(spec)
@@ -98,7 +100,8 @@ def empty(camera: CameraModel, seed: int = 0) -> np.ndarray:
 
 
 def test_board_object_is_the_spec() -> None:
-    """The OpenCV board has the spec's grid and ids, marker (row, col) at (col, row) x (marker + gap), corners clockwise."""
+    """The OpenCV board has the spec's grid and ids, marker (row, col) at (col, row) x (marker + gap), corners
+    clockwise."""
     board = board_object(BOARD_3X8)
     assert board.getGridSize() == (8, 3)
     assert board.getIds().ravel().tolist() == list(range(16, 40))
@@ -106,7 +109,8 @@ def test_board_object_is_the_spec() -> None:
     pitch = 0.025 + 0.0075
     for k, (row, col) in enumerate((r, c) for r in range(3) for c in range(8)):
         origin = np.array([col * pitch, row * pitch, 0.0])
-        np.testing.assert_allclose(obj[k], origin + [[0, 0, 0], [0.025, 0, 0], [0.025, 0.025, 0], [0, 0.025, 0]], atol=1e-7)
+        np.testing.assert_allclose(obj[k], origin + [[0, 0, 0], [0.025, 0, 0], [0.025, 0.025, 0], [0, 0.025, 0]],
+                                   atol=1e-7)
     with pytest.raises(CellError, match="DICT_NOPE"):
         board_object(BoardSpec(name="x", dictionary="DICT_NOPE"))
     with pytest.raises(CellError, match="ids 1020..1035"):
@@ -115,9 +119,11 @@ def test_board_object_is_the_spec() -> None:
 
 @pytest.mark.parametrize("yaw_deg", [0.0, 20.0])
 def test_marker_edges_are_where_the_pinhole_puts_them(gripper: CameraModel, yaw_deg: float) -> None:
-    """Without blur or noise, each marker's left and right edges (paper fraction summed across them) are within 0.05 px."""
+    """Without blur or noise, each marker's left and right edges (paper fraction summed across them) are within 0.05
+    px."""
     T = centred(BOARD_4X4, (0.013, -0.007, 0.5), (0.0, 0.0, yaw_deg))
-    image = render(gripper, np.eye(4), [(BOARD_4X4, T)], [], np.random.default_rng(0), blur_sigma_px=0.0, noise_sigma=0.0)
+    image = render(gripper, np.eye(4), [(BOARD_4X4, T)], [], np.random.default_rng(0), blur_sigma_px=0.0,
+                   noise_sigma=0.0)
     ink, paper = float(image.min()), float(image.max())
     corners = true_corners(gripper, BOARD_4X4, T, np.arange(16))
     errors = []
@@ -133,7 +139,8 @@ def test_marker_edges_are_where_the_pinhole_puts_them(gripper: CameraModel, yaw_
 
 
 def test_undistortion_maps_invert_the_distortion(overhead: CameraModel) -> None:
-    """The canvas point each image pixel is read from projects back, through the distortion, onto that pixel (< 0.02 px)."""
+    """The canvas point each image pixel is read from projects back, through the distortion, onto that pixel (< 0.02
+    px)."""
     canvas = overhead.canvas
     assert canvas.maps is not None
     map_x, map_y = cv2.convertMaps(*canvas.maps, cv2.CV_32FC1)
@@ -155,7 +162,8 @@ def test_undistortion_maps_invert_the_distortion(overhead: CameraModel) -> None:
     ],
 )
 def test_gripper_camera_board_pose(gripper: CameraModel, spec: BoardSpec, xyz: Vec3, rpy_deg: Vec3) -> None:
-    """At 0.5 m every marker is detected and solvePnP recovers the pose within 0.5 mm and 0.1° (measured <= 0.10 mm, 0.05°)."""
+    """At 0.5 m every marker is detected and solvePnP recovers the pose within 0.5 mm and 0.1° (measured <= 0.10 mm,
+    0.05°)."""
     T = centred(spec, xyz, rpy_deg)
     image = render(gripper, np.eye(4), [(spec, T)], [], np.random.default_rng(1))
     T_est, ids = solve_pose(gripper, spec, image)
@@ -166,10 +174,12 @@ def test_gripper_camera_board_pose(gripper: CameraModel, spec: BoardSpec, xyz: V
 
 @pytest.mark.parametrize(
     ("xyz", "rpy_deg"),
-    [((0.0, 0.0, 3.2), (0.0, 0.0, 0.0)), ((0.9, -0.6, 3.2), (6.0, -4.0, 30.0)), ((-1.4, 1.0, 3.15), (-5.0, 8.0, -75.0))],
+    [((0.0, 0.0, 3.2), (0.0, 0.0, 0.0)), ((0.9, -0.6, 3.2), (6.0, -4.0, 30.0)),
+     ((-1.4, 1.0, 3.15), (-5.0, 8.0, -75.0))],
 )
 def test_overhead_camera_board_pose(overhead: CameraModel, xyz: Vec3, rpy_deg: Vec3) -> None:
-    """At 3.2 m, distorted, all markers of the 4x4 board are found, the pose within 5 mm and 0.5° (measured <= 4.0 mm, 0.25°).
+    """At 3.2 m, distorted, all markers of the 4x4 board are found, the pose within 5 mm and 0.5° (measured <= 4.0 mm,
+    0.25°).
 
     The error is mostly range, +0.09 % from OpenCV's subpixel corners sitting ~0.2 px inside each 62 px marker
     (the marker centres are right: see the next test), not from the rendering.
@@ -183,8 +193,8 @@ def test_overhead_camera_board_pose(overhead: CameraModel, xyz: Vec3, rpy_deg: V
 
 
 def test_overhead_corners_follow_the_distortion(overhead: CameraModel) -> None:
-    """Off axis, detected corners are within 0.5 px of cv2.projectPoints with the distortion (marker centres within 0.15 px),
-    where the undistorted projection is over 10 px away."""
+    """Off axis, detected corners are within 0.5 px of cv2.projectPoints with the distortion (marker centres within 0.15
+    px), where the undistorted projection is over 10 px away."""
     T = centred(BOARD_4X4, (1.1, 0.75, 3.2), (4.0, -3.0, 15.0))
     image = render(overhead, np.eye(4), [(BOARD_4X4, T)], [], np.random.default_rng(4))
     corners, ids = detect(image, BOARD_4X4)
@@ -197,7 +207,8 @@ def test_overhead_corners_follow_the_distortion(overhead: CameraModel) -> None:
 
 
 def test_occluder_hides_the_markers_it_covers(gripper: CameraModel) -> None:
-    """A polygon 5 mm nearer than the board over its two left columns removes exactly those markers; 5 mm behind, none."""
+    """A polygon 5 mm nearer than the board over its two left columns removes exactly those markers; 5 mm behind,
+    none."""
     T = centred(BOARD_4X4, (0.0, 0.0, 0.5))
     split_x = T[0, 3] + 2 * 0.040 + 1.5 * 0.0075  # the middle of the gap between columns 1 and 2
 
@@ -226,7 +237,8 @@ def test_occluder_across_the_board_hides_only_where_it_is_nearer(gripper: Camera
 
 
 def test_panel_hides_the_nest_board_under_it_not_its_own(gripper: CameraModel) -> None:
-    """Looking down from 0.5 m: a panel's own board (on its plane) shows, a nest board 6 mm under it not; the panel is grey."""
+    """Looking down from 0.5 m: a panel's own board (on its plane) shows, a nest board 6 mm under it not; the panel is
+    grey."""
     T_world_camera = translation(0.0, 0.0, 1.5) @ FACE_DOWN
     panel_z = 1.0
     panel = np.array([[-1.0, -1.0, panel_z], [1.0, -1.0, panel_z], [1.0, 1.0, panel_z], [-1.0, 1.0, panel_z]])
@@ -251,13 +263,15 @@ def test_panel_hides_the_nest_board_under_it_not_its_own(gripper: CameraModel) -
     ids=["behind", "facing-away", "outside"],
 )
 def test_boards_not_in_view_are_not_drawn(gripper: CameraModel, T_camera_board: np.ndarray) -> None:
-    """A board behind the camera, turned away from it, or outside the field of view leaves the frame as the empty one."""
+    """A board behind the camera, turned away from it, or outside the field of view leaves the frame as the empty
+    one."""
     image = render(gripper, np.eye(4), [(BOARD_4X4, T_camera_board)], [], np.random.default_rng(0))
     np.testing.assert_array_equal(image, empty(gripper, seed=0))
 
 
 def test_frames_are_seeded_and_noise_exposure_as_asked(gripper: CameraModel) -> None:
-    """Same rng seed, same frame; another seed, another; on empty space the mean is exposure x background, the std noise_sigma."""
+    """Same rng seed, same frame; another seed, another; on empty space the mean is exposure x background, the std
+    noise_sigma."""
     scene = ([(BOARD_4X4, centred(BOARD_4X4, (0.0, 0.0, 0.5), (5.0, 5.0, 5.0)))], [])
     a = render(gripper, np.eye(4), *scene, np.random.default_rng(11))
     np.testing.assert_array_equal(a, render(gripper, np.eye(4), *scene, np.random.default_rng(11)))
@@ -268,10 +282,12 @@ def test_frames_are_seeded_and_noise_exposure_as_asked(gripper: CameraModel) -> 
 
 
 def test_noise_is_white_and_new_each_frame(gripper: CameraModel) -> None:
-    """The noise read from the bank: uncorrelated between neighbouring pixels and between successive frames (|r| < 0.01),
-    the mean of 16 frames has a quarter of its sigma; the frame depends on the rng's state only (not on the bank's history)."""
+    """The noise read from the bank: uncorrelated between neighbouring pixels and between successive frames (|r| <
+    0.01), the mean of 16 frames has a quarter of its sigma; the frame depends on the rng's state only (not on the
+    bank's history)."""
     rng = np.random.default_rng(9)
-    frames = np.array([empty(gripper, seed=int(rng.integers(2**31)))[:1024, :1024] for _ in range(16)], dtype=float) - 80.0
+    frames = np.array([empty(gripper, seed=int(rng.integers(2**31)))[:1024, :1024] for _ in range(16)],
+                      dtype=float) - 80.0
     n = frames[0]
     for a, b in [(n[:, :-1], n[:, 1:]), (n[:-1], n[1:]), (n[:-1, :-1], n[1:, 1:]), (frames[0], frames[1])]:
         assert abs(np.corrcoef(a.ravel(), b.ravel())[0, 1]) < 0.01
@@ -288,7 +304,8 @@ def test_drawn_boxes_hold_the_anti_aliased_occluders() -> None:
     rng = np.random.default_rng(10)
     for _ in range(500):
         xy = rng.uniform(-0.08, 0.08, 2) + rng.uniform(-0.02, 0.02, (rng.integers(3, 5), 2))
-        drawn, boxes = cameras._draw(camera.canvas, np.eye(4), [], [np.column_stack([xy, np.full(len(xy), 0.5)])], 80, 150)
+        drawn, boxes = cameras._draw(camera.canvas, np.eye(4), [], [np.column_stack([xy, np.full(len(xy), 0.5)])], 80,
+                                     150)
         outside = np.ones(drawn.shape, bool)
         for x0, y0, x1, y1 in boxes:
             outside[y0:y1, x0:x1] = False
@@ -310,7 +327,8 @@ def test_only_what_was_drawn_is_remapped_and_blurred(camera: str, blur: float, r
         (NEST_BOARD, centred(NEST_BOARD, (-0.1 * z, 0.2 * z, 1.1 * z), (-8.0, 6.0, -60.0))),
     ]
     x_edge = (model.width - cx) / fx * z
-    occluder = np.array([[0.25 * z, 0.1 * z, z - 0.01], [1.2 * x_edge, 0.0, z - 0.05], [1.2 * x_edge, 0.4 * z, z - 0.03]])
+    occluder = np.array([[0.25 * z, 0.1 * z, z - 0.01], [1.2 * x_edge, 0.0, z - 0.05],
+                         [1.2 * x_edge, 0.4 * z, z - 0.03]])
     scene = (np.eye(4), boards, [occluder])
     canvas = model.canvas
     drawn, boxes = cameras._draw(canvas, *scene, background=80, surface=150)

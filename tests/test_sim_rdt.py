@@ -128,7 +128,8 @@ def wait_for(predicate: Callable[[], bool], timeout_s: float = RECV_TIMEOUT_S) -
 
 
 def test_wrench_reads_back_through_netft(source: Source, sensor) -> None:
-    """A wrench [N, N m] read by NetFT's getMeasurement and scaled by 1e6 counts/unit is the one sampled, within one count."""
+    """A wrench [N, N m] read by NetFT's getMeasurement and scaled by 1e6 counts/unit is the one sampled, within one
+    count."""
     source.wrench = np.array([12.3456789, -0.0000004, 301.5, 0.1234567, -2.5, 7.0000006])
     counts = sensor.getMeasurement()
     assert all(isinstance(c, int) for c in counts)  # NetFT does no scaling: raw counts
@@ -226,7 +227,8 @@ def test_status_word_gets_through(source: Source, raw: socket.socket) -> None:
 
 
 def test_malformed_requests_are_counted_and_ignored(server: RdtServer, sensor, raw: socket.socket) -> None:
-    """Short, long, wrong-header and unknown-command requests are counted, start nothing, and the server keeps serving."""
+    """Short, long, wrong-header and unknown-command requests are counted, start nothing, and the server keeps
+    serving."""
     bad = [
         b"\x12\x34\x00",
         request(0x0002, 1) + b"\x00",
@@ -300,7 +302,8 @@ def test_a_new_client_takes_the_stream_over(server: RdtServer, raw: socket.socke
 
 
 def test_late_samples_are_counted_as_missed(source: Source, server: RdtServer, raw: socket.socket) -> None:
-    """A sample() slower than the period skips samples: counted in missed, a gap in ft_sequence, none in rdt_sequence."""
+    """A sample() slower than the period skips samples: counted in missed, a gap in ft_sequence, none in
+    rdt_sequence."""
     source.slow_s = 0.003  # 3 periods at 1 kHz
     raw.send(request(0x0002, 10))
     records = receive(raw, 10)

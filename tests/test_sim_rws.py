@@ -126,7 +126,8 @@ def test_controller_state_reads_the_board(client: RWS, io: IoBoard) -> None:
 
 def test_no_auth_gets_a_digest_challenge(server: RwsServer, io: IoBoard) -> None:
     """A request without credentials gets 401 with an MD5, qop=auth Digest challenge in the controller's realm."""
-    r = httpx.post(f"{server.url}/rw/iosystem/signals/Local/DRV_1/Vacuum_enable?action=set&json=1", data={"lvalue": "1"})
+    r = httpx.post(f"{server.url}/rw/iosystem/signals/Local/DRV_1/Vacuum_enable?action=set&json=1",
+                   data={"lvalue": "1"})
     assert r.status_code == 401
     challenge = parse_digest(r.headers["WWW-Authenticate"])
     assert challenge is not None and challenge["realm"] == REALM == "validusers@robapi.abb"
@@ -143,7 +144,8 @@ def test_digest_answer_is_checked_and_not_replayable(server: RwsServer) -> None:
         ok = http.get(uri, headers={"Authorization": good})
         assert ok.status_code == 200 and ok.json()["_embedded"]["_state"][0]["opmode"] == "AUTO"
         assert http.get(uri, headers={"Authorization": good}).status_code == 401  # replayed
-        assert http.get(uri, headers={"Authorization": _digest_header(challenge, "GET", uri, "00000002")}).status_code == 200
+        assert http.get(uri,
+                        headers={"Authorization": _digest_header(challenge, "GET", uri, "00000002")}).status_code == 200
         wrong = _digest_header(challenge, "GET", uri, "00000003", password="guess")
         assert http.get(uri, headers={"Authorization": wrong}).status_code == 401
         other_uri = _digest_header(challenge, "GET", "/rw/panel/ctrlstate?json=1", "00000004")
@@ -222,6 +224,7 @@ def test_expired_nonce_is_stale_and_the_client_recovers(server: RwsServer, clien
         time.sleep(0.15)
         r = http.get(uri, headers={"Authorization": _digest_header(challenge, "GET", uri, "00000001")})
         assert r.status_code == 401 and (parse_digest(r.headers["WWW-Authenticate"]) or {}).get("stale") == "true"
-        r = http.get(uri, headers={"Authorization": _digest_header(challenge, "GET", uri, "00000002", password="guess")})
+        r = http.get(uri,
+                     headers={"Authorization": _digest_header(challenge, "GET", uri, "00000002", password="guess")})
         assert r.status_code == 401 and "stale" not in r.headers["WWW-Authenticate"]
     assert client.get_controller_state() == "motoron"  # its nonce expired too: it answers the new challenge

@@ -38,7 +38,8 @@ def test_second_claim_is_refused_and_names_the_first(cell) -> None:
     with SingletonClaim(cell, "motion", **FAST) as first:
         assert first.held
         t0 = time.monotonic()
-        with pytest.raises(AlreadyRunning, match=rf"motion is already running on cell {cell.cell_id} \(pid {os.getpid()} "):
+        with pytest.raises(AlreadyRunning,
+                           match=rf"motion is already running on cell {cell.cell_id} \(pid {os.getpid()} "):
             SingletonClaim(cell, "motion", **FAST).__enter__()
         assert time.monotonic() - t0 >= FAST["linger_s"]  # it gave a dying predecessor's token time to go
     with SingletonClaim(cell, "motion", **FAST) as again:
@@ -48,7 +49,8 @@ def test_second_claim_is_refused_and_names_the_first(cell) -> None:
 def test_other_services_and_other_cells_do_not_conflict(cell) -> None:
     """The claim is per service and per cell: motion and process, or motion on two cells, run side by side."""
     other = cellkit.load(cellkit.cell_env())
-    with cellkit.router(other), SingletonClaim(cell, "motion", **FAST) as a, SingletonClaim(cell, "process", **FAST) as b, \
+    with cellkit.router(other), SingletonClaim(cell, "motion",
+                                               **FAST) as a, SingletonClaim(cell, "process", **FAST) as b, \
             SingletonClaim(other, "motion", **FAST) as c:
         assert a.held and b.held and c.held
 
@@ -157,7 +159,8 @@ def test_second_motion_process_exits_3_and_a_killed_ones_successor_starts() -> N
         claims: list[tuple[float, bool]] = []
         bus.watch_alive(lambda s, up: events.append((time.monotonic(), up)) if s == "motion" else None)
         bus.session.liveliness().declare_subscriber(
-            f"{keys.alive(cid, 'motion')}/*", lambda s: claims.append((time.monotonic(), s.kind == zenoh.SampleKind.PUT)))
+            f"{keys.alive(cid, 'motion')}/*",
+            lambda s: claims.append((time.monotonic(), s.kind == zenoh.SampleKind.PUT)))
         first = _motion(env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
             cellkit.wait_until(lambda: any(up for _, up in events), 60, 0.05, "the first motion alive")
@@ -175,7 +178,8 @@ def test_second_motion_process_exits_3_and_a_killed_ones_successor_starts() -> N
             successor = _motion(env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             try:
                 # the dead instance's claim (and alive token) go within milliseconds of the kill
-                cellkit.wait_until(lambda: any(not up for _, up in claims[n_claims:]), 5, 0.01, "the dead claim dropped")
+                cellkit.wait_until(lambda: any(not up for _, up in claims[n_claims:]), 5, 0.01,
+                                   "the dead claim dropped")
                 dropped = next(t for t, up in claims[n_claims:] if not up) - killed
                 assert dropped < 1.0
                 cellkit.wait_until(lambda: len(events) >= 3 and events[-1][1], 60, 0.05, "the successor alive")

@@ -1,5 +1,6 @@
 """Calibration (services/vision/calibration.py, calibration_file.py, calibrate.py) on images the simulator renders
-with its *true* cameras: the nominal camera perturbed by the seeded calibration error (services/sim_robot/camera_rig.py)."""
+with its *true* cameras: the nominal camera perturbed by the seeded calibration error
+(services/sim_robot/camera_rig.py)."""
 
 from __future__ import annotations
 
@@ -52,7 +53,8 @@ def views_of(camera: CameraModel, spec: BoardSpec, count: int, seed: int) -> lis
 
 def test_intrinsics_recover_the_true_camera(rig: CameraRig) -> None:
     """From 12 views of a grid board, calibrateCamera recovers the simulator's true gripper camera (which is off the
-    nominal by ~0.04 % in focal length and ~1 px in principal point): fx, fy within 0.02 %, cx, cy within 0.5 px (measured
+    nominal by ~0.04 % in focal length and ~1 px in principal point): fx, fy within 0.02 %, cx, cy within 0.5 px
+    (measured
     0.1 px; closer than the nominal), distortion near zero, RMS < 0.3 px."""
     cam = next(c for c in rig.cameras if c.name == "gripper")
     images = views_of(cam.model, TARGET, 12, seed=1)
@@ -72,7 +74,8 @@ def test_intrinsics_recover_the_true_camera(rig: CameraRig) -> None:
 
 
 def test_intrinsics_recover_a_distortion() -> None:
-    """A camera with barrel distortion (k1 = -0.1, k2 = 0.05): calibration recovers k1 within 0.01 and fx within 0.2 %."""
+    """A camera with barrel distortion (k1 = -0.1, k2 = 0.05): calibration recovers k1 within 0.01 and fx within 0.2
+    %."""
     K = np.array([[2446.9, 0.0, 1259.4], [0.0, 2430.9, 1130.1], [0.0, 0.0, 1.0]])
     cam = CameraModel(K, np.array([-0.1, 0.05, 0.0, 0.0, 0.0]), 2448, 2048)
     views, _ = calibration.collect(calibration.grid_target(TARGET), views_of(cam, TARGET, 12, seed=2))

@@ -37,7 +37,8 @@ def model(c: CameraCalibration) -> CameraModel:
 def centred(
     spec: BoardSpec, xyz: tuple[float, float, float], rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
 ) -> np.ndarray:
-    """T_camera_board of a board whose centre is at xyz [m], turned by rpy [deg] about its centre (print facing the camera)."""
+    """T_camera_board of a board whose centre is at xyz [m], turned by rpy [deg] about its centre (print facing the
+    camera)."""
     T = np.eye(4)
     T[:2, 3] = [
         -(spec.cols * spec.marker_length + (spec.cols - 1) * spec.gap) / 2,
@@ -86,7 +87,8 @@ def test_known_poses_are_recovered(gripper: CameraCalibration, spec: BoardSpec, 
 
 
 def test_overhead_distorted_poses(gripper: CameraCalibration) -> None:
-    """The overhead camera (distorted, 3.2 m): both panel boards found off-axis, within 5 mm and 0.5° (the 25 mm markers too)."""
+    """The overhead camera (distorted, 3.2 m): both panel boards found off-axis, within 5 mm and 0.5° (the 25 mm markers
+    too)."""
     c = calib("overhead")
     boards = [
         (PANEL_4X4, centred(PANEL_4X4, (0.9, -0.5, 3.2), (2.0, -3.0, 20.0))),
@@ -133,12 +135,13 @@ def test_partial_occlusion_by_the_panel(gripper: CameraCalibration) -> None:
 
 
 def test_too_few_markers_are_rejected_with_a_reason(gripper: CameraCalibration) -> None:
-    """With all but two markers of a 4x4 board covered, the board is rejected, naming the count; nothing is reported as a
-    pose."""
+    """With all but two markers of a 4x4 board covered, the board is rejected, naming the count; nothing is reported as
+    a pose."""
     T = centred(PANEL_4X4, (0.0, 0.0, 0.5))
     cut = T[0, 3] + 3 * 0.040 + 2.5 * 0.0075  # covers columns 0..2
     cover = np.array([[-0.6, -0.6, 0.495], [cut, -0.6, 0.495], [cut, 0.6, 0.495], [-0.6, 0.6, 0.495]])
-    cover2 = np.array([[cut, 0.0, 0.495], [0.6, 0.0, 0.495], [0.6, 0.6, 0.495], [cut, 0.6, 0.495]])  # and its lower half
+    # and its lower half
+    cover2 = np.array([[cut, 0.0, 0.495], [0.6, 0.0, 0.495], [0.6, 0.6, 0.495], [cut, 0.6, 0.495]])
     image = render(model(gripper), np.eye(4), [(PANEL_4X4, T)], [cover, cover2], np.random.default_rng(4))
     found = BoardDetector(BOARDS, gripper, VisionConfig()).detect(image)
     assert not found.poses
@@ -172,7 +175,8 @@ def test_empty_frame_says_no_markers(gripper: CameraCalibration) -> None:
 
 
 def test_projection_jacobian_matches_finite_differences(gripper: CameraCalibration) -> None:
-    """d(pixels)/dξ of pose.projection_jacobian equals central differences of projectPoints under T ← (exp(δθ)R, p + δp)."""
+    """d(pixels)/dξ of pose.projection_jacobian equals central differences of projectPoints under T ← (exp(δθ)R, p +
+    δp)."""
     c = calib("overhead")  # with distortion
     T = centred(PANEL_4X4, (0.3, -0.2, 1.5), (10.0, -5.0, 30.0))
     obj = np.random.default_rng(0).uniform(0.0, 0.2, (10, 3)) * [1, 1, 0]
@@ -193,7 +197,8 @@ def test_covariance_predicts_the_scatter(gripper: CameraCalibration) -> None:
     """With Gaussian corner noise of σ = 0.2 px on exact projections, the scatter of 300 fitted poses matches the
     covariance σ²(JᵀJ)⁻¹ the detector reports (each of the 6 standard deviations within ±20 %)."""
     T = centred(PANEL_4X4, (0.05, 0.02, 0.5), (8.0, 5.0, 10.0))
-    obj = np.array(BoardDetector([PANEL_4X4], gripper, VisionConfig()).boards[PANEL_4X4.name][1].getObjPoints()).reshape(-1, 3)
+    obj = np.array(BoardDetector([PANEL_4X4], gripper,
+                                 VisionConfig()).boards[PANEL_4X4.name][1].getObjPoints()).reshape(-1, 3)
     exact = -pose.reprojection(obj, np.zeros((len(obj), 2)), T, gripper.K, gripper.dist)
     detector = BoardDetector([PANEL_4X4], gripper, VisionConfig(sigma_floor_px=0.0))
     rng = np.random.default_rng(0)

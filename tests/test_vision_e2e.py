@@ -23,10 +23,12 @@ def test_localise_panel_matches_sim_truth(tmp_path) -> None:
     cfg = cellkit.load({k: v for k, v in env.items() if k.startswith("CELL__")})
     truth: list[schemas.SimTruth] = []
     boards: list[schemas.BoardDetections] = []
-    with cellkit.router(cfg), cellkit.bus(cfg) as bus, cellkit.services(["sim_robot", "vision"], env, tmp_path) as procs:
+    with cellkit.router(cfg), cellkit.bus(cfg) as bus, cellkit.services(["sim_robot", "vision"], env,
+                                                                        tmp_path) as procs:
         bus.subscribe(keys.sim_truth(cfg.cell_id), schemas.SimTruth, truth.append)
         bus.subscribe(keys.board_detections(cfg.cell_id, "overhead"), schemas.BoardDetections, boards.append)
-        cellkit.wait_until(lambda: {"sim_robot", "vision"} <= bus.alive_services(), 60, 0.2, "sim_robot and vision alive")
+        cellkit.wait_until(lambda: {"sim_robot", "vision"} <= bus.alive_services(), 60, 0.2,
+                           "sim_robot and vision alive")
         request = schemas.LocaliseRequest(target="panel", camera="overhead", frames=2, timeout_s=40.0)
         reply = bus.query(keys.vision_localise(cfg.cell_id), request, schemas.LocaliseReply, 45.0)
         assert reply.found and reply.panel is not None, reply.reason

@@ -20,7 +20,8 @@ T_045 = PoseSpec(xyz=[-0.05, -0.04, 0.45], rpy_deg=[4.0, -3.0, 12.0]).matrix()
 
 
 def _corners(blur: float) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...], np.ndarray]:
-    """(image, K, cornerSubPix's corners, the true corners in the same order (M, 4, 2)) of the gripper's 4x4 at 0.45 m."""
+    """(image, K, cornerSubPix's corners, the true corners in the same order (M, 4, 2)) of the gripper's 4x4 at 0.45
+    m."""
     camera = _camera("gripper")
     board, spec = _board("tip_4x4")
     image = render(camera, [(board, T_045)], Look(blur_sigma_px=blur), np.random.default_rng(0))

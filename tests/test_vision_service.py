@@ -57,7 +57,8 @@ class Harness:
         self.env = cellkit.cell_env()
         self.cfg = cellkit.load(self.env)
         self.settings = VisionConfig(data_dir=str(tmp_path / "data"), calibration_dir=str(tmp_path / "calibration"),
-                                     idle_rate_hz=1000.0)  # every frame pushed is detected (the throttle has its own test)
+                                     # every frame pushed is detected (the throttle has its own test)
+                                     idle_rate_hz=1000.0)
         self.cameras = {c.name: FakeCamera(c.name) for c in self.cfg.description.cameras}
         self.received: dict[str, list[object]] = {"boards": [], "pbvs": []}
         self.event = threading.Event()
@@ -92,12 +93,13 @@ def gripper_scene(h: Harness, moving_offset: np.ndarray | None = None) -> Callab
     if moving_offset is not None:
         T_cam_moving = T_cam_ref @ moving_offset @ inverse(T_cam_ref) @ T_cam_moving
     cam = h.models("gripper")
-    return lambda seed: render(cam, np.eye(4), [(moving, T_cam_moving), (reference, T_cam_ref)], [], np.random.default_rng(seed))
+    return lambda seed: render(cam, np.eye(4), [(moving, T_cam_moving), (reference, T_cam_ref)], [],
+                               np.random.default_rng(seed))
 
 
 def test_bad_frames_are_rejected_with_reasons_and_counted(harness: tuple[Harness, Vision]) -> None:
-    """Wrong size, truncated bytes, an unknown encoding, garbage bytes and a frame without markers are each published as a
-    rejection naming the problem and counted in health; a good frame after them is still detected."""
+    """Wrong size, truncated bytes, an unknown encoding, garbage bytes and a frame without markers are each published as
+    a rejection naming the problem and counted in health; a good frame after them is still detected."""
     h, vision = harness
     cam = h.cameras["gripper"]
     w, h_px = 2448, 2048
@@ -166,7 +168,8 @@ def test_localise_panel_from_the_overhead_view(harness: tuple[Harness, Vision]) 
     h, vision = harness
     d = h.cfg.description
     spec = h.cfg.cell().panel("tip")
-    T_world_panel = d.nests[0].T_world_nest.matrix() @ PoseSpec(xyz=[0.03, -0.02, 0.006], rpy_deg=[0.0, 0.0, 3.0]).matrix()
+    T_world_panel = d.nests[0].T_world_nest.matrix() @ PoseSpec(xyz=[0.03, -0.02, 0.006],
+                                                                rpy_deg=[0.0, 0.0, 3.0]).matrix()
     cam = h.models("overhead")
     T_camera_world = inverse(h.cfg.cell().camera("overhead").T_mount_camera.matrix())
     boards = [(b, T_world_panel @ b.T_carrier_board.matrix()) for b in spec.boards]
@@ -208,7 +211,8 @@ def test_untracked_cameras_are_detected_at_the_idle_rate(tmp_path: Path) -> None
     h = Harness(tmp_path)
     h.settings = msgspec.structs.replace(h.settings, idle_rate_hz=2.0)
     with cellkit.router(h.cfg), cellkit.bus(h.cfg, "vision") as bus, cellkit.bus(h.cfg, "observer") as obs:
-        obs.subscribe(keys.board_detections(h.cfg.cell_id, "gripper"), schemas.BoardDetections, h.received["boards"].append)
+        obs.subscribe(keys.board_detections(h.cfg.cell_id, "gripper"), schemas.BoardDetections,
+                      h.received["boards"].append)
         with Vision(h.cfg, h.settings, bus, backends=dict(h.cameras)) as vision:
             time.sleep(0.3)
             image = np.full((2048, 2448), 80, np.uint8)
@@ -272,7 +276,8 @@ def test_teach_from_the_cells_geometry(harness: tuple[Harness, Vision]) -> None:
     reply = vision.teach(schemas.PbvsTeach(moving="tip_4x4", reference="nest_a_ref", desired=desired))
     assert reply.accepted and reply.frames == 0
     wrong = schemas.Pose(parent="tip_4x4", child="nest_a_ref", p=p, q=q)
-    assert "must be of" in vision.teach(schemas.PbvsTeach(moving="tip_4x4", reference="nest_a_ref", desired=wrong)).reason
+    assert "must be of" in vision.teach(schemas.PbvsTeach(moving="tip_4x4", reference="nest_a_ref",
+                                                          desired=wrong)).reason
     nan = schemas.Pose(parent="nest_a_ref", child="tip_4x4", p=[float("nan"), 0, 0], q=q)
     assert not vision.teach(schemas.PbvsTeach(moving="tip_4x4", reference="nest_a_ref", desired=nan)).accepted
     assert vision.track(schemas.PbvsTrack(moving="tip_4x4", reference="nest_a_ref")).accepted

@@ -84,7 +84,8 @@ class Feed:
 def watch(modules: Path, cell: Cell, topics: list[str], count: int = 1, timeout_ms: int = 20_000) -> dict[str, Any]:
     """Run Foxglove's client on ``topics`` until each brought ``count`` messages: messages by topic, server info."""
     script = Path(__file__).resolve().parent / "node" / "foxglove_client.js"
-    r = subprocess.run(["node", str(script), cell.url, ",".join(topics), str(count), str(timeout_ms)], capture_output=True,
+    r = subprocess.run(["node", str(script), cell.url, ",".join(topics), str(count), str(timeout_ms)],
+                       capture_output=True,
                        text=True, timeout=timeout_ms / 1000 + 30, env=dict(os.environ, NODE_PATH=str(modules)),
                        cwd=modules.parent)
     lines = [json.loads(line) for line in r.stdout.splitlines() if line.startswith("{")]
@@ -137,7 +138,8 @@ def test_foxglove_client_gets_the_robot_in_its_joint_configuration(cell: Cell, m
         got = watch(modules, cell, [fx.TF_TOPIC, fx.ROBOT_TOPIC, fx.JOINTS_TOPIC], count=2)
         cellkit.wait_until(lambda: _viz_counters(bus, cell.cfg)["streams_declared"] == 0, 10, 0.5,
                            "the joint stream given up once the client left")
-    assert not set(got["serverInfo"]["capabilities"]) & {"clientPublish", "services", "parameters", "parametersSubscribe"}
+    assert not set(got["serverInfo"]["capabilities"]) & {"clientPublish", "services", "parameters",
+                                                         "parametersSubscribe"}
     frames = {t["childFrameId"]: t for t in got["messages"][fx.TF_TOPIC][-1]["message"]["transforms"]}
     assert set(view.link_names) | {"camera:overhead", "camera:gripper"} <= set(frames)
     T_world_tool = cell.cfg.cell().kinematics.fk(np.array(Q), "tool")
@@ -155,7 +157,8 @@ def test_the_parts_the_path_and_a_camera_preview(cell: Cell, modules: Path) -> N
     cid = cell.cfg.cell_id
     grasp = schemas.Pose(parent="tool", child="panel", p=[0.0, 0.0, 0.006], q=[0.0, 1.0, 0.0, 0.0])
     placed = schemas.SceneObject(name="panel:tip-1", size=[2.0, 2.0, 0.012],
-                                 pose=schemas.Pose(parent="world", child="panel:tip-1", p=[-1.1, 1.75, 0.506], q=[1, 0, 0, 0]))
+                                 pose=schemas.Pose(parent="world", child="panel:tip-1", p=[-1.1, 1.75, 0.506],
+                                                   q=[1, 0, 0, 0]))
     path = [[1.0, 0.0, 1.2], [1.2, 0.5, 1.3], [0.0, 1.5, 1.4]]
     image = np.full((120, 160), 90, np.uint8)
     cv2.circle(image, (80, 60), 30, 250, -1)

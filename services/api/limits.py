@@ -39,7 +39,8 @@ class BodyLimit:
             try:
                 too_big = int(declared) > limit
             except ValueError:
-                await _problem(send, 400, "Bad request", "bad-request", f"Content-Length {declared[:20]!r} is not a number")
+                await _problem(send, 400, "Bad request", "bad-request",
+                               f"Content-Length {declared[:20]!r} is not a number")
                 return
             if too_big:
                 await _too_large(send, limit, f"{int(declared)} bytes declared")
@@ -74,13 +75,15 @@ def _replay(messages: list[Message], then: Receive | None = None) -> Receive:
 
 
 async def _too_large(send: Send, limit: int, what: str) -> None:
-    await _problem(send, 413, "Request body too large", "too-large", f"the body of this route is at most {limit} bytes; {what}")
+    await _problem(send, 413, "Request body too large", "too-large",
+                   f"the body of this route is at most {limit} bytes; {what}")
 
 
 async def _problem(send: Send, status: int, title: str, kind: str, detail: str) -> None:
     body = json.dumps({"type": problem_type(kind), "title": title, "status": status, "detail": detail}).encode()
     await send({"type": "http.response.start", "status": status,
-                "headers": [(b"content-type", b"application/problem+json"), (b"content-length", str(len(body)).encode()),
+                "headers": [(b"content-type", b"application/problem+json"),
+                            (b"content-length", str(len(body)).encode()),
                             (b"connection", b"close")]})
     await send({"type": "http.response.body", "body": body})
 

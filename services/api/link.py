@@ -304,7 +304,8 @@ class CellLink:
         """The API's own health fields (for :class:`services.common.service.Health`)."""
         counters = {"ws_clients": float(self.client_count), "ws_dropped": float(self.dropped)}
         if self.recorder is not None:
-            counters |= {"recorder_dropped": float(self.recorder.dropped), "recorder_written": float(self.recorder.written)}
+            counters |= {"recorder_dropped": float(self.recorder.dropped),
+                         "recorder_written": float(self.recorder.written)}
         return {"counters": counters}
 
     def links(self) -> dict[str, Any] | None:

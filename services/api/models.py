@@ -150,7 +150,8 @@ EXAMPLES |= {
                 "board": "tip_a",
                 "markers": 16,
                 "reprojection_error_px": 0.31,
-                "T_camera_board": {"parent": "overhead", "child": "tip_a", "p": [0.1, 0.2, 2.4], "q": [0.0, 1.0, 0.0, 0.0]},
+                "T_camera_board": {"parent": "overhead", "child": "tip_a", "p": [0.1, 0.2, 2.4],
+                                   "q": [0.0, 1.0, 0.0, 0.0]},
             }
         ],
     },
@@ -170,11 +171,13 @@ class ProcessCommandRequest(BaseModel):
     model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{"command": "start", "job": "skeleton"}]})
 
     command: ProcessCommandKind
-    job: str | None = Field(default=None, max_length=64, description="job name for start/step; the configured default if omitted")
+    job: str | None = Field(default=None, max_length=64,
+                            description="job name for start/step; the configured default if omitted")
 
 
 class TeleopRequest(BaseModel):
-    """Enter teleoperation: a Jog goal to motion; then send TeleopInput samples (WebSocket or POST /motion/teleop/input)."""
+    """Enter teleoperation: a Jog goal to motion; then send TeleopInput samples (WebSocket or POST
+    /motion/teleop/input)."""
 
     model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{"frame": "tool", "speed_scale": 0.25}]})
 
@@ -184,14 +187,16 @@ class TeleopRequest(BaseModel):
     pivot: Annotated[list[float], Field(min_length=3, max_length=3)] = Field(
         default_factory=lambda: [0.0, 0.0, 0.0], description="cylindrical axis point / sphere centre in world [m]"
     )
-    speed_scale: float = Field(default=0.25, gt=0.0, le=1.0, description="full deflection as a fraction of the jog speeds")
+    speed_scale: float = Field(default=0.25, gt=0.0, le=1.0,
+                               description="full deflection as a fraction of the jog speeds")
 
 
 class TeleopInputRequest(BaseModel):
     """One sample of the operator's jog device; send 20–50 per second while jogging, deadman false on release."""
 
     model_config = ConfigDict(
-        extra="forbid", json_schema_extra={"examples": [{"axes": [0.0, 0.5, 0.0, 0.0, 0.0, 0.0], "deadman": True, "seq": 17}]}
+        extra="forbid",
+        json_schema_extra={"examples": [{"axes": [0.0, 0.5, 0.0, 0.0, 0.0, 0.0], "deadman": True, "seq": 17}]}
     )
 
     axes: Annotated[list[Annotated[float, Field(ge=-1.0, le=1.0)]], Field(min_length=6, max_length=6)] = Field(
@@ -213,7 +218,8 @@ class SpeedOverrideRequest(BaseModel):
 class PoseIn(BaseModel):
     """A tool pose in world: position [m] and unit quaternion (w, x, y, z)."""
 
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{"p": [1.2, 0.0, 1.1], "q": [0.0, 1.0, 0.0, 0.0]}]})
+    model_config = ConfigDict(extra="forbid",
+                              json_schema_extra={"examples": [{"p": [1.2, 0.0, 1.1], "q": [0.0, 1.0, 0.0, 0.0]}]})
 
     p: Annotated[list[Annotated[float, Field(ge=-10.0, le=10.0)]], Field(min_length=3, max_length=3)] = Field(
         description="position of the tool centre point in world [m]"
@@ -254,7 +260,8 @@ class PlanRequestIn(BaseModel):
     speed_scale: float = Field(
         default=1.0, gt=0.0, le=1.0, description="fraction of the joint velocity, acceleration and jerk limits"
     )
-    shaping: Literal["zv", "zvd", "none"] = Field(default="zvd", description="input shaper at the panel's mode frequency")
+    shaping: Literal["zv", "zvd", "none"] = Field(default="zvd",
+                                                  description="input shaper at the panel's mode frequency")
     mode_hz: float = Field(
         default=0.0, ge=0.0, le=100.0, description="mode to shape for [Hz]; 0: identified by ft, else configured"
     )
@@ -266,7 +273,8 @@ class FollowRequest(BaseModel):
     model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{"speed_scale": 0.5, "shared": False}]})
 
     speed_scale: float = Field(default=1.0, gt=0.0, le=1.0)
-    shared: bool = Field(default=False, description="shared control: SpeedOverride samples scale the speed along the path")
+    shared: bool = Field(default=False,
+                         description="shared control: SpeedOverride samples scale the speed along the path")
 
 
 class TareRequest(BaseModel):
@@ -382,7 +390,8 @@ class ProcessEvents(BaseModel):
 
 class Step(BaseModel):
     index: int = Field(description="from 0")
-    name: str = Field(description="the step's name; empty for a step not reached yet (the process does not publish its list)")
+    name: str = Field(description="the step's name; empty for a step not reached yet (the process does not publish its "
+                                  "list)")
     status: Literal["done", "current", "pending"]
 
 

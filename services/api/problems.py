@@ -60,7 +60,8 @@ class Problem(Exception):
 
 def responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
     """OpenAPI ``responses=`` entries documenting problem details for ``statuses``."""
-    return {s: {"model": ProblemModel, "description": HTTPStatus(s).phrase, "content": {PROBLEM_JSON: {}}} for s in statuses}
+    return {s: {"model": ProblemModel, "description": HTTPStatus(s).phrase,
+                "content": {PROBLEM_JSON: {}}} for s in statuses}
 
 
 async def _on_problem(_request: Request, exc: Exception) -> JSONResponse:
@@ -75,7 +76,8 @@ async def _on_http(_request: Request, exc: Exception) -> JSONResponse:
 
 async def _on_unexpected(_request: Request, exc: Exception) -> JSONResponse:
     log.error("unhandled %s: %s", type(exc).__name__, exc, exc_info=exc)
-    return Problem(500, f"{type(exc).__name__}: {exc}", type_=problem_type("internal"), title="Internal error").response()
+    return Problem(500, f"{type(exc).__name__}: {exc}", type_=problem_type("internal"),
+                   title="Internal error").response()
 
 
 async def _on_validation(_request: Request, exc: Exception) -> JSONResponse:

@@ -71,7 +71,8 @@ def job_out(info: schemas.JobInfo, directory: Path, active: str | None, toleranc
                                  rotation_error_deg=[round(math.degrees(x), 5) for x in rec.rotation_error],
                                  recording=recording or ""))
     base = {k: v for k, v in msgspec.structs.asdict(info).items() if k != "records"}
-    return JobOut(**base, records=records, recordings=[p.name for p in files], tolerance_mm=round(tolerance_m * 1000, 4))
+    return JobOut(**base, records=records, recordings=[p.name for p in files],
+                  tolerance_mm=round(tolerance_m * 1000, 4))
 
 
 def row(record: Any) -> dict[str, Any]:

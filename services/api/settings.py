@@ -66,7 +66,8 @@ class Settings:
         for i, spec in enumerate(api.tokens):
             secret = environ.get(spec.env, "")
             if not secret:
-                raise ConfigError(f"key `api.tokens[{i}].env`: environment variable {spec.env} (token of {spec.user}) is not set")
+                raise ConfigError(f"key `api.tokens[{i}].env`: environment variable {spec.env} (token of {spec.user}) "
+                                  "is not set")
             if secret in tokens:
                 raise ConfigError(f"key `api.tokens[{i}]`: {spec.user} has the same token as {tokens[secret].name}")
             tokens[secret] = User(spec.user, spec.role)

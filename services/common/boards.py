@@ -25,12 +25,14 @@ def dictionary(name: str) -> cv2.aruco.Dictionary:
 
 
 def board_object(spec: BoardSpec) -> cv2.aruco.GridBoard:
-    """The OpenCV grid board of a spec: (cols, rows) markers of marker_length [m], gap [m] apart, ids first_id.. row by row."""
+    """The OpenCV grid board of a spec: (cols, rows) markers of marker_length [m], gap [m] apart, ids first_id.. row by
+    row."""
     markers = dictionary(spec.dictionary)
     count = spec.cols * spec.rows
     size = markers.bytesList.shape[0]
     if spec.first_id < 0 or spec.first_id + count > size:
         last = spec.first_id + count - 1
-        raise CellError(f"board {spec.name!r}: ids {spec.first_id}..{last} are not all in {spec.dictionary} (0..{size - 1})")
+        raise CellError(f"board {spec.name!r}: ids {spec.first_id}..{last} are not all in {spec.dictionary} "
+                        f"(0..{size - 1})")
     ids = np.arange(spec.first_id, spec.first_id + count, dtype=np.int32)
     return cv2.aruco.GridBoard((spec.cols, spec.rows), spec.marker_length, spec.gap, markers, ids)

@@ -87,7 +87,8 @@ def zenoh_config(bus: BusConfig, *, router: bool = False, peer: bool = False, id
     put("connect/exit_on_failure", {"router": False, "peer": False, "client": False})
     put(
         "connect/retry",
-        {"period_init_ms": bus.connect_retry_ms, "period_max_ms": bus.connect_retry_max_ms, "period_increase_factor": 1.5},
+        {"period_init_ms": bus.connect_retry_ms, "period_max_ms": bus.connect_retry_max_ms,
+         "period_increase_factor": 1.5},
     )
     if router:
         # The local router only routes: it keeps no storage and runs no admin plugin.
@@ -108,7 +109,8 @@ def _open_session(bus: BusConfig, peer: bool, who: str, identity: str) -> zenoh.
             return zenoh.open(conf)
         except zenoh.ZError as exc:
             if peer or time.monotonic() >= deadline:
-                raise NoRouter(f"{who}: no Zenoh router at {', '.join(bus.connect)} within {ROUTER_WAIT_S:.0f} s: {exc}") \
+                raise NoRouter(f"{who}: no Zenoh router at {', '.join(bus.connect)} within {ROUTER_WAIT_S:.0f} s: "
+                               f"{exc}") \
                     from None
         time.sleep(0.1)
 
@@ -188,7 +190,8 @@ class Bus:
         self._entities.append(pub)
         return Publisher(pub, key.message if isinstance(key, keys.Topic) else None, key)
 
-    def subscribe(self, key: str, type_: type[T], callback: Callable[[T], None], *, direct: bool = False) -> Subscription:
+    def subscribe(self, key: str, type_: type[T], callback: Callable[[T], None], *,
+                  direct: bool = False) -> Subscription:
         """Call ``callback(msg)`` for every message on ``key`` that decodes as ``type_``, until the returned
         subscription is undeclared (or the bus closed).
 
@@ -483,7 +486,8 @@ class SingletonClaim:
             except zenoh.ZError as exc:
                 if time.monotonic() >= deadline:
                     raise NoRouter(
-                        f"{self.service}: no Zenoh router at {', '.join(bus.connect)} within {self.router_timeout_s:.0f} s "
+                        f"{self.service}: no Zenoh router at {', '.join(bus.connect)} within "
+                        f"{self.router_timeout_s:.0f} s "
                         f"(needed to check that no other {self.service} runs on cell {self.config.cell_id}): {exc}"
                     ) from None
             if self.stop.wait(0.25):

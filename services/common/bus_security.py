@@ -176,14 +176,16 @@ def issue(out: Path, hosts: Sequence[str] = (), days: int = 825, names: Sequence
               .add_extension(x509.BasicConstraints(ca=True, path_length=0), critical=True)
               .add_extension(x509.KeyUsage(digital_signature=True, key_cert_sign=True, crl_sign=True,
                                            content_commitment=False, key_encipherment=False, data_encipherment=False,
-                                           key_agreement=False, encipher_only=False, decipher_only=False), critical=True)
+                                           key_agreement=False, encipher_only=False, decipher_only=False),
+                             critical=True)
               .sign(ca_key, hashes.SHA256()))
         write_atomic(ca_key_path, pem_key(ca_key))
         public(ca_cert_path, ca.public_bytes(serialization.Encoding.PEM))
     written = [ca_cert_path]
     for name in names:
         key = ec.generate_private_key(ec.SECP256R1())
-        alt: list[x509.GeneralName] = [x509.DNSName(name.replace("_", "-")), x509.DNSName(name), x509.DNSName("localhost"),
+        alt: list[x509.GeneralName] = [x509.DNSName(name.replace("_", "-")), x509.DNSName(name),
+                                       x509.DNSName("localhost"),
                                        x509.IPAddress(ipaddress.ip_address("127.0.0.1"))]
         for h in hosts:
             try:
@@ -194,7 +196,8 @@ def issue(out: Path, hosts: Sequence[str] = (), days: int = 825, names: Sequence
                 .issuer_name(ca.subject).public_key(key.public_key()).serial_number(x509.random_serial_number())
                 .not_valid_before(now).not_valid_after(now + datetime.timedelta(days=days))
                 .add_extension(x509.SubjectAlternativeName(alt), critical=False)
-                .add_extension(x509.ExtendedKeyUsage([ExtendedKeyUsageOID.SERVER_AUTH, ExtendedKeyUsageOID.CLIENT_AUTH]),
+                .add_extension(x509.ExtendedKeyUsage([ExtendedKeyUsageOID.SERVER_AUTH,
+                                                      ExtendedKeyUsageOID.CLIENT_AUTH]),
                                critical=False)
                 .add_extension(x509.BasicConstraints(ca=False, path_length=None), critical=True)
                 .sign(ca_key, hashes.SHA256()))  # type: ignore[arg-type]

@@ -147,7 +147,8 @@ class SimConfig(_Strict):
     # nice, not FIFO: its physics beside the loop's real-time threads put 2 cores past the kernel's RT budget
     # (sched_rt_runtime_us), which then throttled every FIFO thread for tens of ms (control steps of 40-55 ms)
     realtime: RealtimeConfig = msgspec.field(default_factory=lambda: RealtimeConfig(policy="nice", fifo_priority=60))
-    rdt_rate_hz: float = 500.0  # the Net F/T box's RDT output rate: twice the robot's, and half the CPU of 1 kHz on 2 cores
+    # the Net F/T box's RDT output rate: twice the robot's, and half the CPU of 1 kHz on 2 cores
+    rdt_rate_hz: float = 500.0
     ft_noise_force: float = 0.3  # [N] 1 σ per sample
     ft_noise_torque: float = 0.02  # [N m] 1 σ per sample
     ft_bias_force: float = 5.0  # [N] largest bias per axis (seeded)
@@ -212,7 +213,8 @@ class FtConfig(_Strict):
     sample_timeout_s: float = 0.02  # no sample for this long: the sensor is reported stale
     data_dir: str = "var/ft"  # identified loads (one JSON per payload)
     restart_after_s: float = 0.1  # no RDT record for this long: the stream is requested again
-    publish_rate_hz: float = 250.0  # ft/wrench (tool) at most this often, the peak kept (guard, compliance: every sample)
+    # ft/wrench (tool) at most this often, the peak kept (guard, compliance: every sample)
+    publish_rate_hz: float = 250.0
     diagnostic_rate_hz: float = 25.0  # ft/wrench/raw and ft/wrench/sensor (diagnostics), the latest sample
     batch_period_s: float = 0.004  # samples taken in as one batch at most this often (0: each as it comes) [s]
     payload: str = "gripper"  # load compensated from the start (a saved identification; else the nominal gripper)
@@ -251,7 +253,8 @@ class ProcessConfig(_Strict):
     approach_height_m: float = 0.015  # the approach ends this far above the grasp pose [m] (the nest's height is known)
     lift_height_m: float = 0.1  # lift: straight up off the pick-up nest [m]
     retreat_height_m: float = 0.3  # retreat: straight up off the placed panel [m]
-    pre_place_height_m: float = 0.02  # pre-place: above the placed grasp pose [m] (the seed: 5 cm; the nests are within 2 mm)
+    # pre-place: above the placed grasp pose [m] (the seed: 5 cm; the nests are within 2 mm)
+    pre_place_height_m: float = 0.02
     # contact: press the cups on with this force [N]. The seed pressed 250 N; the cups seal from 2 mm (120 N for six),
     # and what they are pressed with at the grip comes back as a push on the seated panel when the vacuum lets go
     contact_force_n: float = 200.0
@@ -263,7 +266,8 @@ class ProcessConfig(_Strict):
     # with the gripper (2.55 m at the flange) [m]
     reach_m: float = 2.3
     release_force_n: float = 20.0  # release: ease the press to this before the vacuum goes off [N]
-    guard_force_n: list[float] = msgspec.field(default_factory=lambda: [300.0, 300.0, 450.0])  # ft guard, tool x y z [N]
+    # ft guard, tool x y z [N]
+    guard_force_n: list[float] = msgspec.field(default_factory=lambda: [300.0, 300.0, 450.0])
     guard_torque_nm: list[float] = msgspec.field(default_factory=lambda: [300.0, 300.0, 300.0])  # [N m]
     # the guard stops the robot when the sensor is silent this long [s]; ft's GuardSet takes at most 1 s, so a longer
     # one is refused here, at load, not at the first guarded step
@@ -286,9 +290,11 @@ class ProcessConfig(_Strict):
     vacuum_unreadable_s: Annotated[float, msgspec.Meta(gt=0.0, le=10.0)] = 1.0
     pbvs_gain: float = 1.0  # [1/s] PBVS gain for vision's law (used when PbvsTrack has a gain field); 0: no PBVS motion
     pbvs_tolerance_m: float = 0.0002  # place: aligned within this [m] (as measured; the goal is 0.5 mm, true)
-    transport_speed_scale: float = 1.0  # the planned transport, timed within the joint limits and shaped for the panel's mode
+    # the planned transport, timed within the joint limits and shaped for the panel's mode
+    transport_speed_scale: float = 1.0
     place_dwell_s: float = 0.3  # place: seated and aligned, the press runs on this long [s]
-    tool_speed_scale: float = 0.5  # straight tool lines of the empty gripper (approach, retreat), fraction of the joint limits
+    # straight tool lines of the empty gripper (approach, retreat), fraction of the joint limits
+    tool_speed_scale: float = 0.5
     held_speed_scale: float = 0.3  # straight tool lines holding a panel (lift, pre-place; shaped for its mode)
     payload_gripper: str = "gripper"  # ft payload names: the empty gripper, and the gripper holding a panel
     payload_held: str = "gripper+{panel}"
@@ -352,7 +358,8 @@ class VisionConfig(_Strict):
     refine_aspect_by_camera: dict[str, bool] = msgspec.field(default_factory=lambda: {"overhead": False})
     aspect_memory_frames: float = 50.0  # the running estimate forgets older frames with this time constant [frames]
     max_aspect_error: float = 0.005  # a frame whose estimate is further than this from nominal is not used (relative)
-    aspect_prior_sigma: float = 0.001  # how well the calibration's own fy/fx is known (1 σ, relative): the prior's weight
+    # how well the calibration's own fy/fx is known (1 σ, relative): the prior's weight
+    aspect_prior_sigma: float = 0.001
     # the estimate leaves the calibration's ratio only when it is further than this many of its σ (noise never moves it)
     aspect_evidence_sigma: float = 3.0
     # a frame's estimate errs by about this share of its σ alike frame after frame (the corners' systematic error, a

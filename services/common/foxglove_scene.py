@@ -98,7 +98,8 @@ def entity(shape: Shape, t_ns: int) -> fm.SceneEntity:
         return fm.SceneEntity(timestamp=stamp(t_ns), frame_id=shape.frame, id=shape.name, frame_locked=True,
                               cubes=[fm.CubePrimitive(pose=pose, size=size, color=color)])
     return fm.SceneEntity(timestamp=stamp(t_ns), frame_id=shape.frame, id=shape.name, frame_locked=True,
-                          cylinders=[fm.CylinderPrimitive(pose=pose, size=size, bottom_scale=1.0, top_scale=1.0, color=color)])
+                          cylinders=[fm.CylinderPrimitive(pose=pose, size=size, bottom_scale=1.0, top_scale=1.0,
+                                                          color=color)])
 
 
 def scene(shapes: Iterable[Shape], t_ns: int, *, replace: bool = False) -> fm.SceneUpdate:
@@ -122,7 +123,8 @@ def path(plan: schemas.PlanReply, t_ns: int) -> fm.SceneUpdate:
     """The tool positions of the last planned path, and a sphere at each of its ends."""
     points = [fm.Point3(x=p[0], y=p[1], z=p[2]) for p in plan.tool_path]
     if not points:
-        return fm.SceneUpdate(deletions=[fm.SceneEntityDeletion(timestamp=stamp(t_ns), type=fm.SceneEntityDeletionType.All)])
+        return fm.SceneUpdate(deletions=[fm.SceneEntityDeletion(timestamp=stamp(t_ns),
+                                                                type=fm.SceneEntityDeletionType.All)])
     identity = _pose((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
     ends = [fm.SpherePrimitive(pose=_pose(p, (1.0, 0.0, 0.0, 0.0)), size=fm.Vector3(x=0.06, y=0.06, z=0.06),
                                color=_color(WAYPOINT_RGBA)) for p in (plan.tool_path[0], plan.tool_path[-1])]
@@ -130,7 +132,8 @@ def path(plan: schemas.PlanReply, t_ns: int) -> fm.SceneUpdate:
                             color=_color(PATH_RGBA))
     return fm.SceneUpdate(entities=[fm.SceneEntity(timestamp=stamp(t_ns), frame_id=ROOT, id=f"path:{plan.path_id}",
                                                    lines=[line], spheres=ends)],
-                          deletions=[fm.SceneEntityDeletion(timestamp=stamp(t_ns), type=fm.SceneEntityDeletionType.All)])
+                          deletions=[fm.SceneEntityDeletion(timestamp=stamp(t_ns),
+                                                            type=fm.SceneEntityDeletionType.All)])
 
 
 def wrench_arrow(wrench: schemas.Wrench, t_ns: int) -> fm.SceneUpdate:
@@ -191,7 +194,8 @@ class Recording:
         self._static = view.static_transforms()
 
     def opening(self, t_ns: int) -> list[tuple[str, FoxgloveMessage]]:
-        return [(ROBOT_TOPIC, scene(self.view.robot_shapes(), t_ns)), (CELL_TOPIC, scene(self.view.cell_shapes(), t_ns)),
+        return [(ROBOT_TOPIC, scene(self.view.robot_shapes(), t_ns)),
+                (CELL_TOPIC, scene(self.view.cell_shapes(), t_ns)),
                 (PARTS_TOPIC, parts(self.view, self._scene, self._located, t_ns))]
 
     def derive(self, msg: Any, t_ns: int) -> list[tuple[str, FoxgloveMessage]]:

@@ -73,7 +73,8 @@ def tls_env(env: dict[str, str], tls_dir: str | Path) -> dict[str, str]:
     """``env``'s cell on Zenoh's TLS with the certificates of ``cell certs tls_dir`` (bus_security): the same
     loopback router port, every endpoint tls/, peers listening on any port."""
     router = env["CELL__BUS__ROUTER_LISTEN"].replace("tcp/", "tls/")
-    return env | {"CELL__BUS__ROUTER_LISTEN": router, "CELL__BUS__CONNECT": env["CELL__BUS__CONNECT"].replace("tcp/", "tls/"),
+    return env | {"CELL__BUS__ROUTER_LISTEN": router,
+                  "CELL__BUS__CONNECT": env["CELL__BUS__CONNECT"].replace("tcp/", "tls/"),
                   "CELL__BUS__LISTEN": '["tls/127.0.0.1:0"]', "CELL__BUS__TLS_DIR": str(tls_dir)}
 
 

@@ -43,7 +43,8 @@ def _xy_yaw(T: np.ndarray) -> tuple[list[float], float]:
     return [float(T[0, 3]), float(T[1, 3])], float(np.arctan2(T[1, 0], T[0, 0]))
 
 
-def placement(cell: Cell, truth: schemas.SimTruth, panels: Sequence[schemas.JobPanel], i: int) -> schemas.SimPlacement | None:
+def placement(cell: Cell, truth: schemas.SimTruth, panels: Sequence[schemas.JobPanel],
+              i: int) -> schemas.SimPlacement | None:
     """Panel ``i``'s true placement error in ``truth``; None when the truth does not show it placed."""
     T_true = placed_panel(truth, panels[i].nest)
     T_nest = true_nest(truth, panels[i].nest)

@@ -208,7 +208,8 @@ class Gateway:
         if self.prev is not None and pkt.robot_time > self.prev.robot_time:
             velocity = (pkt.q - self.prev.q) / (pkt.robot_time - self.prev.robot_time)
         if self.prev is not None and self.prev.egm_state != pkt.egm_state:
-            self._event(pkt.robot_time, "session", f"controller EGM state {self.prev.egm_state} -> {pkt.egm_state}", False)
+            self._event(pkt.robot_time, "session", f"controller EGM state {self.prev.egm_state} -> {pkt.egm_state}",
+                        False)
         self.prev, self.prev_velocity = pkt, velocity
         self.last_packet_at = received_at
         stopped = controller_stop(pkt)
@@ -270,7 +271,8 @@ class Gateway:
                 # restart from it take a few cycles more than the stall itself): a motion that never restarts
                 if self.unused > 2 * self.config.egm.watchdog_cycles:
                     self.stats["watchdog_trips"] += 1
-                    self._trip(pkt, f"watchdog: no command continuing the stream for {self.unused} packets (newest from "
+                    self._trip(pkt,
+                               f"watchdog: no command continuing the stream for {self.unused} packets (newest from "
                                     f"packet {cmd.state_seq}, stream {cmd.chain})", "watchdog")
                     self.unused = 0
                     return self._choose(pkt, velocity, None, on_time)
@@ -444,10 +446,12 @@ class Gateway:
                 return schemas.ArmReply(
                     armed=False,
                     reason=f"arm position is {np.degrees(abs(q[j] - pkt.q[j])):.3f} deg from joint {j + 1}'s "
-                           f"measured position; at most one cycle's motion ({np.degrees(self.v_max[j] * self.dt):.3f} deg)",
+                           f"measured position; at most one cycle's motion ({np.degrees(self.v_max[j] * self.dt):.3f} "
+                           "deg)",
                 )
             if pkt.seqno - req.state_seq > self.config.egm.watchdog_cycles:
-                return schemas.ArmReply(armed=False, reason=f"arm request from packet {req.state_seq} is stale (now {pkt.seqno})")
+                return schemas.ArmReply(armed=False,
+                                        reason=f"arm request from packet {req.state_seq} is stale (now {pkt.seqno})")
             self.armed, self.hold_reason, self.hold_q, self.brake, self.braked = True, "", None, None, False
             self.brake_k = 0
             self.forwarded = self.own = (req.stamp, q, np.zeros(6))
@@ -463,7 +467,8 @@ class Gateway:
 
     def figures(self) -> schemas.EgmStats:
         lat = np.asarray(self.latencies) * 1e3
-        median, p99, worst = (float(np.median(lat)), float(np.percentile(lat, 99)), float(lat.max())) if lat.size else (0.0,) * 3
+        median, p99, worst = (float(np.median(lat)), float(np.percentile(lat, 99)),
+                              float(lat.max())) if lat.size else (0.0,) * 3
         s = self.stats
         return schemas.EgmStats(
             stamp=time.monotonic(), packet_rate_hz=self.rate.rate_hz, latency_median_ms=median, latency_p99_ms=p99,
@@ -525,7 +530,8 @@ def controller_io(config: CellConfig) -> ControllerIo:
     user, password = os.environ.get(egm.rws_user_env), os.environ.get(egm.rws_password_env)
     logs.secret(password)
     if user is None or password is None:
-        log.info("no RWS credentials in %s/%s: using the controller's default account", egm.rws_user_env, egm.rws_password_env)
+        log.info("no RWS credentials in %s/%s: using the controller's default account", egm.rws_user_env,
+                 egm.rws_password_env)
     return ControllerIo(egm.rws_url, user, password, egm.io_timeout_s)
 
 

@@ -31,7 +31,8 @@ import schemas
 from services.common import frames
 
 ANGULAR_SLEW = 0.2  # the levelling rate changes at most this fast [rad/s²] (the gripper and panel: ~46 kg m²)
-SETTLE_FLOOR_N = 2.0  # the settle band is 5 % of the set point, but never narrower than this (a light touch of 20 N) [N]
+# the settle band is 5 % of the set point, but never narrower than this (a light touch of 20 N) [N]
+SETTLE_FLOOR_N = 2.0
 
 
 class ComplianceError(ValueError):
@@ -85,7 +86,8 @@ class AdmittanceLaw:
         """The push along the axis [N] from the compensated force on the sensor, tool frame [N]."""
         return -float(np.dot(force_tool[:3], self.axis))
 
-    def update(self, wrench_tool: np.ndarray | None, stamp: float) -> tuple[schemas.ServoTwist, schemas.ComplianceState]:
+    def update(self, wrench_tool: np.ndarray | None, stamp: float) -> tuple[schemas.ServoTwist,
+                                                                            schemas.ComplianceState]:
         """One step at robot time ``stamp`` [s] from the compensated tool-frame force (3) or wrench (6, for the
         levelling); None (no fresh sample) brings the tool to a stand."""
         self.seq += 1
@@ -114,7 +116,8 @@ class AdmittanceLaw:
             if not self.contact and abs(push) > self.req.contact_force:
                 self.contact = True
             error = self.set_point - push
-            self.speed = self._slew(float(np.clip(error / self.req.damping, -self.req.max_speed, self.req.max_speed)), dt)
+            self.speed = self._slew(float(np.clip(error / self.req.damping, -self.req.max_speed, self.req.max_speed)),
+                                    dt)
             self._level(torque, dt)
             if self.contact and abs(error) <= max(self.settle_band * self.set_point, SETTLE_FLOOR_N):
                 if self.in_band_since is None:

@@ -52,7 +52,8 @@ class Guard:
     def _where(self) -> str:
         return f" (step {self.step})" if self.step else ""
 
-    def check(self, wrench_tool: np.ndarray, stamp: float, seq: int, status_error: bool = False) -> schemas.ProtectiveStop | None:
+    def check(self, wrench_tool: np.ndarray, stamp: float, seq: int,
+              status_error: bool = False) -> schemas.ProtectiveStop | None:
         """The stop this sample raises (compensated wrench in the tool frame [N, N m]), or None."""
         if not self.armed or self.tripped is not None:
             return None

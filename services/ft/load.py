@@ -117,7 +117,8 @@ def fit_load(g_sensor: np.ndarray, wrenches: np.ndarray) -> LoadFit:
 
 def to_message(payload: str, fit: LoadFit | Load, stamp: float = 0.0) -> schemas.LoadEstimate:
     load = fit.load if isinstance(fit, LoadFit) else fit
-    msg = schemas.LoadEstimate(payload=payload, mass=load.mass, com=load.com.tolist(), force_bias=load.force_bias.tolist(),
+    msg = schemas.LoadEstimate(payload=payload, mass=load.mass, com=load.com.tolist(),
+                               force_bias=load.force_bias.tolist(),
                                torque_bias=load.torque_bias.tolist(), stamp=stamp)
     if isinstance(fit, LoadFit):
         msg.residual_force_rms, msg.residual_torque_rms, msg.poses = fit.residual_force_rms, fit.residual_torque_rms, fit.poses
@@ -125,7 +126,8 @@ def to_message(payload: str, fit: LoadFit | Load, stamp: float = 0.0) -> schemas
 
 
 def from_message(msg: schemas.LoadEstimate) -> Load:
-    return Load(msg.mass, np.asarray(msg.com, float), np.asarray(msg.force_bias, float), np.asarray(msg.torque_bias, float))
+    return Load(msg.mass, np.asarray(msg.com, float), np.asarray(msg.force_bias, float),
+                np.asarray(msg.torque_bias, float))
 
 
 class LoadStore:

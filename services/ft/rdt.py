@@ -62,7 +62,8 @@ class NetFtBackend(FtBackend):
             raise SensorError(f"counts per unit must be > 0, got {counts_per_force}, {counts_per_torque}")
         self.address = parse_address(address)
         self.scale = np.array([1.0 / counts_per_force] * 3 + [1.0 / counts_per_torque] * 3)
-        self._counts_to_wrench = np.vstack([np.zeros((3, 6)), np.diag(self.scale)])  # a record's 9 fields @ this: N, N m
+        # a record's 9 fields @ this: N, N m
+        self._counts_to_wrench = np.vstack([np.zeros((3, 6)), np.diag(self.scale)])
         self.restart_after_s = restart_after_s
         self._sock: socket.socket | None = None
         self._last_rdt: int | None = None

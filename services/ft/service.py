@@ -305,7 +305,8 @@ class FtCore:
                 fit = self.mode.add_batch(stamp, [r[9:12] for r in rows[first:]]) if first < n else None
                 if fit is not None:
                     out.mode = schemas.VibrationMode(stamp=stamp, frequency_hz=fit.frequency_hz, damping=fit.damping,
-                                                     amplitude=fit.amplitude, confidence=fit.confidence, cycles=fit.cycles)
+                                                     amplitude=fit.amplitude, confidence=fit.confidence,
+                                                     cycles=fit.cycles)
         return out
 
     def _tick(self, n: int) -> None:
@@ -351,12 +352,14 @@ class FtCore:
             except ComplianceError as exc:
                 return schemas.ComplianceReply(accepted=False, reason=str(exc))
             reason = "" if self.identified else f"compensating {self.payload}: identify the load for an accurate force"
-        log.info("compliance on along %s: %.0f N, then %.0f N after contact", req.axis, req.force_before, req.force_after)
+        log.info("compliance on along %s: %.0f N, then %.0f N after contact", req.axis, req.force_before,
+                 req.force_after)
         return schemas.ComplianceReply(accepted=True, reason=reason)
 
     # ---- waiting for samples (worker threads) ---------------------------------------------------
 
-    def collect(self, t0: float, duration: float, deadline: float, min_samples: int = 50) -> tuple[np.ndarray, np.ndarray, int]:
+    def collect(self, t0: float, duration: float, deadline: float,
+                min_samples: int = 50) -> tuple[np.ndarray, np.ndarray, int]:
         """Mean raw wrench and mean gravity (sensor frame) of the samples stamped from robot time ``t0`` [s] on,
         once they span ``duration`` [s] of robot time and number at least ``min_samples`` (a stalled stream makes
         the window longer, never empty); FtError at ``deadline`` (monotonic [s])."""
@@ -493,7 +496,8 @@ def select_payload(core: FtCore, req: schemas.PayloadSelect) -> schemas.Identify
                 break
             time.sleep(0.01)
         if moving:
-            return schemas.IdentifyReply(ok=False, reason=f"tare needs a still robot (and robot state): not still within "
+            return schemas.IdentifyReply(ok=False,
+                                         reason=f"tare needs a still robot (and robot state): not still within "
                                                           f"{TARE_STILL_WAIT_S:.0f} s")
         tare_s = core.config.ft.tare_s
         try:

@@ -117,7 +117,8 @@ async def build(server: Server) -> CellNodes:
     pns = await server.get_namespace_index(PACKML_URI)
     ns = await server.register_namespace(CELL_URI)
     base_type = server.get_node(ua.NodeId(BASE_OBJECT_TYPE, pns))
-    root = await server.nodes.objects.add_object(ua.NodeId(0, ns), ua.QualifiedName("PanelCell", ns), objecttype=base_type.nodeid,
+    root = await server.nodes.objects.add_object(ua.NodeId(0, ns), ua.QualifiedName("PanelCell", ns),
+                                                 objecttype=base_type.nodeid,
                                                  instantiate_optional=True)
     await complete(server, root, base_type)
 

@@ -11,8 +11,8 @@ and every call is appended to the audit log as the api's are.
 
 Security: ``Basic256Sha256`` Sign and SignAndEncrypt with the server's own certificate (made on first start,
 kept in ``opcua.data_dir``); user name and password from the environment variables ``opcua.users`` names, with
-the api's roles (viewer reads, subscribes and calls the reads; operator also commands). Anonymous access and the None policy exist
-only in the development mode, on loopback with no users (as the api's).
+the api's roles (viewer reads, subscribes and calls the reads; operator also commands). Anonymous access and the None
+policy exist only in the development mode, on loopback with no users (as the api's).
 """
 
 from __future__ import annotations
@@ -211,10 +211,12 @@ class CellServer:
                 self.server.link_method(node, self._unsupported(f"{machine}.{method}"))
         ns = self.nodes.ns
         for name, cmd in packml.VENDOR_COMMANDS.items():
-            await self.nodes.root.add_method(ua.NodeId(0, ns), ua.QualifiedName(name, ns), self._method(name, cmd), [], [])
+            await self.nodes.root.add_method(ua.NodeId(0, ns), ua.QualifiedName(name, ns), self._method(name, cmd), [],
+                                             [])
         text = ua.VariantType.String
         await self.nodes.root.add_method(ua.NodeId(0, ns), ua.QualifiedName("CreateJob", ns), self._create_job,
-                                         [_arg("Order", text), _arg("Panels", text, "JSON list of {panel, nest, reference}")],
+                                         [_arg("Order", text),
+                                          _arg("Panels", text, "JSON list of {panel, nest, reference}")],
                                          [_arg("JobId", text)])
         await self.nodes.root.add_method(ua.NodeId(0, ns), ua.QualifiedName("StartJob", ns), self._start_job,
                                          [_arg("JobId", text)], [])
@@ -224,7 +226,8 @@ class CellServer:
                                          [_arg("State", text, "only jobs in this state; empty for all")],
                                          [_arg("Jobs", text, "JSON: the jobs, newest first, their records left out")])
         await self.nodes.root.add_method(ua.NodeId(0, ns), ua.QualifiedName("GetJob", ns), self._get_job,
-                                         [_arg("JobId", text)], [_arg("Job", text, "JSON: the job with its panel records")])
+                                         [_arg("JobId", text)],
+                                         [_arg("Job", text, "JSON: the job with its panel records")])
         self.events = await self.server.get_event_generator(ua.ObjectIds.AuditUpdateMethodEventType, self.nodes.root)
         self.link.wake = self._wake
         await self.write()
@@ -269,9 +272,11 @@ class CellServer:
             self.defective_total += failed
         acc = self.placed_total + (0 if state.job in self._counted else placed)
         acc_bad = self.defective_total + (0 if state.job in self._counted else failed)
-        await self._admin("ProdProcessedCount", [ua.PackMLCountDataType(ID=1, Name="panels placed", Unit=PIECE, Count=placed,
+        await self._admin("ProdProcessedCount",
+                          [ua.PackMLCountDataType(ID=1, Name="panels placed", Unit=PIECE, Count=placed,
                                                                        AccCount=acc)])
-        await self._admin("ProdDefectiveCount", [ua.PackMLCountDataType(ID=1, Name="panels failed", Unit=PIECE, Count=failed,
+        await self._admin("ProdDefectiveCount",
+                          [ua.PackMLCountDataType(ID=1, Name="panels failed", Unit=PIECE, Count=failed,
                                                                        AccCount=acc_bad)])
         now = datetime.datetime.now(datetime.UTC)
         stop = state.reason if state.packml in ("Held", "Aborted", "Stopped", "Suspended") else ""
@@ -309,7 +314,8 @@ class CellServer:
 
     def _method(self, label: str, cmd: Cmd) -> Callable[..., Any]:
         async def call(parent: ua.NodeId, *args: Any) -> Any:
-            return await self._run(label, {}, lambda user: self._command(schemas.ProcessCommand(command=cmd, user=user.name)))
+            return await self._run(label, {},
+                                   lambda user: self._command(schemas.ProcessCommand(command=cmd, user=user.name)))
         return call
 
     def _unsupported(self, label: str) -> Callable[..., Any]:
@@ -334,7 +340,8 @@ class CellServer:
     async def _start_job(self, parent: ua.NodeId, job_id: ua.Variant) -> Any:
         def start(user: User) -> list[ua.Variant]:
             self._jobs(schemas.JobGet(id=str(job_id.Value or "")))  # an unknown job is BadNotFound, not a state
-            return self._command(schemas.ProcessCommand(command=Cmd.START, job_id=str(job_id.Value or ""), user=user.name))
+            return self._command(schemas.ProcessCommand(command=Cmd.START, job_id=str(job_id.Value or ""),
+                                                        user=user.name))
         return await self._run("StartJob", {"job": job_id.Value}, start)
 
     async def _cancel_job(self, parent: ua.NodeId, job_id: ua.Variant) -> Any:
@@ -367,7 +374,8 @@ class CellServer:
     def _command(self, command: schemas.ProcessCommand) -> list[ua.Variant]:
         reply = self._ask(lambda: self.link.command(command, self.timeout_s))
         if not reply.accepted:
-            raise Refusal(ua.StatusCodes.BadInvalidState, reply.reason or f"{command.command.value} refused in {reply.state}")
+            raise Refusal(ua.StatusCodes.BadInvalidState,
+                          reply.reason or f"{command.command.value} refused in {reply.state}")
         return []
 
     def _jobs(self, request: Any) -> schemas.JobReply:

@@ -62,7 +62,8 @@ SKELETON = [PlanStep("home", joint_pose="home"), PlanStep("approach", joint_pose
 
 
 def build(name: str, panels: list[schemas.JobPanel], config: ProcessConfig, cell: Cell) -> Job:
-    """The job ``name`` (with ``panels``, or the configured ones), checked against the cell; :class:`JobError` if not."""
+    """The job ``name`` (with ``panels``, or the configured ones), checked against the cell; :class:`JobError` if
+    not."""
     name = name or config.job
     if name == "skeleton" and not panels:
         return Job(_new_id(name), name, [], list(SKELETON))
@@ -71,7 +72,8 @@ def build(name: str, panels: list[schemas.JobPanel], config: ProcessConfig, cell
     name = "assembly"
     if not panels:
         try:
-            panels = [schemas.JobPanel(panel=p[0], nest=p[1], reference=p[2] if len(p) > 2 else "") for p in config.panels]
+            panels = [schemas.JobPanel(panel=p[0], nest=p[1],
+                                       reference=p[2] if len(p) > 2 else "") for p in config.panels]
         except IndexError:
             raise JobError(f"process.panels needs [panel, nest, reference] triples: {config.panels}") from None
     if not panels:
@@ -87,7 +89,8 @@ def build(name: str, panels: list[schemas.JobPanel], config: ProcessConfig, cell
             raise JobError(f"panel {i}: nest {jp.nest!r} is a {nest.kind} nest, not an assembly nest")
         known = {b.name for b in nest.boards} | boards_seen
         if jp.reference and jp.reference not in known:
-            raise JobError(f"panel {i}: reference {jp.reference!r} is neither a board of {jp.nest} nor of a panel placed "
+            raise JobError(f"panel {i}: reference {jp.reference!r} is neither a board of {jp.nest} nor of a panel "
+                           "placed "
                            f"before it; known: {sorted(known)}")
         boards_seen |= {b.name for b in spec.boards}
     plan = [PlanStep(step, i) for i in range(len(panels)) for step in CYCLE] + [PlanStep("home", len(panels) - 1)]

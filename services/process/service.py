@@ -278,14 +278,16 @@ class Process:
             try:
                 if machine.target(self.state_name, cmd.command.value) == machine.RESUMED:
                     return
-                job = self._created_job(cmd) if cmd.job_id else jobs.build(cmd.job, list(cmd.panels), self.pc, self.cell)
+                job = self._created_job(cmd) if cmd.job_id else jobs.build(cmd.job, list(cmd.panels), self.pc,
+                                                                           self.cell)
             except (Refused, JobError):
                 return  # refused by _command, with the machine's or the job's own reason
         if not any(step.panel >= 0 for step in job.plan):
             return
         gripper = self.pc.payload_gripper
         try:
-            reply = self.bus.query(keys.ft_payload(self.config.cell_id), schemas.PayloadSelect(payload=gripper, select=False),
+            reply = self.bus.query(keys.ft_payload(self.config.cell_id),
+                                   schemas.PayloadSelect(payload=gripper, select=False),
                                    schemas.IdentifyReply, self.pc.service_timeout_s)
         except BusError as exc:
             raise Refused(f"ft did not say whether the load {gripper!r} is identified: {exc}") from None
@@ -316,7 +318,8 @@ class Process:
                     job = jobs.build("assembly", list(req.panels), self.pc, self.cell)
                 except JobError as exc:
                     return schemas.JobReply(ok=False, error="invalid", reason=str(exc))
-                self.store.create_job(job.id, job.name, job.spec(), [self._new_record(job, i) for i in range(len(job.panels))],
+                self.store.create_job(job.id, job.name, job.spec(),
+                                      [self._new_record(job, i) for i in range(len(job.panels))],
                                       order=req.order, user=req.user)
                 self._event("info", f"job {job.id} created" + (f" by {req.user}" if req.user else "")
                             + (f" for order {req.order}" if req.order else "") + f": {len(job.panels)} panels")
@@ -332,7 +335,8 @@ class Process:
             if not self.store.cancel_job(req.id):
                 how = " (abort it with the process command)" if info.state == "active" else ""
                 return schemas.JobReply(ok=False, error="conflict", job=info,
-                                        reason=f"job {req.id} is {info.state}: only a created job can be cancelled{how}")
+                                        reason=f"job {req.id} is {info.state}: only a created job can be "
+                                               f"cancelled{how}")
             self._event("info", f"job {req.id} cancelled" + (f" by {req.user}" if req.user else ""))
             return schemas.JobReply(ok=True, job=self._job_info(req.id))
 
@@ -351,7 +355,8 @@ class Process:
         done = (self.step_index if active else len(job.plan) if row.state == "complete" else
                 self._steps_done(job_id))
         return schemas.JobInfo(id=row.id, kind=row.name, order=row.order, state=row.state,  # type: ignore[arg-type]
-                               machine_state=self.state_name if active else "", created=row.created, started=row.started,
+                               machine_state=self.state_name if active else "", created=row.created,
+                               started=row.started,
                                ended=row.ended, created_by=row.created_by, panels=list(job.panels), step_index=done,
                                step_count=len(job.plan), records=recs)
 
@@ -397,7 +402,8 @@ class Process:
         with self.goal_gate:
             if generation is not None and not self.is_current(generation):
                 raise Interrupted
-            return self.bus.query(keys.motion_goal(self.config.cell_id), goal, schemas.GoalReply, self.pc.service_timeout_s)
+            return self.bus.query(keys.motion_goal(self.config.cell_id), goal, schemas.GoalReply,
+                                  self.pc.service_timeout_s)
 
     def _halt(self) -> None:
         try:
@@ -463,7 +469,8 @@ class Process:
         self._halt()
 
     def shutdown(self) -> None:
-        """The service stops: the worker stops, the robot holds; the stored state stays, so a restart comes back held."""
+        """The service stops: the worker stops, the robot holds; the stored state stays, so a restart comes back
+        held."""
         with self.lock:
             self.generation += 1
             running = self.state_name in STEP_STATES or self.state_name == REWINDING
@@ -546,7 +553,8 @@ class Process:
         it is armed again first."""
         job = self.job
         if job is not None and step.name in GUARD_INHERITED:  # the guard lived in the ft that died: armed again
-            guard = self.bus.query(keys.ft_guard(self.config.cell_id), guard_request(self.pc, step.name), schemas.GuardReply,
+            guard = self.bus.query(keys.ft_guard(self.config.cell_id), guard_request(self.pc, step.name),
+                                   schemas.GuardReply,
                                    self.pc.service_timeout_s)
             if not guard.accepted:
                 raise StepFailed(f"ft restarted and refused the guard again: {guard.reason}")
@@ -595,7 +603,8 @@ class Process:
             elif i == step.panel and step.name in HOLDING:
                 held, T_tool_panel = jp.panel, held_panel_pose(spec)
         update = schemas.SceneUpdate(add=add, attach=held or "-", T_tool_panel=T_tool_panel)
-        reply = self.bus.query(keys.motion_scene(self.config.cell_id), update, schemas.SceneReply, self.pc.service_timeout_s)
+        reply = self.bus.query(keys.motion_scene(self.config.cell_id), update, schemas.SceneReply,
+                               self.pc.service_timeout_s)
         if not reply.accepted:
             raise StepFailed(f"motion refused the job's scene: {reply.reason}")
 
@@ -607,7 +616,8 @@ class Process:
             self._judge_by_truth(step.panel)
         if step.panel in self.records:
             self.records[step.panel]["stamp"] = round(self.robot_time(), 4)
-        extra = [panel_statement(self.job.id, step.panel, self.records[step.panel])] if step.panel in self.records else []
+        extra = [panel_statement(self.job.id, step.panel,
+                                 self.records[step.panel])] if step.panel in self.records else []
         self._publish_record(step.panel)
         if nxt >= len(self.plan):
             self._commit(machine.FINISHED, machine.COMPLETE, step_index=nxt, mode="", extra=extra)
@@ -618,7 +628,8 @@ class Process:
             self._commit(machine.DONE, self.plan[nxt].name, step_index=nxt, extra=extra)
 
     def _rewind(self, generation: int, q: list[float]) -> None:
-        goal = schemas.MoveJoints(target=q, speed_scale=min(self.config.motion.speed_scale, 0.3), goal_id=_gid("rewind"))
+        goal = schemas.MoveJoints(target=q, speed_scale=min(self.config.motion.speed_scale, 0.3),
+                                  goal_id=_gid("rewind"))
         try:
             self.wait_goal(goal, generation, self.pc.goal_timeout_s)
         except Interrupted:
@@ -634,7 +645,8 @@ class Process:
             if self.is_current(generation):
                 self._commit(machine.ARRIVED, HELD, reason="rewound: resume re-runs the step")
 
-    def wait_goal(self, goal: Any, generation: int, timeout: float, deadline: float | None = None) -> schemas.MotionStatus:
+    def wait_goal(self, goal: Any, generation: int, timeout: float,
+                  deadline: float | None = None) -> schemas.MotionStatus:
         """Send a goal and wait for its end; StepFailed on refusal, failure or deadline; Interrupted when superseded."""
         try:
             reply = self.send_goal(goal, generation)
@@ -670,7 +682,8 @@ class Process:
         jp = job.panels[i]
         return {"panel": jp.panel, "nest": jp.nest, "reference": jp.reference, "status": "pending", "step_times": {},
                 "peak_force": {}, "placement_error": [], "rotation_error": [], "grip_kpa": [], "grip_attempts": 0,
-                "note": "", "step_start": {}, "step_end": {}, "settled_force": {}, "carry_min_kpa": [], "release_kpa": [],
+                "note": "", "step_start": {}, "step_end": {}, "settled_force": {}, "carry_min_kpa": [],
+                "release_kpa": [],
                 "events": [], "sim_truth": None, "context": {}}
 
     def record(self, panel: int) -> dict[str, Any]:

@@ -59,7 +59,8 @@ class StepHost(Protocol):
     def plan(self) -> list[PlanStep]: ...
     def is_current(self, generation: int) -> bool: ...
     def send_goal(self, goal: Any, generation: int | None = None) -> schemas.GoalReply: ...
-    def wait_goal(self, goal: Any, generation: int, timeout: float, deadline: float | None = None) -> schemas.MotionStatus: ...
+    def wait_goal(self, goal: Any, generation: int, timeout: float,
+                  deadline: float | None = None) -> schemas.MotionStatus: ...
     def measured_q(self) -> list[float] | None: ...
     def robot_time(self) -> float: ...
     def record(self, panel: int) -> dict[str, Any]: ...
@@ -157,7 +158,8 @@ class Context:
         return reply
 
     def wait(self, predicate: Callable[[], bool], what: str, timeout: float) -> None:
-        """Until ``predicate()`` (evaluated under the process lock, woken by new data), or StepFailed naming ``what``."""
+        """Until ``predicate()`` (evaluated under the process lock, woken by new data), or StepFailed naming
+        ``what``."""
         end = time.monotonic() + timeout
         with self.host.news:
             while not predicate():
@@ -214,13 +216,15 @@ class Context:
 
     def compliance_off_quietly(self) -> None:
         try:
-            self.host.bus.query(keys.ft_compliance(self.cid), schemas.ComplianceSet(enabled=False), schemas.ComplianceReply,
+            self.host.bus.query(keys.ft_compliance(self.cid), schemas.ComplianceSet(enabled=False),
+                                schemas.ComplianceReply,
                                 self.pc.service_timeout_s)
         except BusError:
             pass
 
     def payload(self, name: str, tare: bool) -> schemas.IdentifyReply:
-        return self.query(keys.ft_payload(self.cid), schemas.PayloadSelect(payload=name, tare=tare), schemas.IdentifyReply,
+        return self.query(keys.ft_payload(self.cid), schemas.PayloadSelect(payload=name, tare=tare),
+                          schemas.IdentifyReply,
                           "ft payload", timeout=self.pc.service_timeout_s + 10.0)
 
     def io(self, signal: str, write: float | None = None) -> float:
@@ -288,7 +292,8 @@ class Context:
             for b in boards:
                 if b.name == board:
                     return T_world_carrier @ b.T_carrier_board.matrix()
-        raise self.StepFailed(f"board {board!r} is on neither {self.jp.nest}, panel {self.jp.panel} nor a panel placed before")
+        raise self.StepFailed(f"board {board!r} is on neither {self.jp.nest}, panel {self.jp.panel} nor a panel placed "
+                              "before")
 
 
 def _overlap_in_plan(a: Any, b: Any) -> bool:
@@ -296,7 +301,8 @@ def _overlap_in_plan(a: Any, b: Any) -> bool:
     Ta, Tb = a.T_world_nest.matrix(), b.T_world_nest.matrix()
     d = Tb[:2, 3] - Ta[:2, 3]
     axes = [Ta[:2, 0], Ta[:2, 1], Tb[:2, 0], Tb[:2, 1]]
-    half = [(Ta[:2, 0] * a.size[0] / 2, Ta[:2, 1] * a.size[1] / 2), (Tb[:2, 0] * b.size[0] / 2, Tb[:2, 1] * b.size[1] / 2)]
+    half = [(Ta[:2, 0] * a.size[0] / 2, Ta[:2, 1] * a.size[1] / 2),
+            (Tb[:2, 0] * b.size[0] / 2, Tb[:2, 1] * b.size[1] / 2)]
     for u in axes:
         u = u / np.linalg.norm(u)
         reach = sum(abs(float(u @ h)) for pair in half for h in pair)
@@ -337,7 +343,8 @@ def out_of_overhead_view(ctx: Context, margin: float = OVERHEAD_VIEW_MARGIN_M) -
 
 def localize(ctx: Context) -> None:
     assert ctx.jp is not None
-    req = schemas.LocaliseRequest(target="panel", name=ctx.jp.panel, camera=CAMERA_LOCALISE, frames=ctx.pc.localise_frames,
+    req = schemas.LocaliseRequest(target="panel", name=ctx.jp.panel, camera=CAMERA_LOCALISE,
+                                  frames=ctx.pc.localise_frames,
                                   timeout_s=ctx.pc.localise_timeout_s)
     reply = ctx.query(keys.vision_localise(ctx.cid), req, schemas.LocaliseReply, "vision localise",
                       timeout=ctx.pc.localise_timeout_s + ctx.pc.service_timeout_s)
@@ -374,7 +381,8 @@ def press(ctx: Context, force: float, sources: list[str], ignore: list[str], unt
     ctx.compliance(True, after=force, level=level)
     try:
         kw = {"timeout_s": timeout_s} if timeout_s is not None else {}
-        ctx.send(schemas.Servo(sources=sources, ignore_obstacles=ignore, goal_id=f"process-{ctx.step.name}-{ctx.index}", **kw))
+        ctx.send(schemas.Servo(sources=sources, ignore_obstacles=ignore, goal_id=f"process-{ctx.step.name}-{ctx.index}",
+                               **kw))
 
         def done() -> bool:
             # settled at this press's set point: a state of the law before (settled at its own set point, still on
@@ -420,7 +428,8 @@ def grip(ctx: Context) -> None:
         ctx.io(out, write=0.0)
         ok, kpa = ctx.wait_vacuum(lambda v: max(v, default=0.0) < ctx.pc.release_kpa, ctx.pc.vacuum_wait_s)
         if not ok:
-            raise ctx.StepFailed(f"grip: vacuum {kpa} kPa still above {ctx.pc.release_kpa:.0f} kPa after switching it off")
+            raise ctx.StepFailed(f"grip: vacuum {kpa} kPa still above {ctx.pc.release_kpa:.0f} kPa after switching it "
+                                 "off")
     for attempt, force in ((1, ctx.pc.contact_force_n), (2, ctx.pc.grip_retry_force_n)):
         ctx.record["grip_attempts"] = attempt
         press(ctx, force, ["compliance"], ["pickup"], level=True)
@@ -440,7 +449,8 @@ def lift(ctx: Context) -> None:
     """Attach the panel in motion's scene, lift it straight off, then compensate its load in ft."""
     assert ctx.jp is not None
     ctx.guard(False)  # the panel's weight is not compensated until the tare below
-    ctx.compliance_off_quietly()  # off already after grip's press (a no-op then); the move below replaces the servo goal
+    # off already after grip's press (a no-op then); the move below replaces the servo goal
+    ctx.compliance_off_quietly()
     ctx.scene(schemas.SceneUpdate(attach=ctx.jp.panel, T_tool_panel=held_panel_pose(ctx.cell.panel(ctx.jp.panel))))
     T_up = raised(ctx.stored_pose("T_world_grasp"), ctx.pc.lift_height_m)
     ctx.move_tool(T_up, ctx.pc.held_speed_scale, ["pickup"])
@@ -506,14 +516,17 @@ def pbvs_desired(ctx: Context, moving: str, reference: str) -> np.ndarray:
 def start_pbvs(ctx: Context, moving: str, reference: str) -> bool:
     """Vision tracks ``moving`` in ``reference`` and publishes the 'pbvs' twist; the pair is taught from the cell's
     geometry first when vision has none. False (and a note) when it does not."""
-    track = schemas.PbvsTrack(moving=moving, reference=reference, camera=CAMERA_PBVS, gain=ctx.pc.pbvs_gain, axes=list(PBVS_AXES))
+    track = schemas.PbvsTrack(moving=moving, reference=reference, camera=CAMERA_PBVS, gain=ctx.pc.pbvs_gain,
+                              axes=list(PBVS_AXES))
     reply = ctx.query(keys.pbvs_track(ctx.cid), track, schemas.PbvsReply, "vision pbvs track")
     if not reply.accepted:
         T = pbvs_desired(ctx, moving, reference)
-        teach = schemas.PbvsTeach(moving=moving, reference=reference, camera=CAMERA_PBVS, desired=pose_msg(T, moving, reference))
+        teach = schemas.PbvsTeach(moving=moving, reference=reference, camera=CAMERA_PBVS,
+                                  desired=pose_msg(T, moving, reference))
         taught = ctx.query(keys.pbvs_teach(ctx.cid), teach, schemas.PbvsReply, "vision pbvs teach")
         if not taught.accepted:
-            ctx.note(f"PBVS {moving} -> {reference} not tracked: {reply.reason}; teaching from the geometry: {taught.reason}")
+            ctx.note(f"PBVS {moving} -> {reference} not tracked: {reply.reason}; teaching from the geometry: "
+                     f"{taught.reason}")
             return False
         ctx.note(f"PBVS {moving} -> {reference} taught from the cell's geometry")
         reply = ctx.query(keys.pbvs_track(ctx.cid), track, schemas.PbvsReply, "vision pbvs track")
@@ -558,7 +571,8 @@ def place(ctx: Context) -> None:
             if ctx.host.robot_time() - seen["at"] > PBVS_STALE_S:  # a lost camera or board: fail, do not wait it out
                 last = ctx.host.pbvs
                 why = last.reason if last is not None and not last.valid and last.reason else "no frame"
-                raise ctx.StepFailed(f"PBVS: no new valid frame of {moving} in {reference} from the {CAMERA_PBVS} camera "
+                raise ctx.StepFailed(f"PBVS: no new valid frame of {moving} in {reference} from the {CAMERA_PBVS} "
+                                     "camera "
                                      f"for {PBVS_STALE_S:.0f} s ({why}); not aligned")
             return False
         e_p, e_r = np.asarray(err.translation_error), np.asarray(err.rotation_error)

@@ -128,15 +128,19 @@ class Store:
             stmts.append(("INSERT INTO jobs (id, name, spec, created, state, started) VALUES (?, ?, ?, ?, 'active', ?) "
                           "ON CONFLICT(id) DO UPDATE SET state = 'active', started = excluded.started",
                           (job_id, name, json.dumps(spec), now, now)))
-            stmts.append(("UPDATE jobs SET state = 'aborted', ended = ? WHERE state = 'active' AND id != ?", (now, job_id)))
+            stmts.append(("UPDATE jobs SET state = 'aborted', ended = ? WHERE state = 'active' AND id != ?",
+                          (now, job_id)))
         if change.job_state:
             assert change.job_state in JOB_STATES, change.job_state
             stmts.append(("UPDATE jobs SET state = ?, ended = ? WHERE id = ?",
                           (change.job_state, now if change.job_state in ENDED else None, a.job)))
         if change.forget_starts_after is not None:
-            stmts.append(("DELETE FROM step_starts WHERE job = ? AND step_index > ?", (a.job, change.forget_starts_after)))
-        stmts.append(("INSERT INTO current (id, state, job, step_index, mode, reason, updated) VALUES (1, ?, ?, ?, ?, ?, ?) "
-                      "ON CONFLICT(id) DO UPDATE SET state=excluded.state, job=excluded.job, step_index=excluded.step_index, "
+            stmts.append(("DELETE FROM step_starts WHERE job = ? AND step_index > ?",
+                          (a.job, change.forget_starts_after)))
+        stmts.append(("INSERT INTO current (id, state, job, step_index, mode, reason, updated) VALUES (1, ?, ?, ?, ?, "
+                      "?, ?) "
+                      "ON CONFLICT(id) DO UPDATE SET state=excluded.state, job=excluded.job, "
+                      "step_index=excluded.step_index, "
                       "mode=excluded.mode, reason=excluded.reason, updated=excluded.updated",
                       (a.state, a.job, a.step_index, a.mode, a.reason, now)))
         stmts.append(("INSERT INTO transitions (stamp, job, source, trigger, target, step_index, reason, user) "
@@ -191,7 +195,8 @@ class Store:
         """The jobs, newest first (``state``: only those in it)."""
         where, args = (" WHERE state = ?", (state,)) if state else ("", ())
         with self.lock:
-            rows = self.db.execute(JOB_SELECT + where + " ORDER BY created DESC, rowid DESC LIMIT ?", (*args, limit)).fetchall()
+            rows = self.db.execute(JOB_SELECT + where + " ORDER BY created DESC, rowid DESC LIMIT ?",
+                                   (*args, limit)).fetchall()
         return [JobRow.of(r) for r in rows]
 
     def panels(self, job: str) -> dict[int, dict[str, Any]]:
@@ -238,7 +243,8 @@ class JobRow:
 
 def panel_statement(job: str, panel_index: int, record: dict[str, Any]) -> tuple[str, tuple[Any, ...]]:
     return ("INSERT INTO panels (job, panel_index, record) VALUES (?, ?, ?) "
-            "ON CONFLICT(job, panel_index) DO UPDATE SET record=excluded.record", (job, panel_index, json.dumps(record)))
+            "ON CONFLICT(job, panel_index) DO UPDATE SET record=excluded.record",
+            (job, panel_index, json.dumps(record)))
 
 
 def as_dict(s: Snapshot) -> dict[str, Any]:

@@ -134,12 +134,14 @@ class VacuumWatch:
             self.on_reading(kpa)
         v = self.rule.judge(kpa, now, why)
         if v.level == "trip" and state == TELEOP:
-            v = Verdict("slow", f"{v.reason} (teleop: capped, not stopped, so the operator can set it down)", v.pair, v.kpa)
+            v = Verdict("slow", f"{v.reason} (teleop: capped, not stopped, so the operator can set it down)", v.pair,
+                        v.kpa)
         self._set_cap(1.0 if v.level == "ok" else self.pc.vacuum_slow_scale, v.reason, now)
         if v.level == "trip" and not self.tripped:
             self.tripped, self.stopped_since_trip, self.trips = True, False, self.trips + 1
             log.error("vacuum watch: %s (step %s): stopping the robot", v.reason, step)
-            self.stop_pub.put(schemas.ProtectiveStop(stamp=now, source="vacuum", kind="vacuum", reason=f"{v.reason} in {step}",
+            self.stop_pub.put(schemas.ProtectiveStop(stamp=now, source="vacuum", kind="vacuum",
+                                                     reason=f"{v.reason} in {step}",
                                                      value=v.kpa, limit=self.pc.vacuum_trip_kpa))
         if v.level != self.last.level:
             (log.warning if v.level != "ok" else log.info)("vacuum watch: %s", v.reason or "every cup pair holds again")

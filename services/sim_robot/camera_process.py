@@ -54,7 +54,8 @@ class CameraProcess:
         self._stop = _CTX.Event()
         self._names = [c.name for c in config.description.cameras]
         self._lost: Any = _CTX.Array("b", len(self._names))  # fault injection: 1 for a lost camera, shared
-        self._proc = _CTX.Process(target=_run, args=(config, nests, self._queue, self._stop, self._lost), name="sim-cameras",
+        self._proc = _CTX.Process(target=_run, args=(config, nests, self._queue, self._stop, self._lost),
+                                  name="sim-cameras",
                                   daemon=True)
         self._proc.start()
         self.dropped = 0
@@ -98,7 +99,8 @@ class _Cameras:
             def trigger(req: schemas.CameraTrigger, cam: RigCamera = cam) -> schemas.CameraFrame:
                 return self.frame(cam, req.publish)
 
-            bus.queryable(keys.camera_trigger(config.cell_id, cam.name), schemas.CameraTrigger, trigger, executor=self.worker)
+            bus.queryable(keys.camera_trigger(config.cell_id, cam.name), schemas.CameraTrigger, trigger,
+                          executor=self.worker)
 
     def is_lost(self, name: str) -> bool:
         return self.lost is not None and bool(self.lost[self.names.index(name)])

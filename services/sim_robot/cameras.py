@@ -37,7 +37,8 @@ _MAX_MARKER_TEXELS = 1024
 _PREFILTER = 0.45  # [image px] sigma of the texture's anti-aliasing blur, close to a pixel's area integration (0.29)
 _PREFILTER_STEP = 0.25  # [texels] its quantisation, so that a few textures per board are cached
 _NEAR = 1e-3  # [m] nothing nearer to the camera than this is drawn
-_ON_SURFACE = 1e-3  # [m] an occluder hides a board only where it is this much nearer than the board's plane (along its normal)
+# [m] an occluder hides a board only where it is this much nearer than the board's plane (along its normal)
+_ON_SURFACE = 1e-3
 _MAP_STEP = 8  # [px] the undistortion is exact on this grid, bilinear in between (~1e-3 px off)
 _COARSE_STEP = 16  # [px] pitch of the coarse copy of the remap maps, to find the pixels that read a canvas region
 _AA_REACH = 2  # [px] how far outside its vertices' bounding box an anti-aliased polygon may touch, at most
@@ -58,7 +59,8 @@ class Canvas:
     height: int
     maps: tuple[np.ndarray, np.ndarray] | None  # cv2.remap maps image -> canvas; None without distortion
     coarse: np.ndarray | None = None  # (ny, nx, 2) float32: the canvas point read by image pixel (j, i) x _COARSE_STEP
-    reach: float = 0.0  # [canvas px] bound on the distance between the points read by a pixel and by its cell's first node
+    # [canvas px] bound on the distance between the points read by a pixel and by its cell's first node
+    reach: float = 0.0
 
 
 @dataclass(eq=False)
@@ -97,8 +99,9 @@ class CameraModel:
         undistorted -= lo.astype(np.float32)
         maps = cv2.convertMaps(undistorted[..., 0], undistorted[..., 1], cv2.CV_16SC2)
         coarse = np.ascontiguousarray(undistorted[::_COARSE_STEP, ::_COARSE_STEP])
-        # a pixel is less than a step from its cell's first node along each axis, so its point is less than twice the largest
-        # canvas distance between neighbouring nodes from that node's; +2 px for the maps' curvature and their 1/32 px
+        # a pixel is less than a step from its cell's first node along each axis, so its point is less than twice the
+        # largest canvas distance between neighbouring nodes from that node's; +2 px for the maps' curvature and their
+        # 1/32 px
         step_reach = max(np.linalg.norm(np.diff(coarse, axis=k), axis=-1).max() for k in (0, 1))
         width, height = (hi - lo).astype(int)
         return Canvas(K, int(width), int(height), maps, coarse, 2.0 * float(step_reach) + 2.0)
@@ -135,9 +138,11 @@ def render(
 
 
 def _draw(
-    canvas: Canvas, T_camera_world: np.ndarray, boards: list[Board], occluders: list[np.ndarray], background: int, surface: int
+    canvas: Canvas, T_camera_world: np.ndarray, boards: list[Board], occluders: list[np.ndarray], background: int,
+    surface: int
 ) -> tuple[np.ndarray, list[Box]]:
-    """The canvas (uint8) with the occluders and boards drawn on the uniform background, and boxes covering what was drawn."""
+    """The canvas (uint8) with the occluders and boards drawn on the uniform background, and boxes covering what was
+    drawn."""
     image: np.ndarray = np.full((canvas.height, canvas.width), background, np.uint8)
     polygons = [p for p in (_Polygon.seen(canvas, T_camera_world, o) for o in occluders) if p is not None]
     polygons.sort(key=lambda p: -p.depth)
@@ -153,7 +158,8 @@ def _draw(
     return image, [b for b in boxes if b[0] < b[2] and b[1] < b[3]]
 
 
-def _optics(camera: CameraModel, drawn: np.ndarray, boxes: list[Box], background: int, blur_sigma_px: float) -> np.ndarray:
+def _optics(camera: CameraModel, drawn: np.ndarray, boxes: list[Box], background: int,
+            blur_sigma_px: float) -> np.ndarray:
     """The image of the drawn canvas through the lens: distortion (remap), then blur, both computed on the boxes only.
 
     Outside them the canvas is uniform ``background``, and so is its image: OpenCV's uint8 remap and blur are fixed
@@ -169,9 +175,11 @@ def _optics(camera: CameraModel, drawn: np.ndarray, boxes: list[Box], background
         for x0, y0, x1, y1 in boxes:
             cv2.remap(drawn, map1[y0:y1, x0:x1], map2[y0:y1, x0:x1], cv2.INTER_LINEAR, dst=image[y0:y1, x0:x1])
     if blur_sigma_px > 0.0:
-        ksize = round(6.0 * blur_sigma_px + 1.0) | 1  # what cv2.GaussianBlur picks for uint8 (+-3 sigma), explicit for its reach
-        # In place, on disjoint boxes grown by twice the kernel's reach: a box's outer ring reads only uniform grey, reflected
-        # at its edge or not (where it meets the image's edge, the same reflection), and no box reads another's pixels.
+        # what cv2.GaussianBlur picks for uint8 (+-3 sigma), explicit for its reach
+        ksize = round(6.0 * blur_sigma_px + 1.0) | 1
+        # In place, on disjoint boxes grown by twice the kernel's reach: a box's outer ring reads only uniform grey,
+        # reflected at its edge or not (where it meets the image's edge, the same reflection), and no box reads
+        # another's pixels.
         height, width = image.shape
         for x0, y0, x1, y1 in _merged([_dilated(b, 2 * (ksize // 2), width, height) for b in boxes]):
             part = image[y0:y1, x0:x1]
@@ -198,10 +206,12 @@ def _dilated(box: Box, r: int, width: int, height: int) -> Box:
 
 
 def _merged(boxes: list[Box]) -> list[Box]:
-    """Boxes covering the pixels of ``boxes``, none overlapping another: overlapping ones replaced by their bounding box."""
+    """Boxes covering the pixels of ``boxes``, none overlapping another: overlapping ones replaced by their bounding
+    box."""
     merged: list[Box] = []
     for box in boxes:
-        while hit := next((m for m in merged if m[0] < box[2] and box[0] < m[2] and m[1] < box[3] and box[1] < m[3]), None):
+        while hit := next((m for m in merged if m[0] < box[2] and box[0] < m[2] and m[1] < box[3] and box[1] < m[3]),
+                          None):
             merged.remove(hit)
             box = (min(box[0], hit[0]), min(box[1], hit[1]), max(box[2], hit[2]), max(box[3], hit[3]))
         merged.append(box)
@@ -236,7 +246,8 @@ class _Polygon:
 def _draw_board(
     image: np.ndarray, canvas: Canvas, spec: BoardSpec, T_camera_board: np.ndarray, polygons: list[_Polygon]
 ) -> Box | None:
-    """Warp the board's texture into the canvas on its bounding box, except where a nearer occluder covers it; that box."""
+    """Warp the board's texture into the canvas on its bounding box, except where a nearer occluder covers it; that
+    box."""
     R, t = T_camera_board[:3, :3], T_camera_board[:3, 3]
     if R[:, 2] @ t <= 0.0:  # the camera is behind the print
         return None
@@ -257,7 +268,8 @@ def _draw_board(
     tex_h, tex_w = texture.shape
     # texel centre (u, v) is board point ((u + 0.5 - margin) / s, (v + 0.5 - margin) / s)
     A_board_texture = np.array([[1 / s, 0.0, (0.5 - margin) / s], [0.0, 1 / s, (0.5 - margin) / s], [0.0, 0.0, 1.0]])
-    outer = np.array([[-0.5, -0.5, 1.0], [tex_w - 0.5, -0.5, 1.0], [tex_w - 0.5, tex_h - 0.5, 1.0], [-0.5, tex_h - 0.5, 1.0]])
+    outer = np.array([[-0.5, -0.5, 1.0], [tex_w - 0.5, -0.5, 1.0], [tex_w - 0.5, tex_h - 0.5, 1.0],
+                      [-0.5, tex_h - 0.5, 1.0]])
     outer_xy = (A_board_texture @ outer.T).T[:, :2]
     p = _transform(T_camera_board, np.column_stack([outer_xy, np.zeros(4)]))
     if (p[:, 2] <= _NEAR).any():
@@ -276,8 +288,9 @@ def _draw_board(
         texture, H_roi_texture, (x1 - x0, y1 - y0), dst=roi, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_TRANSPARENT
     )
     if before is not None:
-        # What hides the board: the occluders' parts nearer than its plane n·p = n·t by _ON_SURFACE (the camera is on the
-        # side n·p < n·t), a polygon again since the planes are; drawn as the occluders were, less the anti-aliasing.
+        # What hides the board: the occluders' parts nearer than its plane n·p = n·t by _ON_SURFACE (the camera is on
+        # the side n·p < n·t), a polygon again since the planes are; drawn as the occluders were, less the
+        # anti-aliasing.
         nearer = [(-R[:, 2], float(R[:, 2] @ t) - _ON_SURFACE)]
         hidden = np.zeros(roi.shape, np.uint8)
         for q in covering:
@@ -290,7 +303,8 @@ def _draw_board(
 
 
 def _texture_pitch(spec: BoardSpec, marker_px: float) -> tuple[int, int]:
-    """Texels of a marker and of a gap: in the exact ratio gap/marker_length, whole bits, >= _OVERSAMPLE x the image's."""
+    """Texels of a marker and of a gap: in the exact ratio gap/marker_length, whole bits, >= _OVERSAMPLE x the
+    image's."""
     ratio = Fraction(spec.gap / spec.marker_length).limit_denominator(64)
     bits = board_object(spec).getDictionary().markerSize + 2
     marker = math.lcm(ratio.denominator, bits)
@@ -335,7 +349,8 @@ def _texture(
 
 
 def _sensor(image: np.ndarray, rng: np.random.Generator, noise_sigma: float, exposure: float) -> np.ndarray:
-    """Exposure gain, then Gaussian noise, saturated to uint8, in place: blocks of rows read at random places in the bank."""
+    """Exposure gain, then Gaussian noise, saturated to uint8, in place: blocks of rows read at random places in the
+    bank."""
     if noise_sigma <= 0.0:
         return image if exposure == 1.0 else cv2.convertScaleAbs(image, dst=image, alpha=exposure)
     height, width = image.shape
@@ -351,7 +366,8 @@ def _sensor(image: np.ndarray, rng: np.random.Generator, noise_sigma: float, exp
 
 @lru_cache(maxsize=4)
 def _noise_bank(width: int) -> np.ndarray:
-    """Standard Gaussian noise (_NOISE_ROWS, width + _NOISE_PAD), int8 in units of sigma / _NOISE_SCALE, from a fixed seed.
+    """Standard Gaussian noise (_NOISE_ROWS, width + _NOISE_PAD), int8 in units of sigma / _NOISE_SCALE, from a fixed
+    seed.
 
     Read at random offsets, neighbouring pixels and successive frames get independent samples; a frame of more pixels
     than the bank repeats some of its samples elsewhere in the frame, which no local image measurement can see.

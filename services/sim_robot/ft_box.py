@@ -38,7 +38,8 @@ class FtBoxProcess:
         self._stop = _CTX.Event()
         ready_recv, ready_send = _CTX.Pipe(duplex=False)
         self._proc = _CTX.Process(target=_run, name="sim-ft-box", daemon=True,
-                                  args=(config, host, port, fifo_priority, self._wrench, self._stats, self._stop, ready_send))
+                                  args=(config, host, port, fifo_priority, self._wrench, self._stats, self._stop,
+                                        ready_send))
         self._proc.start()
         ready_send.close()
         if not ready_recv.poll(START_TIMEOUT_S):

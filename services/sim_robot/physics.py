@@ -288,7 +288,8 @@ class ContactModel:
             w = 2 * np.pi * held.spec.mode_hz
             k, c = m_eff * w * w, 2 * held.spec.mode_damping * w * m_eff
             add(T[:3, 3], held.spec.mass * (G_WORLD - self.a_tool))
-            add(T[:3, 3] + T[:3, 1] * held.spec.mode_lever, n * (k * held.u + c * held.u_dot + m_eff * float(n @ self.a_tool)))
+            add(T[:3, 3] + T[:3, 1] * held.spec.mode_lever,
+                n * (k * held.u + c * held.u_dot + m_eff * float(n @ self.a_tool)))
         self.contact_force = contact
         self.wrench_world = np.concatenate([F, tau])
 

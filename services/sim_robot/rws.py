@@ -284,14 +284,16 @@ class RwsServer:
             return Reply(200, "/rw/panel/", [_item("pnl-opmode", "opmode", opmode=self.io.operation_mode)])
         elif method == "GET" and path == "/rw/rapid/execution":
             state = "running" if self.io.rapid_running else "stopped"
-            return Reply(200, "/rw/rapid/", [_item("rap-execution", "execution", ctrlexecstate=state, cycle=self.io.rapid_cycle)])
+            return Reply(200, "/rw/rapid/",
+                         [_item("rap-execution", "execution", ctrlexecstate=state, cycle=self.io.rapid_cycle)])
         what = f"{method} {path}" + (f"?action={action}" if action else "")
         raise RwsError(404, RC_UNSPECIFIED, f"{what}: no such resource or action on this (simulated) controller")
 
     def _find_signal(self, rest: str) -> Signal:
         parts = [unquote(p) for p in rest.split("/")]
         if len(parts) not in (1, 3) or not all(parts):
-            raise RwsError(400, RC_BAD_PARAMETER, f"signal path {rest!r} is neither <signal> nor <network>/<device>/<signal>")
+            raise RwsError(400, RC_BAD_PARAMETER, f"signal path {rest!r} is neither <signal> nor "
+                                                  "<network>/<device>/<signal>")
         try:
             signal = self.io.signal(parts[-1])
         except UnknownSignal as e:

@@ -20,8 +20,8 @@ Fault injection for tests and the fault campaign (``sim/fault``, :class:`schemas
 lost (no frames, every trigger fails) or back, and box obstacles put into the world or taken out (the
 truth's clearance counts them like the walls), a cup pair's vacuum leaking or lost (a held panel falls
 when the pairs' mean vacuum is under the hold level: ``SimTruth.dropped``), and the controller's own stops
-(emergency stop, guard stop, RAPID stop) and the program's restart. Links and services are faulted from outside (a proxy in
-the UDP links, SIGKILL), so only what the simulator alone can do lives here.
+(emergency stop, guard stop, RAPID stop) and the program's restart. Links and services are faulted from outside (a proxy
+in the UDP links, SIGKILL), so only what the simulator alone can do lives here.
 """
 
 from __future__ import annotations
@@ -191,7 +191,8 @@ class SimController:
                 return self._fault_reply(f"no camera {req.camera!r}; known: {sorted(cameras)}")
             for obj in req.add:
                 if obj.name in fixed or not obj.name:
-                    return self._fault_reply(f"obstacle name {obj.name!r} is empty or one of the cell's: {sorted(fixed)}")
+                    return self._fault_reply(f"obstacle name {obj.name!r} is empty or one of the cell's: "
+                                             f"{sorted(fixed)}")
                 if len(obj.size) != 3 or min(obj.size) <= 0:
                     return self._fault_reply(f"obstacle {obj.name!r}: size {obj.size} needs three positive extents")
             unknown = [n for n in req.remove if n not in self.injected | {o.name for o in req.add}]
@@ -227,7 +228,8 @@ class SimController:
                 for obj in req.add:
                     self.scene.add_obstacle(obj.name, list(obj.size), pose_to_matrix(obj.pose.p, obj.pose.q))
                     self.injected.add(obj.name)
-                    log.warning("sim fault: obstacle %s (%s m) put into the world at %s", obj.name, obj.size, obj.pose.p)
+                    log.warning("sim fault: obstacle %s (%s m) put into the world at %s", obj.name, obj.size,
+                                obj.pose.p)
                 for name in req.remove:
                     self.scene.remove_obstacle(name)
                     self.injected.discard(name)
@@ -292,7 +294,8 @@ class SimController:
         held = self.contact.held
         return Snapshot(
             stamp=self.robot_time, q=self.servo.q.copy(), T_world_tool=self.T_world_tool,
-            panels=tuple((p.pid, p.spec.name, self.contact.panel_pose(p, self.T_world_tool)) for p in self.contact.panels),
+            panels=tuple((p.pid, p.spec.name,
+                          self.contact.panel_pose(p, self.T_world_tool)) for p in self.contact.panels),
             held=held.pid if held else "", vibration_m=held.u if held else 0.0,
             contact_force=self.contact.contact_force.copy(), vacuum_kpa=self.contact.pressure.copy(),
             clearance_m=float(self.clearance[0]), clearance_pair=self.clearance[1], egm_session=self.session_active,
@@ -385,7 +388,8 @@ def main(config: CellConfig, stop: threading.Event) -> None:
     logs.secret(config.sim.rws_password)
     rws = RwsServer(sim.io, rws_host, rws_port, config.sim.rws_user, config.sim.rws_password)
     # the box streams on a process of its own, as on hardware of its own; in real time under SCHED_FIFO
-    rdt = FtBoxProcess(config, rdt_host, rdt_port, config.sim.realtime.fifo_priority if config.sim.mode == "realtime" else 0)
+    rdt = FtBoxProcess(config, rdt_host, rdt_port,
+                       config.sim.realtime.fifo_priority if config.sim.mode == "realtime" else 0)
     threads: list[threading.Thread] = []
     try:
         with Bus(config, "sim_robot") as bus, rws, ThreadPoolExecutor(1, thread_name_prefix="fault") as faults:
@@ -400,7 +404,8 @@ def main(config: CellConfig, stop: threading.Event) -> None:
                     cameras.send(sim.snapshot)
 
             def probe() -> dict[str, object]:
-                dead = [name for name, alive in (("the F/T box", rdt.alive), ("the cameras", cameras is None or cameras.alive))
+                dead = [name for name, alive in (("the F/T box", rdt.alive),
+                                                 ("the cameras", cameras is None or cameras.alive))
                         if not alive]
                 problems = [f"{name} process died" for name in dead] + ([] if sim.session_active else ["no EGM session"])
                 detail = "; ".join(problems)

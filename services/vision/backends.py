@@ -59,7 +59,8 @@ class BusCamera(CameraBackend):
         def on_sample(sample: zenoh.Sample) -> None:
             on_frame(sample.payload.to_bytes())  # decoded by the worker, not on Zenoh's thread
 
-        self._subscriber = self.bus.session.declare_subscriber(keys.camera_image(self.bus.cell_id, self.name), on_sample)
+        self._subscriber = self.bus.session.declare_subscriber(keys.camera_image(self.bus.cell_id, self.name),
+                                                               on_sample)
 
     def grab(self, timeout: float) -> schemas.CameraFrame:
         """Trigger the camera; while nobody serves the trigger yet (a camera starting), ask again until the deadline."""
@@ -68,10 +69,12 @@ class BusCamera(CameraBackend):
         while True:
             remaining = deadline - time.monotonic()
             try:
-                return self.bus.query(key, schemas.CameraTrigger(publish=False), schemas.CameraFrame, max(remaining, 1e-3))
+                return self.bus.query(key, schemas.CameraTrigger(publish=False), schemas.CameraFrame,
+                                      max(remaining, 1e-3))
             except BusError as exc:
                 if deadline - time.monotonic() < RETRY_S:
-                    raise CameraTimeout(f"camera {self.name!r}: no frame from {key} within {timeout:.1f} s ({exc})") from None
+                    raise CameraTimeout(f"camera {self.name!r}: no frame from {key} within {timeout:.1f} s "
+                                        f"({exc})") from None
             time.sleep(RETRY_S)
 
     def close(self) -> None:
@@ -178,12 +181,14 @@ class HarvesterCamera(_ThreadedCamera):
     ``harvesters`` is imported here only, so the service runs without it when no camera uses this backend.
     """
 
-    def __init__(self, name: str, cti_file: str, selector: dict[str, str] | None = None, fetch_timeout_s: float = 1.0) -> None:
+    def __init__(self, name: str, cti_file: str, selector: dict[str, str] | None = None,
+                 fetch_timeout_s: float = 1.0) -> None:
         super().__init__(name)
         try:
             from harvesters.core import Harvester  # type: ignore[import-not-found]
         except ImportError as exc:
-            raise CameraUnavailable(f"camera {name!r}: the harvesters backend needs `pip install harvesters` ({exc})") from None
+            raise CameraUnavailable(f"camera {name!r}: the harvesters backend needs `pip install harvesters` "
+                                    f"({exc})") from None
         self._harvester = Harvester()
         self._harvester.add_file(cti_file)
         self._harvester.update()
@@ -191,7 +196,8 @@ class HarvesterCamera(_ThreadedCamera):
             self._acquirer = self._harvester.create(selector or 0)
         except Exception as exc:  # noqa: BLE001 - harvesters raises several kinds
             self._harvester.reset()
-            raise CameraUnavailable(f"camera {name!r}: no GenICam device {selector or 0} via {cti_file}: {exc}") from None
+            raise CameraUnavailable(f"camera {name!r}: no GenICam device {selector or 0} via {cti_file}: "
+                                    f"{exc}") from None
         self._fetch_timeout = fetch_timeout_s
         self._acquirer.start()
         self._begin()

@@ -4,7 +4,8 @@
         write each camera's file from the cell description (the nominal values)
     python -m services.vision.calibrate intrinsics --camera gripper TARGET IMAGE...
         fx, fy, cx, cy and the distortion from images of a target (keeps the mounting)
-    python -m services.vision.calibrate extrinsics --camera overhead --T-world-target "x y z roll pitch yaw" TARGET IMAGE...
+    python -m services.vision.calibrate extrinsics --camera overhead --T-world-target "x y z roll pitch yaw" TARGET
+    IMAGE...
         a world camera's mounting from a target at a known pose (translation [m], roll-pitch-yaw [deg], as cell.toml)
     python -m services.vision.calibrate hand-eye --camera gripper --poses poses.json TARGET
         a tool camera's mounting from images of a fixed target at several robot poses; poses.json is a list of
@@ -74,7 +75,8 @@ def run(args: argparse.Namespace) -> dict[str, object]:
     if args.command == "nominal":
         names = args.camera or [c.name for c in cfg.description.cameras]
         written = [
-            str(calibration_file.save(calibration_file.CameraCalibration.nominal(cell.camera(n)), directory)) for n in names
+            str(calibration_file.save(calibration_file.CameraCalibration.nominal(cell.camera(n)),
+                                      directory)) for n in names
         ]
         return {"written": written}
     spec = cell.camera(args.camera)
@@ -84,7 +86,8 @@ def run(args: argparse.Namespace) -> dict[str, object]:
         entries = json.loads(Path(args.poses).read_text())
         images = [_read(e["image"]) for e in entries]
         robot = [
-            np.asarray(e["T_world_tool"]) if "T_world_tool" in e else cell.kinematics.fk(np.radians(e["joints_deg"]), "tool")
+            np.asarray(e["T_world_tool"]) if "T_world_tool" in e else cell.kinematics.fk(np.radians(e["joints_deg"]),
+                                                                                         "tool")
             for e in entries
         ]
     else:
@@ -133,9 +136,11 @@ def run(args: argparse.Namespace) -> dict[str, object]:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="python -m services.vision.calibrate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        prog="python -m services.vision.calibrate", description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("--out", help="folder of the calibration files (default: vision.calibration_dir of the configuration)")
+    p.add_argument("--out",
+                   help="folder of the calibration files (default: vision.calibration_dir of the configuration)")
     sub = p.add_subparsers(dest="command", required=True)
     nominal = sub.add_parser("nominal", help="write the files from the cell description")
     nominal.add_argument("--camera", action="append", help="camera name (repeat; default: all)")

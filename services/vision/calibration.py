@@ -103,7 +103,8 @@ class Intrinsics:
 def calibrate_intrinsics(
     views: Sequence[Points], size: tuple[int, int], K_guess: np.ndarray | None = None, flags: int = 0
 ) -> Intrinsics:
-    """cv2.calibrateCamera over the views; ``size`` is (width, height) [px]. A guess helps with few or planar-ish views."""
+    """cv2.calibrateCamera over the views; ``size`` is (width, height) [px]. A guess helps with few or planar-ish
+    views."""
     if len(views) < MIN_VIEWS:
         raise CalibrationFailed(f"intrinsics need at least {MIN_VIEWS} views of the target, got {len(views)}")
     obj = [v[0].astype(np.float32) for v in views]
@@ -167,7 +168,8 @@ def calibrate_hand_eye(
     dist: np.ndarray,
     method: int = cv2.CALIB_HAND_EYE_PARK,
 ) -> HandEye:
-    """A tool camera's T_tool_camera from views of a fixed target taken at robot poses T_world_tool (cv2.calibrateHandEye).
+    """A tool camera's T_tool_camera from views of a fixed target taken at robot poses T_world_tool
+    (cv2.calibrateHandEye).
 
     The robot poses must differ in rotation about at least two axes, else the problem is degenerate.
     """
@@ -178,7 +180,8 @@ def calibrate_hand_eye(
     T_ct = [solve_view(v, K, dist)[0] for v in views]
     R_wt = [np.asarray(T[:3, :3]) for T in T_world_tool]
     t_wt = [np.asarray(T[:3, 3]).reshape(3, 1) for T in T_world_tool]
-    R, t = cv2.calibrateHandEye(R_wt, t_wt, [T[:3, :3] for T in T_ct], [T[:3, 3].reshape(3, 1) for T in T_ct], method=method)
+    R, t = cv2.calibrateHandEye(R_wt, t_wt, [T[:3, :3] for T in T_ct], [T[:3, 3].reshape(3, 1) for T in T_ct],
+                                method=method)
     T_tool_camera = np.eye(4)
     T_tool_camera[:3, :3], T_tool_camera[:3, 3] = R, t.ravel()
     T_wb = [np.asarray(Tw) @ T_tool_camera @ Tc for Tw, Tc in zip(T_world_tool, T_ct, strict=True)]

@@ -118,7 +118,8 @@ def load(path: Path, spec: CameraSpec | None = None) -> CameraCalibration:
         raise CalibrationFileError(f"calibration file {path}: {text}") from None
     if spec is not None:
         if calib.camera != spec.name:
-            raise CalibrationFileError(f"calibration file {path}: key `camera` is {calib.camera!r}, expected {spec.name!r}")
+            raise CalibrationFileError(f"calibration file {path}: key `camera` is {calib.camera!r}, expected "
+                                       f"{spec.name!r}")
         if calib.mount != spec.mount:
             raise CalibrationFileError(
                 f"calibration file {path}: key `mount` is {calib.mount!r}, the cell description says {spec.mount!r}"
@@ -146,5 +147,6 @@ def save(calib: CameraCalibration, directory: Path) -> Path:
 def pretty_json(doc: object) -> bytes:
     """Indented JSON with each list of numbers (a vector, a matrix row) on one line."""
     text = json.dumps(doc, indent=2)
-    text = re.sub(r"\[\s*([-+0-9.eE,\s]*?)\s*\]", lambda m: "[" + ", ".join(m.group(1).replace(",", " ").split()) + "]", text)
+    text = re.sub(r"\[\s*([-+0-9.eE,\s]*?)\s*\]", lambda m: "[" + ", ".join(m.group(1).replace(",", " ").split()) + "]",
+                  text)
     return (text + "\n").encode()

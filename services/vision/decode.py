@@ -42,7 +42,8 @@ def to_image(frame: schemas.CameraFrame, calib: CameraCalibration) -> np.ndarray
     if frame.encoding in ("jpeg", "png"):
         decoded = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_GRAYSCALE) if data else None
         if decoded is None:
-            raise BadFrame(f"frame {frame.seq} of {frame.camera!r}: {len(data)} bytes do not decode as {frame.encoding}")
+            raise BadFrame(f"frame {frame.seq} of {frame.camera!r}: {len(data)} bytes do not decode as "
+                           f"{frame.encoding}")
         if decoded.shape != (h, w):
             raise BadFrame(
                 f"frame {frame.seq} of {frame.camera!r}: the {frame.encoding} is {decoded.shape[1]}x"

@@ -119,7 +119,8 @@ class BoardDetector:
     """The boards of one camera. Not for concurrent use (callers hold a lock per camera)."""
 
     def __init__(
-        self, boards: Sequence[BoardSpec], calib: CameraCalibration, settings: VisionConfig, prior: np.ndarray | None = None
+        self, boards: Sequence[BoardSpec], calib: CameraCalibration, settings: VisionConfig,
+        prior: np.ndarray | None = None
     ) -> None:
         self.calib = calib
         self.settings = settings
@@ -256,7 +257,8 @@ class BoardDetector:
             error = float(np.sqrt(sq / len(bp.obj)))
             cov = pose.pose_covariance(bp.obj, bp.img, T, self.K, self.dist, *bp.sigma_px)
             if aspect != 1.0:  # the estimate's own σ, carried into the pose: ξ moves by -J⁺ j per unit of fy/fx
-                g = np.linalg.pinv(pose.projection_jacobian(bp.obj, T, self.K, self.dist)) @ self._aspect_jacobian(bp, T)
+                g = np.linalg.pinv(pose.projection_jacobian(bp.obj, T, self.K,
+                                                            self.dist)) @ self._aspect_jacobian(bp, T)
                 cov = cov + self.aspect_sigma**2 * np.outer(g, g)
             out[name] = BoardPose(name, T, bp.markers, error, cov, bp.ambiguous, bp.obj, bp.img, bp.outliers,
                                   bp.sigma_px)
@@ -279,7 +281,8 @@ class BoardDetector:
         fit = self._fit(obj, img)
         limit = self.settings.max_reprojection_px
         while not isinstance(fit, str) and fit[0] > limit and len(obj) // 4 > self.settings.min_markers:
-            worst = int(np.argmax(np.abs(pose.reprojection(obj, img, fit[1], self.K, self.dist)).reshape(-1, 8).max(axis=1)))
+            worst = int(np.argmax(np.abs(pose.reprojection(obj, img, fit[1], self.K,
+                                                           self.dist)).reshape(-1, 8).max(axis=1)))
             keep = np.ones(len(obj), dtype=bool)
             keep[4 * worst:4 * worst + 4] = False
             obj, img, dropped = obj[keep], img[keep], dropped + 1
@@ -313,7 +316,8 @@ class BoardDetector:
         if len(candidates) > 1:
             error2, T2 = candidates[1]
             distinct = pose.angle(T[:3, :3] @ T2[:3, :3].T) > np.radians(DISTINCT_DEG)
-            ambiguous = distinct and error2 < self.settings.ambiguity_ratio * max(error, self.settings.ambiguity_floor_px)
+            ambiguous = distinct and error2 < self.settings.ambiguity_ratio * max(error,
+                                                                                  self.settings.ambiguity_floor_px)
             if ambiguous:
                 error, T = max(candidates[:2], key=lambda c: float(c[1][:3, 2] @ self.prior))
         return error, T, ambiguous

@@ -42,7 +42,8 @@ def targets(description: CellDescription, kind: str) -> list[Target]:
 
 
 def _target(kind: str, name: str, boards: Sequence[BoardSpec]) -> Target:
-    return Target(kind, name, {b.name: b.T_carrier_board.matrix() for b in boards}, sum(b.cols * b.rows for b in boards))
+    return Target(kind, name, {b.name: b.T_carrier_board.matrix() for b in boards},
+                  sum(b.cols * b.rows for b in boards))
 
 
 def find_target(description: CellDescription, kind: str, name: str) -> Target:
@@ -115,7 +116,8 @@ def contradiction(target: Target, est: Estimate, max_board_px: float, max_gap_m:
     of sight than the geometry puts them by more than ``max_gap_m``."""
     if len(est.boards) < 2:
         return ""
-    off = [f"{b} {r:.1f} px off the pose fitted to all its boards" for b, r in est.board_rms_px.items() if r > max_board_px]
+    off = [f"{b} {r:.1f} px off the pose fitted to all its "
+           "boards" for b, r in est.board_rms_px.items() if r > max_board_px]
     off += [f"{pair.replace('-', ' and ')} {1e3 * g:.1f} mm further apart than its geometry says"
             for pair, g in est.gap_m.items() if g > max_gap_m]
     if not off:
@@ -167,7 +169,8 @@ def combine(target: Target, estimates: Sequence[Estimate], frames_asked: int) ->
 
 
 def best_target(description: CellDescription, kind: str, detections: Sequence[Detections]) -> Target | None:
-    """The panel type (or nest) with the most markers accepted over the frames; None if none of their boards was seen."""
+    """The panel type (or nest) with the most markers accepted over the frames; None if none of their boards was
+    seen."""
     best, most = None, 0
     for target in targets(description, kind):
         count = sum(d.poses[b].markers for d in detections for b in target.boards if b in d.poses)

@@ -88,7 +88,8 @@ def pose_covariance(
       b² is taken as b̂² less its variance, never below 0: b² g gᵀ.
     - what the residual e (without the erosion) shows, markers as clusters: a marker's corner errors are correlated
       (an edge fit errs by the marker's shape, which moves the pose little), so not σ² A⁻¹ but the sandwich
-      A⁻¹ (Σₘ Jₘᵀ eₘ eₘᵀ Jₘ) A⁻¹ · M/(M - 1) (Liang-Zeger); with fewer than 3 markers, white: σ² A⁻¹, σ² = |e|²/(2N - 7).
+      A⁻¹ (Σₘ Jₘᵀ eₘ eₘᵀ Jₘ) A⁻¹ · M/(M - 1) (Liang-Zeger); with fewer than 3 markers, white: σ² A⁻¹, σ² = |e|²/(2N -
+      7).
     - ``sigma_floor_px``² A⁻¹: the corners' error that the fit absorbs whole and the residual cannot show;
     - ``sigma_shift_px``² (g_u g_uᵀ + g_v g_vᵀ), g_u = J⁺ (1, 0, 1, 0, ...): all the board's corners shifted alike
       along u or v, which the fit takes whole as the board's lateral position (and, far away, its tilt).

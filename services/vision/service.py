@@ -102,11 +102,13 @@ class Vision:
         self.previews = {n: Preview(bus.publisher(keys.camera_preview(cid, n)), n, settings.preview_rate_hz,
                                     settings.preview_width_px) for n in self.cameras}
         self.counts: dict[str, float] = dict.fromkeys(
-            ["localise", "localise_found", "teach", "pbvs_published", "pbvs_valid", "pbvs_twists", "pbvs_twist_unplaced"], 0.0
+            ["localise", "localise_found", "teach", "pbvs_published", "pbvs_valid", "pbvs_twists",
+             "pbvs_twist_unplaced"], 0.0
         )
         self._stop = threading.Event()
         self._threads = [
-            threading.Thread(target=self._work, args=(c,), name=f"vision-{n}", daemon=True) for n, c in self.cameras.items()
+            threading.Thread(target=self._work, args=(c,), name=f"vision-{n}",
+                             daemon=True) for n, c in self.cameras.items()
         ]
 
     # ---- lifecycle --------------------------------------------------------------------------
@@ -264,7 +266,8 @@ class Vision:
         else:
             p_world_tool = p_world_moving  # a world camera does not know the tool: the board's own twist
         v_tool = v_board + np.cross(w, p_world_tool - p_world_moving)  # the same rigid motion at the tool centre
-        self.pub_twist.put(schemas.ServoTwist(stamp=float(stamp), source="pbvs", linear=v_tool.tolist(), angular=w.tolist(),
+        self.pub_twist.put(schemas.ServoTwist(stamp=float(stamp), source="pbvs", linear=v_tool.tolist(),
+                                              angular=w.tolist(),
                                               frame="world", seq=int(self.counts["pbvs_twists"]) + 1))
         self.counts["pbvs_twists"] += 1
 
@@ -280,7 +283,8 @@ class Vision:
             raise VisionError(f"camera {cam.spec.name!r} is on the tool and there is no robot state to place it")
         t, q = min(list(self.states), key=lambda s: abs(s[0] - stamp))
         if abs(t - stamp) > self.settings.robot_state_max_age_s:
-            raise VisionError(f"camera {cam.spec.name!r}: nearest robot state is {abs(t - stamp):.3f} s from the frame's stamp")
+            raise VisionError(f"camera {cam.spec.name!r}: nearest robot state is {abs(t - stamp):.3f} s from the "
+                              "frame's stamp")
         with self._kin_lock:
             T_world_tool = np.asarray(self._kin.fk(q, "tool"))
         return T_world_tool @ cam.calib.T
@@ -292,7 +296,8 @@ class Vision:
             raise VisionError(f"no camera {name!r}; known: {sorted(self.cameras)}")
         return self.cameras[name]
 
-    def fresh(self, cam: Camera, count: int, deadline: float) -> tuple[list[tuple[schemas.CameraFrame, Detections]], list[str]]:
+    def fresh(self, cam: Camera, count: int, deadline: float) -> tuple[list[tuple[schemas.CameraFrame, Detections]],
+                                                                       list[str]]:
         """Detections of up to ``count`` fresh frames (camera trigger) before ``deadline``, and what went wrong."""
         out: list[tuple[schemas.CameraFrame, Detections]] = []
         problems: list[str] = []
@@ -383,7 +388,8 @@ class Vision:
     def _implausible(self, target: Target, est: Estimate) -> str:
         """Why one frame's estimate of ``target`` must not be used ('' if it may): boards that contradict the target's
         geometry, or a panel not lying top face up (upside down, its boards would be hidden; on an edge, tilted)."""
-        why = localise.contradiction(target, est, self.settings.max_board_disagreement_px, self.settings.max_board_gap_m)
+        why = localise.contradiction(target, est, self.settings.max_board_disagreement_px,
+                                     self.settings.max_board_gap_m)
         if not why and target.kind == "panel" and (tilt := localise.tilt_deg(est)) > self.settings.max_panel_tilt_deg:
             why = (f"panel {target.name!r} lies {tilt:.0f} degrees from top face up (at most "
                    f"{self.settings.max_panel_tilt_deg:.0f}): not lying flat on the nest")
@@ -408,7 +414,8 @@ class Vision:
                 poses.append(T)
         if not poses:
             return schemas.PbvsReply(
-                accepted=False, reason=f"both boards not seen in {len(views)} frames: {'; '.join(dict.fromkeys(problems))}"
+                accepted=False, reason=f"both boards not seen in {len(views)} frames: "
+                                       f"{'; '.join(dict.fromkeys(problems))}"
             )
         T_mean = mean_pose(poses)
         self.taught.teach(req.moving, req.reference, req.camera, T_mean, len(poses), spread(poses, T_mean))
@@ -424,7 +431,8 @@ class Vision:
         """Teach a relative pose computed from the cell's geometry (frames = 0: nothing was looked at)."""
         assert req.desired is not None
         if req.desired.parent != req.reference or req.desired.child != req.moving:
-            return schemas.PbvsReply(accepted=False, reason=f"desired pose must be of {req.moving!r} in {req.reference!r}, "
+            return schemas.PbvsReply(accepted=False,
+                                     reason=f"desired pose must be of {req.moving!r} in {req.reference!r}, "
                                                              f"got {req.desired.child!r} in {req.desired.parent!r}")
         try:
             T = from_msg(req.desired)
@@ -452,7 +460,8 @@ class Vision:
             )
         T = np.asarray(taught.T_ref_moving)
         self.tracking = Tracking(req.camera, req.moving, req.reference, T, req)
-        return schemas.PbvsReply(accepted=True, T_ref_moving=pose_msg(req.reference, req.moving, T), frames=taught.frames)
+        return schemas.PbvsReply(accepted=True, T_ref_moving=pose_msg(req.reference, req.moving, T),
+                                 frames=taught.frames)
 
     def _check_boards(self, cam: Camera, *names: str) -> None:
         for name in names:
@@ -487,5 +496,6 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         bus.queryable(keys.pbvs_teach(cid), schemas.PbvsTeach, vision.teach, executor=pool)
         bus.queryable(keys.pbvs_track(cid), schemas.PbvsTrack, vision.track, executor=pool)
         with vision, Health(bus, vision.probe):
-            log.info("vision: cameras %s, calibration from %s", sorted(vision.cameras), settings.path("calibration_dir"))
+            log.info("vision: cameras %s, calibration from %s", sorted(vision.cameras),
+                     settings.path("calibration_dir"))
             stop.wait()

@@ -212,9 +212,11 @@ def main(config: CellConfig, stop: threading.Event) -> None:
                    {fx.TF_TOPIC, fx.JOINTS_TOPIC}),
             Stream(lambda: bus.subscribe(keys.wrench(cid), schemas.Wrench, viz.on_wrench),
                    {"/ft/wrench", fx.WRENCH_SCENE_TOPIC}),
-            Stream(lambda: bus.subscribe(keys.process_state(cid), schemas.ProcessState, viz.json_logger("/process/state")),
+            Stream(lambda: bus.subscribe(keys.process_state(cid), schemas.ProcessState,
+                                         viz.json_logger("/process/state")),
                    {"/process/state"}),
-            Stream(lambda: bus.subscribe(keys.motion_status(cid), schemas.MotionStatus, viz.json_logger("/motion/status")),
+            Stream(lambda: bus.subscribe(keys.motion_status(cid), schemas.MotionStatus,
+                                         viz.json_logger("/motion/status")),
                    {"/motion/status"}),
         ]
         for camera in config.description.cameras:

@@ -52,7 +52,8 @@ def test_a_power_cut_mid_job_comes_back_held_and_completes(tmp_path: Path) -> No
         assert f"restored job {job}" in " ".join(e.text for e in c.events)
         c.command_ok("resume")
         c.wait_state(lambda s: s.job == job and s.state in faultkit.STEPS, "the job running again")
-        end = c.wait_state(lambda s: s.job == job and s.state in ("complete", "fault", "held", "stopped"), "the job ended")
+        end = c.wait_state(lambda s: s.job == job and s.state in ("complete", "fault", "held", "stopped"),
+                           "the job ended")
         assert end.state == "complete", (end.state, end.step, end.reason)
         assert faultkit.check_records(c, job, 1) == []
         assert faultkit.limit_violations(c) == []

@@ -101,7 +101,8 @@ def _robot_message(sim: SimController):
 
 @pytest.mark.parametrize("kind, state, motors", [("emergency_stop", "emergencystop", False),
                                                  ("guard_stop", "guardstop", False), ("rapid_stop", "motoron", True)])
-def test_a_controller_stop_brakes_the_robot_ends_egm_and_a_restart_starts_a_new_session(sim, kind, state, motors) -> None:
+def test_a_controller_stop_brakes_the_robot_ends_egm_and_a_restart_starts_a_new_session(sim, kind, state,
+                                                                                        motors) -> None:
     """The controller's own stop: the robot brakes where it is and takes no more targets, its packets say motors
     off (or on, for a RAPID stop), RAPID stopped and the EGM motion stopped, RWS says the same; the restart switches
     the motors on, runs RAPID and starts the EGM sequence again."""

@@ -31,20 +31,23 @@ async def get_wrench(link: LinkDep, _user: ViewerDep) -> Response:
     msg = link.wrench
     if msg is None:
         raise problems.Problem(
-            503, "no wrench received yet (is the ft service running?)", type_=problems.problem_type("no-state"), title="No wrench"
+            503, "no wrench received yet (is the ft service running?)", type_=problems.problem_type("no-state"),
+            title="No wrench"
         )
     return respond(msg)
 
 
 @router.post("/tare", response_model=IdentifyReply, responses=problems.responses(401, 403, 409, 422, 502, 503, 504))
-async def post_tare(body: TareRequest, link: LinkDep, settings: SettingsDep, user: OperatorDep, audit: AuditDep) -> Response:
+async def post_tare(body: TareRequest, link: LinkDep, settings: SettingsDep, user: OperatorDep,
+                    audit: AuditDep) -> Response:
     """Re-zero the force/torque bias at the current pose with ``payload``'s load (PayloadSelect, tare: true).
     The tool must touch nothing. 409 while the process runs a job, or when ft refuses (unknown payload, no samples)."""
     not_while_running(link)
     request = schemas.PayloadSelect(payload=body.payload, tare=True)
     with audit.entry(user, "ft.tare", body.model_dump()) as entry:
         reply = await run_in_threadpool(
-            link.query, "ft", keys.ft_payload(settings.cell_id), request, schemas.IdentifyReply, settings.query_timeout_s
+            link.query, "ft", keys.ft_payload(settings.cell_id), request, schemas.IdentifyReply,
+            settings.query_timeout_s
         )
         entry.outcome = "ok" if reply.ok else f"refused: {reply.reason}"
     if not reply.ok:

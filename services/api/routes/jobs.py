@@ -63,7 +63,8 @@ def _jobs(link: CellLink, settings: Settings, request: schemas.JobCreate | schem
 def _refused(reply: schemas.JobReply) -> problems.Problem:
     status = _ERRORS.get(reply.error, 502)
     return problems.Problem(status, reply.reason, type_=problems.problem_type(f"job-{reply.error or 'error'}"),
-                            title={422: "Job refused", 404: "Not Found", 409: "Job conflict"}.get(status, "Bad Gateway"))
+                            title={422: "Job refused", 404: "Not Found",
+                                   409: "Job conflict"}.get(status, "Bad Gateway"))
 
 
 async def _get(link: CellLink, settings: Settings, job_id: str) -> schemas.JobInfo:
@@ -73,7 +74,8 @@ async def _get(link: CellLink, settings: Settings, job_id: str) -> schemas.JobIn
     return reply.job
 
 
-@router.post("", status_code=201, response_model=bus_model(JobOut), responses=problems.responses(401, 403, 409, 422, 503, 504))
+@router.post("", status_code=201, response_model=bus_model(JobOut),
+             responses=problems.responses(401, 403, 409, 422, 503, 504))
 async def post_job(body: JobCreateIn, link: LinkDep, settings: SettingsDep, recorder: RecorderDep, user: OperatorDep,
                    audit: AuditDep) -> Response:
     """Create a job (operator): checked against the cell at once, 422 with the reason when it cannot run (an unknown
@@ -106,7 +108,8 @@ async def get_job(job_id: JobId, link: LinkDep, settings: SettingsDep, config: C
     """One job: its state, panels, one record per panel (times, forces, PBVS residual, vacuum, interventions, on a
     simulator the truth beside it), its recordings and the placement tolerance."""
     info = await _get(link, settings, job_id)
-    return respond(await run_in_threadpool(job_out, info, settings.recordings_dir, recorder.active if recorder else None,
+    return respond(await run_in_threadpool(job_out, info, settings.recordings_dir,
+                                           recorder.active if recorder else None,
                                            config.process.pbvs_tolerance_m))
 
 
@@ -143,12 +146,14 @@ async def post_job_start(job_id: JobId, link: LinkDep, settings: SettingsDep, us
         reply = await run_in_threadpool(link.command, command)
         entry.outcome = "accepted" if reply.accepted else f"rejected: {reply.reason}"
     if not reply.accepted:
-        raise problems.Problem(409, reply.reason, type_=problems.problem_type("command-rejected"), title="Command rejected",
+        raise problems.Problem(409, reply.reason, type_=problems.problem_type("command-rejected"),
+                               title="Command rejected",
                                command=kind.value, state=reply.state)
     return respond(reply)
 
 
-@router.post("/{job_id}/cancel", response_model=bus_model(JobOut), responses=problems.responses(401, 403, 404, 409, 503, 504))
+@router.post("/{job_id}/cancel", response_model=bus_model(JobOut),
+             responses=problems.responses(401, 403, 404, 409, 503, 504))
 async def post_job_cancel(job_id: JobId, link: LinkDep, settings: SettingsDep, recorder: RecorderDep, user: OperatorDep,
                           audit: AuditDep) -> Response:
     """Cancel a job that has not started (operator); 409 for a job started or ended (a running one is aborted with

@@ -45,7 +45,8 @@ GOAL_ERRORS = problems.responses(401, 403, 409, 422, 502, 503, 504)
 
 
 def _goal(link: CellLink, goal: schemas.MotionGoal) -> schemas.GoalReply:
-    reply = link.query("motion", keys.motion_goal(link.settings.cell_id), goal, schemas.GoalReply, link.settings.query_timeout_s)
+    reply = link.query("motion", keys.motion_goal(link.settings.cell_id), goal, schemas.GoalReply,
+                       link.settings.query_timeout_s)
     if not reply.accepted:
         raise problems.Problem(
             409,
@@ -66,7 +67,8 @@ def _goal_id(kind: str) -> str:
 
 @router.post("/teleop", response_model=GoalReply, responses=GOAL_ERRORS)
 async def post_teleop(body: TeleopRequest, link: LinkDep, user: OperatorDep, audit: AuditDep) -> Response:
-    """Enter teleoperation in ``frame`` (a Jog goal to motion); 409 while the process runs a job or when motion refuses."""
+    """Enter teleoperation in ``frame`` (a Jog goal to motion); 409 while the process runs a job or when motion
+    refuses."""
     not_while_running(link)
     goal = schemas.Jog(frame=body.frame, pivot=body.pivot, speed_scale=body.speed_scale, goal_id=_goal_id("jog"))
     with audit.entry(user, "motion.teleop", body.model_dump()) as entry:
@@ -85,7 +87,8 @@ async def post_teleop_input(body: TeleopInputRequest, link: LinkDep, user: Opera
             type_=problems.problem_type("service-down"),
             title="Service not running",
         )
-    link.teleop(schemas.TeleopInput(stamp=time.monotonic(), axes=body.axes, deadman=body.deadman, seq=body.seq, user=user.name))
+    link.teleop(schemas.TeleopInput(stamp=time.monotonic(), axes=body.axes, deadman=body.deadman, seq=body.seq,
+                                    user=user.name))
     if not body.deadman:
         audit.write(user, "motion.teleop.release", {"seq": body.seq}, "sent")
 
@@ -182,7 +185,8 @@ async def get_waypoints(link: LinkDep, _user: ViewerDep) -> Response:
 
 
 @router.post(
-    "/waypoints", response_model=Waypoints, status_code=status.HTTP_201_CREATED, responses=problems.responses(401, 403, 409, 422)
+    "/waypoints", response_model=Waypoints, status_code=status.HTTP_201_CREATED,
+    responses=problems.responses(401, 403, 409, 422)
 )
 async def post_waypoint(
     body: WaypointAdd, link: LinkDep, cell: CellDep, settings: SettingsDep, user: OperatorDep, audit: AuditDep
@@ -229,7 +233,8 @@ async def delete_waypoints(link: LinkDep, user: OperatorDep, audit: AuditDep) ->
 
 
 @router.post("/plan", response_model=PlanReply, responses=problems.responses(401, 403, 409, 422, 502, 503, 504))
-async def post_plan(body: PlanRequestIn, link: LinkDep, settings: SettingsDep, user: OperatorDep, audit: AuditDep) -> Response:
+async def post_plan(body: PlanRequestIn, link: LinkDep, settings: SettingsDep, user: OperatorDep,
+                    audit: AuditDep) -> Response:
     """Plan a feasible path through the waypoints (motion/plan); the reply is also the preview.
     An infeasible plan is a 200 with ``feasible: false`` and the reasons per waypoint."""
     with link.waypoints_lock:
@@ -238,7 +243,8 @@ async def post_plan(body: PlanRequestIn, link: LinkDep, settings: SettingsDep, u
         raise problems.Problem(
             409, "no waypoints to plan through", type_=problems.problem_type("no-waypoints"), title="No waypoints"
         )
-    request = schemas.PlanRequest(waypoints=waypoints, speed_scale=body.speed_scale, shaping=body.shaping, mode_hz=body.mode_hz)
+    request = schemas.PlanRequest(waypoints=waypoints, speed_scale=body.speed_scale, shaping=body.shaping,
+                                  mode_hz=body.mode_hz)
     key = keys.motion_plan(settings.cell_id)
     with audit.entry(user, "motion.plan", body.model_dump() | {"waypoints": len(waypoints)}) as entry:
         reply = await run_in_threadpool(link.query, "motion", key, request, schemas.PlanReply, settings.plan_timeout_s)
@@ -263,7 +269,8 @@ async def post_follow(body: FollowRequest, link: LinkDep, user: OperatorDep, aud
     preview = link.preview
     if preview is None or not preview.feasible or not preview.path_id:
         raise problems.Problem(
-            409, "no feasible plan to follow: POST /motion/plan first", type_=problems.problem_type("no-plan"), title="No plan"
+            409, "no feasible plan to follow: POST /motion/plan first", type_=problems.problem_type("no-plan"),
+            title="No plan"
         )
     goal = schemas.FollowPath(
         path_id=preview.path_id, speed_scale=body.speed_scale, shared=body.shared, goal_id=_goal_id("follow")

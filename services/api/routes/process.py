@@ -52,7 +52,8 @@ async def get_process_steps(link: LinkDep, _user: ViewerDep) -> Steps:
     done_below = state.step_index if state.packml != "Complete" else state.step_count
     steps = [
         Step(
-            index=i, name=names.get(i, ""), status="done" if i < done_below else "current" if i == state.step_index else "pending"
+            index=i, name=names.get(i, ""),
+            status="done" if i < done_below else "current" if i == state.step_index else "pending"
         )
         for i in range(state.step_count)
     ]
@@ -69,7 +70,8 @@ async def get_process_events(
 
 
 @router.post("/commands", response_model=CommandReply, responses=problems.responses(401, 403, 409, 422, 502, 503, 504))
-async def post_process_command(body: ProcessCommandRequest, link: LinkDep, user: OperatorDep, audit: AuditDep) -> Response:
+async def post_process_command(body: ProcessCommandRequest, link: LinkDep, user: OperatorDep,
+                               audit: AuditDep) -> Response:
     """Send a command to the process state machine and return its answer (operator).
 
     409 when the process rejects it in its current state (the reason in ``detail``, the state in

@@ -30,7 +30,8 @@ def _camera(cell: Cell, camera: str) -> None:
     try:
         cell.camera(camera)
     except CellError as exc:
-        raise problems.Problem(404, str(exc), type_=problems.problem_type("no-camera"), title="No such camera") from None
+        raise problems.Problem(404, str(exc), type_=problems.problem_type("no-camera"),
+                               title="No such camera") from None
 
 
 @router.get("/detections", response_model=Detections, responses=problems.responses(401, 403))
@@ -78,7 +79,8 @@ async def get_camera_snapshot(
     return Response(jpeg, media_type="image/jpeg", headers={"X-Detections": how, "Cache-Control": "no-store"})
 
 
-def _snapshot(link: CellLink, settings: Settings, cell: Cell, camera: str, max_width: int, quality: int) -> tuple[bytes, str]:
+def _snapshot(link: CellLink, settings: Settings, cell: Cell, camera: str, max_width: int,
+              quality: int) -> tuple[bytes, str]:
     key = keys.camera_trigger(settings.cell_id, camera)
     frame = link.query(None, key, schemas.CameraTrigger(publish=True), schemas.CameraFrame, settings.snapshot_timeout_s)
     image = decode_frame(frame)

@@ -101,7 +101,8 @@ async def ws(websocket: WebSocket, link: LinkDep, settings: SettingsDep, audit: 
         link.disconnect(client)
         if session.deadman:  # the page went away with the deadman held: stop the robot
             link.teleop(
-                schemas.TeleopInput(stamp=time.monotonic(), axes=[0.0] * 6, deadman=False, seq=session.seq + 1, user=user.name)
+                schemas.TeleopInput(stamp=time.monotonic(), axes=[0.0] * 6, deadman=False, seq=session.seq + 1,
+                                    user=user.name)
             )
             audit.write(user, "motion.teleop.release", {"seq": session.seq + 1, "why": "socket closed"}, "sent")
 
@@ -131,7 +132,8 @@ async def _receive(websocket: WebSocket, link: CellLink, client: WsClient, sessi
             why = (f"a message of {size} bytes: at most {WS_MAX_BYTES}" if size > WS_MAX_BYTES
                    else f"more than {WS_RATE_HZ:.0f} messages per second")
             problem = {"type": problem_type("too-large" if size > WS_MAX_BYTES else "too-fast"), "status": 413 if
-                       size > WS_MAX_BYTES else 429, "title": "Message refused", "detail": f"{why}; the socket is closed"}
+                       size > WS_MAX_BYTES else 429, "title": "Message refused",
+                       "detail": f"{why}; the socket is closed"}
             await websocket.send_text(ws_message("error", problem))
             await websocket.close(code=1009 if size > WS_MAX_BYTES else 1008, reason=why[:120])
             return
@@ -159,7 +161,8 @@ def _teleop(link: CellLink, session: Session, sample: TeleopSample, audit: Audit
     authorize(session.user, "operator")
     if sample.deadman != session.deadman:
         audit.write(
-            session.user, "motion.teleop.press" if sample.deadman else "motion.teleop.release", {"seq": sample.seq}, "sent"
+            session.user, "motion.teleop.press" if sample.deadman else "motion.teleop.release", {"seq": sample.seq},
+            "sent"
         )
     session.deadman, session.seq = sample.deadman, max(session.seq, sample.seq)
     link.teleop(
