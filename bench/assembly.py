@@ -195,7 +195,8 @@ def summary(rounds: list[list[dict[str, Any]]], timing_rounds: int | list[int]) 
                                            round(float(yaw.std()), 4)] if len(yaw) else None,
             "placement_goal_met": bool(len(radial) and radial.max() <= GOALS["placement_mm"]
                                        and np.abs(yaw).max() <= GOALS["placement_deg"]),
-            "placement_over_goal": int(np.sum((radial > GOALS["placement_mm"]) | (np.abs(yaw) > GOALS["placement_deg"]))),
+            "placement_over_goal": int(np.sum((radial > GOALS["placement_mm"])
+                                              | (np.abs(yaw) > GOALS["placement_deg"]))),
             "placement_over_1mm": int(np.sum(np.abs(xy) > 1.0)) if len(xy) else 0,
             "nest_error_max_radial_mm": _max(np.array([np.hypot(*e["nest_error_xy_mm"]) for e in placed])),
             "force_trials": int(np.sum(np.isfinite(settled) & np.isfinite(peak))),  # placements with both force figures

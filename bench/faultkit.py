@@ -462,7 +462,8 @@ class Cell:
                   max(1.0, timeout - (time.monotonic() - t0)), f"{service} alive and ok again")
 
     def wait_healthy(self, services: tuple[str, ...] = SERVICES, timeout: float = UP_TIMEOUT_S) -> None:
-        self.wait(lambda: set(services) <= self.alive() and all(s in self.health and self.health[s].ok for s in services),
+        self.wait(lambda: set(services) <= self.alive()
+                  and all(s in self.health and self.health[s].ok for s in services),
                   timeout, f"{', '.join(services)} alive and ok")
 
     # ---- commands ----

@@ -129,8 +129,8 @@ def main() -> None:
     result = {
         "mode": args.mode, "rounds": args.rounds, "seed": args.seed, "wall_s": round(time.monotonic() - t0, 1),
         "jobs": len(jobs), "jobs_completed": sum(j["completed"] for j in jobs),
-        "obstacle_clearance_min_m": min((j["obstacle_clearance_m"] for j in jobs if j.get("obstacle_clearance_m") is not None),
-                                        default=None),
+        "obstacle_clearance_min_m": min((j["obstacle_clearance_m"] for j in jobs
+                                         if j.get("obstacle_clearance_m") is not None), default=None),
         "baseline_violations": [v for j in jobs for v in j["violations"] if "/" not in v.split(":", 1)[0]],
         "by_fault": counts(rounds),
         "errors": [j["error"] for j in jobs if not j["completed"]],

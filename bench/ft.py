@@ -142,8 +142,8 @@ def simulated_cell(n_poses: int) -> dict[str, object]:
                               schemas.GoalReply, 5.0)
                 if not r.accepted:
                     raise _cell.BenchError(f"pose {k} refused: {r.reason}")
-                _cell.wait_until(lambda gid=goal_id: gid in rec.status and rec.status[gid].state != schemas.GoalState.ACTIVE,
-                                 60, f"pose {k} reached", procs)
+                _cell.wait_until(lambda gid=goal_id: gid in rec.status
+                                 and rec.status[gid].state != schemas.GoalState.ACTIVE, 60, f"pose {k} reached", procs)
                 st = rec.status[goal_id]
                 if st.state != schemas.GoalState.SUCCEEDED:
                     raise _cell.BenchError(f"pose {k}: {st.state} {st.reason}")

@@ -160,7 +160,8 @@ def run(work: Path, timeout: float = 1200.0, until: str = "complete", trace_on: 
         with contextlib.ExitStack() as stack:
             watcher = None
             if api:
-                watcher = stack.enter_context(PackmlWatcher(f"opc.tcp://127.0.0.1:{cfg.opcua.port}{cfg.opcua.endpoint_path}"))
+                watcher = stack.enter_context(
+                    PackmlWatcher(f"opc.tcp://127.0.0.1:{cfg.opcua.port}{cfg.opcua.endpoint_path}"))
             job_id = _create_by_api(base, cfg) if api else _start_by_bus(bus, cid)
             if watcher is not None:
                 watcher.start(job_id)

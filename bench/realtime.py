@@ -57,8 +57,8 @@ Modes
 ``--quick``: still 5 s, plans 2, moving 30 s, job runs 1, churn visits 5. ``--commit REV``: the services (and the
 launcher) run from ``git archive REV`` in a temporary directory instead of the working tree, so a measurement of
 committed code does not pick up someone's edits in progress (the bench's own figures of the cell — limits, home,
-deadline — still come from the working tree's configuration). The JSON names the code measured (``code``). A missed goal
-never fails the bench: the exit code is 0 unless the bench itself could not measure.
+deadline — still come from the working tree's configuration). The JSON names the code measured (``code``). A missed
+goal never fails the bench: the exit code is 0 unless the bench itself could not measure.
 
     .venv/bin/python bench/realtime.py --scenario all [--lag-ms 20] [--quick] [--out docs/bench/realtime.json]
     .venv/bin/python bench/realtime.py --scenario job --runs 10 [--commit HEAD]
@@ -714,7 +714,8 @@ class NoSimBench:
             time.sleep(0.2)
         # the launcher's verdict, and every service's own health as it stands
         t_end = time.monotonic() + 90.0
-        while not (cell.said("all ") or cell.said("not ready")) and time.monotonic() < t_end and cell.proc.poll() is None:
+        while not (cell.said("all ") or cell.said("not ready")) and time.monotonic() < t_end \
+                and cell.proc.poll() is None:
             time.sleep(0.2)
         time.sleep(1.5)
         launcher = [s for _, s in cell.lines if s.startswith(("all ", "not ready", "not alive"))]

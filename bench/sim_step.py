@@ -59,7 +59,8 @@ def _ms(values: list[float], upper: int) -> dict[str, float]:
 
 
 def _arrived(sim: SimController) -> bool:
-    return bool(np.max(np.abs(sim.servo.target - sim.servo.q)) < ARRIVED_RAD and np.max(np.abs(sim.servo.v)) < ARRIVED_RAD)
+    return bool(np.max(np.abs(sim.servo.target - sim.servo.q)) < ARRIVED_RAD
+                and np.max(np.abs(sim.servo.v)) < ARRIVED_RAD)
 
 
 def measure_advance(sim: SimController, poses: list[np.ndarray], ticks: int) -> dict[str, Any]:

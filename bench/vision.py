@@ -120,7 +120,8 @@ def overhead(cfg: config_mod.CellConfig, sim: SimController, rig: CameraRig) -> 
     cam = next(c for c in rig.cameras if c.name == "overhead")
     image = rig.render(cam, sim.snapshot)
     calib = CameraCalibration.nominal(cam.spec)
-    boards = [b for p in cfg.description.panels for b in p.boards] + [b for n in cfg.description.nests for b in n.boards]
+    boards = [b for p in cfg.description.panels for b in p.boards] \
+        + [b for n in cfg.description.nests for b in n.boards]
     detector = BoardDetector(boards, calib, VisionConfig())
     target = localise.find_target(cfg.description, "panel", sim.snapshot.panels[0][1])
     out: dict[str, object] = {"size": [cam.spec.width, cam.spec.height]}
@@ -238,8 +239,10 @@ def _pair_scene() -> tuple[Any, Any, Any, list[tuple[BoardSpec, np.ndarray]], An
     cfg = config_mod.load(environ={})
     cam_name, placed = aspect_scenes(cfg)["gripper, PBVS pair at 0.5 m"]
     cam = cfg.cell().camera(cam_name)
-    camera = r.Camera(cam.width, cam.height, np.asarray(cam.K(), float), np.asarray(cam.distortion, float))  # type: ignore[attr-defined]
-    drawn = [(r.Board(b.cols, b.rows, b.marker_length, b.gap, b.first_id), T) for b, T in placed]  # type: ignore[attr-defined]
+    camera = r.Camera(cam.width, cam.height,  # type: ignore[attr-defined]
+                      np.asarray(cam.K(), float), np.asarray(cam.distortion, float))
+    drawn = [(r.Board(b.cols, b.rows, b.marker_length, b.gap, b.first_id), T)  # type: ignore[attr-defined]
+             for b, T in placed]
     return r, cam, camera, placed, r.scene(camera, drawn)  # type: ignore[attr-defined]
 
 
@@ -256,7 +259,8 @@ def pbvs_pair(frames: int, refine: str) -> dict[str, object]:
         detector = BoardDetector([b for b, _ in placed], CameraCalibration.nominal(cam), settings)
         rows = []
         for seed in range(frames):
-            image = r.expose(light, camera, r.Look(blur_sigma_px=sigma), np.random.default_rng(seed))  # type: ignore[attr-defined]
+            image = r.expose(light, camera, r.Look(blur_sigma_px=sigma),  # type: ignore[attr-defined]
+                             np.random.default_rng(seed))
             found = detector.detect(image).poses
             rel = inverse(found[reference.name].T_camera_board) @ found[moving.name].T_camera_board
             e = (rel[:3, 3] - truth[:3, 3]) * 1e3

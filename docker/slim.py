@@ -63,7 +63,8 @@ def strip(path: Path) -> int:
     try:
         stripped = subprocess.run(["strip", "--strip-unneeded", str(copy)], capture_output=True, timeout=120)
         loads = subprocess.run(["ldd", str(copy)], capture_output=True, text=True, timeout=60)
-        if stripped.returncode != 0 or loads.returncode != 0 or "not a dynamic executable" in loads.stdout + loads.stderr:
+        if stripped.returncode != 0 or loads.returncode != 0 \
+                or "not a dynamic executable" in loads.stdout + loads.stderr:
             return 0
         saved = path.stat().st_size - copy.stat().st_size
         os.replace(copy, path)

@@ -279,7 +279,8 @@ class ComplianceSet(Message):
     force_after: Annotated[float, Meta(ge=0.0, le=1000.0, description="force set point after contact [N]")] = 200.0
     contact_force: Annotated[float, Meta(ge=0.0, le=1000.0, description="force that counts as contact [N]")] = 50.0
     damping: Annotated[float,
-                       Meta(gt=0.0, description="generalised damper [N/(m/s)]; ≥ 20 kN s/m on 60 kN/m cups")] = 20000.0
+                       Meta(gt=0.0,
+                            description="generalised damper [N/(m/s)]; ≥ 20 kN s/m on 60 kN/m cups")] = 20000.0
     max_speed: Annotated[float, Meta(gt=0.0, le=0.25, description="largest compliance speed [m/s]")] = 0.03
     torque_damping: Annotated[float, Meta(ge=0.0, description=(
         "levelling after contact: the tool turns about the two axes across ``axis`` at (measured torque) / this "

@@ -645,7 +645,8 @@ def test_ws_joint_state_is_decimated(endpoint: str) -> None:
             # the latest is kept for REST
             wait_until(lambda: link.joints is not None and link.joints.seq == seqs[-1],
                        "the latest joint state at the link")
-            received = [m["data"]["seq"] for m in reader.drain() if m["topic"] == "joints" and m["data"]["seq"] >= seqs[0]]
+            received = [m["data"]["seq"] for m in reader.drain()
+                        if m["topic"] == "joints" and m["data"]["seq"] >= seqs[0]]
     assert n * period * rate_hz - 1 <= len(received) <= n * period * rate_hz + 2, received
     assert received == sorted(received)
 

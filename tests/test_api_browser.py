@@ -163,7 +163,8 @@ def test_operator_page_runs_a_job_and_jogs(endpoint: str, chromium: str) -> None
                 ft.bus.close()
 
 
-def test_operator_page_creates_starts_and_shows_a_jobs_records(endpoint: str, chromium: str, tmp_path) -> None:  # noqa: F811
+def test_operator_page_creates_starts_and_shows_a_jobs_records(
+        endpoint: str, chromium: str, tmp_path) -> None:  # noqa: F811
     """New job on the page (panels as JSON, a work order): created, listed; Start runs it on the real process logic (a
     cell of fakes); the panel table shows both panels placed with their PBVS residual, and the plot a point per panel
     inside the tolerance circle. A job the cell cannot run is refused on the page with the process's reason."""
@@ -206,7 +207,8 @@ def test_operator_page_creates_starts_and_shows_a_jobs_records(endpoint: str, ch
                     box = page.locator("#placement-plot circle.tolerance").bounding_box()
                     for i in range(2):  # the fake's residual is 0.12, -0.08 mm: inside the 0.2 mm circle
                         dot = page.locator("#placement-plot circle.estimate").nth(i).bounding_box()
-                        assert box["x"] < dot["x"] < box["x"] + box["width"] and box["y"] < dot["y"] < box["y"] + box["height"]
+                        assert box["x"] < dot["x"] < box["x"] + box["width"] \
+                            and box["y"] < dot["y"] < box["y"] + box["height"]
                     page.locator("#jobs-section").screenshot(path=str(tmp_path / "jobs.png"))
                     assert errors == []
                 finally:

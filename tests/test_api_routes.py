@@ -542,7 +542,8 @@ def test_json_schema_is_self_contained() -> None:
     """The recorder's schemas have no references left (Foxglove reads them as they are)."""
     doc = json.loads(json_schema(schemas.BoardDetections))
     assert (
-        "$ref" not in json.dumps(doc) and doc["properties"]["boards"]["items"]["properties"]["T_camera_board"]["properties"]["p"]
+        "$ref" not in json.dumps(doc)
+        and doc["properties"]["boards"]["items"]["properties"]["T_camera_board"]["properties"]["p"]
     )
 
 
@@ -556,7 +557,8 @@ def secured(cell: Api) -> Iterator[TestClient]:
     """The same cell's API with tokens configured (no development mode)."""
     env = {"CELL__API__TOKENS": json.dumps([{"user": "vic", "role": "viewer", "env": "CELL_API_TOKEN_VIEW"},
                                             {"user": "ana", "role": "operator", "env": "CELL_API_TOKEN_OP"},
-                                            {"user": "root", "role": "admin", "env": "CELL_API_TOKEN_ADMIN"}])}  # fmt: skip
+                                            {"user": "root", "role": "admin",
+                                             "env": "CELL_API_TOKEN_ADMIN"}])}  # fmt: skip
     from services.common.config import load
 
     cfg = load(environ={**env, "CELL__CELL_ID": cell.cfg.cell_id})

@@ -63,7 +63,8 @@ def test_round_figures_split_the_job_into_panels_and_stages() -> None:
     first, second = assembly.round_figures(result)
     assert first["place_peak_force_n"] == 230.0 and first["place_settled_force_n"] == 200.0
     assert first["residual_vibration_mm"] == pytest.approx(0.3)  # the mode's amplitude as the path ends, not during it
-    assert first["after_transport_max_mm"] == pytest.approx(0.2) and first["place_start_vibration_mm"] == pytest.approx(0.2)
+    assert first["after_transport_max_mm"] == pytest.approx(0.2) \
+        and first["place_start_vibration_mm"] == pytest.approx(0.2)
     assert first["transport_vibration_mm"] == pytest.approx(4.0)
     assert first["stage_s"] == {"pick-up": 1.0, "transport": 1.0, "placement": 2.0}
     assert second["error_xy_mm"] == [0.0, 0.1] and second["error_against"] == "panel 1 as placed"

@@ -280,7 +280,8 @@ def _value(text: str) -> Any:
 def test_published_ports_match_the_configuration() -> None:
     """EGM is published on the port the gateway binds, the API on the port it serves."""
     services = _compose()["services"]
-    assert f"{_config('egm_gateway').egm.port}:{_config('egm_gateway').egm.port}/udp" in services["egm_gateway"]["ports"]
+    assert f"{_config('egm_gateway').egm.port}:{_config('egm_gateway').egm.port}/udp" \
+        in services["egm_gateway"]["ports"]
     api = _config("api").api
     assert any(m.endswith(f":{api.port}") for m in services["api"]["ports"])
     assert "ports" not in services["motion"] and "ports" not in services["process"]
@@ -455,7 +456,8 @@ def test_the_tls_override_gives_each_container_its_own_identity_only(tmp_path: P
         assert secret["file"] == f"./certs/{name}" and name in written, name
     for name, svc in tls["services"].items():
         own = {"zenoh": ["router"], "sim_robot": ["sim_robot", "sim_cameras"]}.get(name, [name])
-        assert set(svc["secrets"]) - {"zenoh-router.json5"} == {"ca.pem"} | {f"{i}.{e}" for i in own for e in ("pem", "key")}
+        assert set(svc["secrets"]) - {"zenoh-router.json5"} \
+            == {"ca.pem"} | {f"{i}.{e}" for i in own for e in ("pem", "key")}
         if name == "zenoh":
             continue
         env = _env(services[name], {}) | _env(svc, {})

@@ -126,7 +126,8 @@ def test_cell_through_the_api(tmp_path: Path) -> None:
         code = _stop(proc)
     assert code == 0
     time.sleep(0.5)
-    assert not [c for c in children if Path(f"/proc/{c}").exists() and "zombie" not in Path(f"/proc/{c}/status").read_text()]
+    assert not [c for c in children
+                if Path(f"/proc/{c}").exists() and "zombie" not in Path(f"/proc/{c}/status").read_text()]
 
 
 def _pid_of(launcher: int, service: str) -> int | None:
@@ -293,7 +294,8 @@ def test_identify_never_touches_ft_under_an_earlier_job(state: str, says: str) -
     started, saying why."""
     out = io.StringIO()
     bus = _HeldProcessBus(state)
-    ok = launcher._run_job(bus, cellkit.load({}), "assembly", launcher.Launcher(["ft"], {}, stream=out),  # type: ignore[arg-type]
+    ok = launcher._run_job(bus, cellkit.load({}), "assembly",  # type: ignore[arg-type]
+                           launcher.Launcher(["ft"], {}, stream=out),
                            threading.Event(), identify=True)
     assert ok is False and bus.asked == []
     assert says in out.getvalue()
@@ -314,7 +316,8 @@ class _RestoredCompleteBus:
         def later() -> None:
             time.sleep(0.3)
             for state in ("home", "fault"):
-                self.on_state(schemas.ProcessState(stamp=2.0, state=state, packml="Execute", job="assembly-2"))  # type: ignore[misc]
+                self.on_state(  # type: ignore[misc]
+                    schemas.ProcessState(stamp=2.0, state=state, packml="Execute", job="assembly-2"))
 
         threading.Thread(target=later, daemon=True).start()
         return schemas.CommandReply(accepted=True, state="home")

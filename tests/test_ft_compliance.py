@@ -109,7 +109,8 @@ def test_levelling_turns_away_from_the_cups_that_press_harder() -> None:
     assert twist.angular == [0.0, 0.0, 0.0]
     omegas = []
     for k in range(1, 200):
-        twist, state = law.update(np.array([0.0, 0.0, -200.0, -40.0, 120.0, 50.0]), k * 0.004)  # +x and −y press harder
+        # +x and −y press harder
+        twist, state = law.update(np.array([0.0, 0.0, -200.0, -40.0, 120.0, 50.0]), k * 0.004)
         omegas.append(twist.angular)
     w = np.asarray(omegas)
     assert state.contact and w[-1] == pytest.approx([-0.02 / np.sqrt(10.0), 0.06 / np.sqrt(10.0), 0.0])  # at the cap

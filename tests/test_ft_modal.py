@@ -28,7 +28,8 @@ def test_damped_sinusoid_with_trend_and_noise() -> None:
     rng = np.random.default_rng(4)
     t = np.arange(0, 4, 0.001)
     w = 2 * np.pi * 3.1
-    y = 2.0 * np.exp(-0.03 * w * t) * np.cos(w * np.sqrt(1 - 0.03**2) * t + 0.4) + 0.5 * t + 0.05 * rng.standard_normal(t.size)
+    y = 2.0 * np.exp(-0.03 * w * t) * np.cos(w * np.sqrt(1 - 0.03**2) * t + 0.4) + 0.5 * t \
+        + 0.05 * rng.standard_normal(t.size)
     fit = estimate_mode(t, y)
     assert fit is not None
     assert fit.frequency_hz == pytest.approx(3.1 * np.sqrt(1 - 0.03**2), rel=0.01)

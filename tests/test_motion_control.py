@@ -23,7 +23,8 @@ def safe() -> SafeController:
 
 
 def test_twist_objective_is_eq_1(safe: SafeController) -> None:
-    """½xᵀHx + cᵀx = ‖J q̇ − [α_p v; α_r ω]‖² + ε_r(α_r − 1)² + ε_p(α_p − 1)² − (ε_r + ε_p), for any x."""
+    """½xᵀHx + cᵀx = ‖J q̇ − [α_p v; α_r ω]‖² + ε_r(α_r − 1)² + ε_p(α_p − 1)²
+    − (ε_r + ε_p), for any x."""
     ctx = safe.context(CELL.joint_pose("above_pickup"), np.zeros(6))
     v, w = np.array([0.1, -0.2, 0.05]), np.array([0.0, 0.1, -0.3])
     task = TwistTask(v, w, eps_p=0.05, eps_r=0.07)
@@ -32,8 +33,8 @@ def test_twist_objective_is_eq_1(safe: SafeController) -> None:
     for _ in range(10):
         x = rng.normal(size=o.c.size)
         dq, ar, ap = x[:NQ], x[I_AR], x[I_AP]
-        expected = np.sum((ctx.J_tool @ dq - np.concatenate([ap * v,
-                                                             ar * w])) ** 2) + 0.07 * (ar - 1) ** 2 + 0.05 * (ap - 1) ** 2
+        expected = np.sum((ctx.J_tool @ dq - np.concatenate([ap * v, ar * w])) ** 2) \
+            + 0.07 * (ar - 1) ** 2 + 0.05 * (ap - 1) ** 2
         assert 0.5 * x @ o.H @ x + o.c @ x == pytest.approx(expected - 0.12, rel=1e-9, abs=1e-9)
 
 

@@ -113,8 +113,8 @@ class FakeCell:
                         self.q = target
                         self._joints()
                     self.proc.on_status(schemas.MotionStatus(stamp=0.0, goal_id=gid, state=self.goal_outcome,
-                                                             mode="hold",
-                                                             reason="" if self.goal_outcome == "succeeded" else "injected"))
+                                                             mode="hold", reason="" if self.goal_outcome == "succeeded"
+                                                             else "injected"))
                 self._later(done)
             return schemas.GoalReply(accepted=True, goal_id=gid, duration=0.05)
         if key == keys.vision_localise(c):

@@ -22,7 +22,8 @@ ROWS = sorted(m.TABLE.items())
 
 def test_docs_are_current() -> None:
     """docs/process.md is what `python -m services.process.tables docs/process.md` writes now."""
-    assert (ROOT / "docs/process.md").read_text() == tables.render(), "run python -m services.process.tables docs/process.md"
+    assert (ROOT / "docs/process.md").read_text() == tables.render(), \
+        "run python -m services.process.tables docs/process.md"
 
 
 def test_validation_catches_an_unreachable_state_and_a_dead_end() -> None:

@@ -63,5 +63,5 @@ def test_two_panel_job_on_the_simulator(tmp_path) -> None:
     per_step = list(csv.DictReader(io.StringIO(text)))
     assert status == 200 and {r["panel_index"] for r in per_step} == {"0",
                                                                       "1"} and len(per_step) >= 2 * len(machine.CYCLE)
-    assert [r["sim_truth.error_xy"] for r in rows] == [" ".join(map(str,
-                                                                    r["sim_truth"]["error_xy"])) for r in got["records"]]
+    assert [r["sim_truth.error_xy"] for r in rows] == [" ".join(map(str, r["sim_truth"]["error_xy"]))
+                                                       for r in got["records"]]

@@ -223,8 +223,8 @@ def test_occluder_hides_the_markers_it_covers(gripper: CameraModel) -> None:
 
 
 def test_occluder_across_the_board_hides_only_where_it_is_nearer(gripper: CameraModel) -> None:
-    """A polygon at 45° through the board's plane, crossing it in the gap between columns 1 and 2, hides columns 0 and 1
-    (where it is nearer than the board), not 2 and 3 (where it is behind)."""
+    """A polygon at 45° through the board's plane, crossing it in the gap between columns 1 and 2, hides columns 0 and
+    1 (where it is nearer than the board), not 2 and 3 (where it is behind)."""
     T = centred(BOARD_4X4, (0.0, 0.0, 0.5))
     split_x = T[0, 3] + 2 * 0.040 + 1.5 * 0.0075
 

@@ -68,7 +68,8 @@ def test_intrinsics_recover_the_true_camera(rig: CameraRig) -> None:
         assert abs(result.K[i, j] / true[i, j] - 1) < 2e-4
     for i in (0, 1):
         assert abs(result.K[i, 2] - true[i, 2]) < 0.5
-    assert np.linalg.norm(np.diag(result.K)[:2] - np.diag(true)[:2]) < np.linalg.norm(np.diag(nominal)[:2] - np.diag(true)[:2])
+    assert np.linalg.norm(np.diag(result.K)[:2] - np.diag(true)[:2]) \
+        < np.linalg.norm(np.diag(nominal)[:2] - np.diag(true)[:2])
     assert np.abs(result.distortion[:2]).max() < 0.02
     assert result.rms_px < 0.3
 

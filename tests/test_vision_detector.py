@@ -87,8 +87,8 @@ def test_known_poses_are_recovered(gripper: CameraCalibration, spec: BoardSpec, 
 
 
 def test_overhead_distorted_poses(gripper: CameraCalibration) -> None:
-    """The overhead camera (distorted, 3.2 m): both panel boards found off-axis, within 5 mm and 0.5° (the 25 mm markers
-    too)."""
+    """The overhead camera (distorted, 3.2 m): both panel boards found off-axis, within 5 mm and 0.5° (the 25 mm
+    markers too)."""
     c = calib("overhead")
     boards = [
         (PANEL_4X4, centred(PANEL_4X4, (0.9, -0.5, 3.2), (2.0, -3.0, 20.0))),
@@ -175,8 +175,8 @@ def test_empty_frame_says_no_markers(gripper: CameraCalibration) -> None:
 
 
 def test_projection_jacobian_matches_finite_differences(gripper: CameraCalibration) -> None:
-    """d(pixels)/dξ of pose.projection_jacobian equals central differences of projectPoints under T ← (exp(δθ)R, p +
-    δp)."""
+    """d(pixels)/dξ of pose.projection_jacobian equals central differences of projectPoints under
+    T ← (exp(δθ)R, p + δp)."""
     c = calib("overhead")  # with distortion
     T = centred(PANEL_4X4, (0.3, -0.2, 1.5), (10.0, -5.0, 30.0))
     obj = np.random.default_rng(0).uniform(0.0, 0.2, (10, 3)) * [1, 1, 0]

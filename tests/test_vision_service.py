@@ -163,8 +163,8 @@ def test_pbvs_error_is_zero_at_the_taught_pose(harness: tuple[Harness, Vision]) 
 def test_localise_panel_from_the_overhead_view(harness: tuple[Harness, Vision]) -> None:
     """A tip panel at a known pose on the pick-up nest, seen by the overhead camera (nominal model): localise gives its
     pose within 0.3 mm in x, y (1.5 mm in z: OpenCV's corners sit ~0.2 px inside each marker, a range bias of ~0.1 %)
-    and 0.15° (0.02° in yaw), both boards fitted as one rigid object; the grasp pose as T_world_panel · T_panel_grasp,
-    and a confidence above 0.5."""
+    and 0.15° (0.02° in yaw), both boards fitted as one rigid object; the grasp pose as
+    T_world_panel · T_panel_grasp, and a confidence above 0.5."""
     h, vision = harness
     d = h.cfg.description
     spec = h.cfg.cell().panel("tip")
@@ -227,8 +227,8 @@ def test_untracked_cameras_are_detected_at_the_idle_rate(tmp_path: Path) -> None
 
 def test_pbvs_law_publishes_the_servo_twist_in_world(harness: tuple[Harness, Vision]) -> None:
     """With a gain, each valid PBVS error is published as the 'pbvs' servo twist: in the reference board's axes the
-    angular velocity is −λ e_θ and the board's velocity −λ e_p on the driven axes (z left to compliance), turned into
-    world with the camera placed by the robot state; without a robot state near the frame no twist goes out."""
+    angular velocity is −λ e_θ and the board's velocity −λ e_p on the driven axes (z left to compliance), turned
+    into world with the camera placed by the robot state; without a robot state near the frame no twist goes out."""
     h, vision = harness
     cid = h.cfg.cell_id
     twists: list[schemas.ServoTwist] = []

@@ -427,7 +427,8 @@ class Waypoints(BaseModel):
 class Detections(BaseModel):
     """The latest BoardDetections of each camera, and how old each is."""
 
-    data: dict[str, BoardDetections] = Field(description="camera name -> its latest detections")  # type: ignore[valid-type]
+    data: dict[str, BoardDetections] = Field(  # type: ignore[valid-type]
+        description="camera name -> its latest detections")
     age_s: dict[str, float] = Field(description="camera name -> time since those arrived [s]")
 
 

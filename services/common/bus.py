@@ -110,8 +110,7 @@ def _open_session(bus: BusConfig, peer: bool, who: str, identity: str) -> zenoh.
         except zenoh.ZError as exc:
             if peer or time.monotonic() >= deadline:
                 raise NoRouter(f"{who}: no Zenoh router at {', '.join(bus.connect)} within {ROUTER_WAIT_S:.0f} s: "
-                               f"{exc}") \
-                    from None
+                               f"{exc}") from None
         time.sleep(0.1)
 
 

@@ -360,7 +360,8 @@ class VisionConfig(_Strict):
     max_aspect_error: float = 0.005  # a frame whose estimate is further than this from nominal is not used (relative)
     # how well the calibration's own fy/fx is known (1 σ, relative): the prior's weight
     aspect_prior_sigma: float = 0.001
-    # the estimate leaves the calibration's ratio only when it is further than this many of its σ (noise never moves it)
+    # the estimate leaves the calibration's ratio only when it is further than this many of its σ
+    # (noise never moves it)
     aspect_evidence_sigma: float = 3.0
     # a frame's estimate errs by about this share of its σ alike frame after frame (the corners' systematic error, a
     # frame's residual is mostly that): the running estimate's σ never falls below it. On tests/renderer.py's frames

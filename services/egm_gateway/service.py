@@ -99,7 +99,8 @@ class CommandSlot:
 
     def put(self, cmd: schemas.JointCommand) -> None:
         with self._cond:
-            if self.latest is None or cmd.state_seq >= self.latest.state_seq or cmd.state_seq < self.latest.state_seq - 1000:
+            if self.latest is None or cmd.state_seq >= self.latest.state_seq \
+                    or cmd.state_seq < self.latest.state_seq - 1000:
                 self.latest = cmd
                 self._cond.notify_all()
 

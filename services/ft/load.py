@@ -121,7 +121,8 @@ def to_message(payload: str, fit: LoadFit | Load, stamp: float = 0.0) -> schemas
                                force_bias=load.force_bias.tolist(),
                                torque_bias=load.torque_bias.tolist(), stamp=stamp)
     if isinstance(fit, LoadFit):
-        msg.residual_force_rms, msg.residual_torque_rms, msg.poses = fit.residual_force_rms, fit.residual_torque_rms, fit.poses
+        msg.residual_force_rms, msg.residual_torque_rms, msg.poses = (fit.residual_force_rms, fit.residual_torque_rms,
+                                                                      fit.poses)
     return msg
 
 

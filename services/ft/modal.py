@@ -76,7 +76,8 @@ def estimate_mode(t: np.ndarray, signal: np.ndarray, *, band_hz: tuple[float, fl
     explained = max(0.0, 1.0 - float(np.var(s - fit)) / float(np.var(s)))
     theta = np.angle(z)
     f = np.abs(theta) / (2 * np.pi * dt)
-    candidates = [i for i in range(z.size) if band_hz[0] <= f[i] <= band_hz[1] and theta[i] > 0 and 0 < abs(z[i]) < 1.02]
+    candidates = [i for i in range(z.size)
+                  if band_hz[0] <= f[i] <= band_hz[1] and theta[i] > 0 and 0 < abs(z[i]) < 1.02]
     if not candidates:
         return None
     best = max(candidates, key=lambda i: abs(b[i]))

@@ -47,7 +47,16 @@ from services.common.service import Health
 from services.ft.backend import FtBackend, FtBatch, FtError, FtSample
 from services.ft.compliance import AdmittanceLaw, ComplianceError
 from services.ft.guard import Guard
-from services.ft.load import G_WORLD, IdentificationError, Load, LoadStore, PayloadNotFound, fit_load, from_message, to_message
+from services.ft.load import (
+    G_WORLD,
+    IdentificationError,
+    Load,
+    LoadStore,
+    PayloadNotFound,
+    fit_load,
+    from_message,
+    to_message,
+)
 from services.ft.modal import ModeTracker
 from services.ft.rdt import NetFtBackend
 

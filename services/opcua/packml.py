@@ -140,7 +140,8 @@ async def build(server: Server) -> CellNodes:
         for child in await node.get_children(refs=ua.ObjectIds.HasComponent, nodeclassmask=ua.NodeClass.Method):
             methods[(name, (await child.read_browse_name()).Name)] = child
     admin = {(await c.read_browse_name()).Name: c for c in await (await root.get_child(f"{pns}:Admin")).get_children()}
-    status = {(await c.read_browse_name()).Name: c for c in await (await root.get_child(f"{pns}:Status")).get_children()}
+    status = {(await c.read_browse_name()).Name: c
+              for c in await (await root.get_child(f"{pns}:Status")).get_children()}
     vendor = {}
     for name, value, kind in (
         ("ProcessState", "", ua.VariantType.String), ("CurrentStep", "", ua.VariantType.String),

@@ -20,7 +20,8 @@ from schemas import ProcessCommandKind as Cmd
 
 # ---- states --------------------------------------------------------------------------------------
 
-IDLE, HELD, TELEOP, REWINDING, FAULT, STOPPED, COMPLETE = "idle", "held", "teleop", "rewinding", "fault", "stopped", "complete"
+IDLE, HELD, TELEOP, REWINDING, FAULT, STOPPED, COMPLETE = ("idle", "held", "teleop", "rewinding", "fault", "stopped",
+                                                          "complete")
 
 #: One panel's cycle, in order (the last ``retreat`` leads to ``home``, then the next panel's ``localize``).
 CYCLE: tuple[str, ...] = ("home", "localize", "approach", "contact", "grip", "lift", "transport", "pre_place", "place",

@@ -155,7 +155,8 @@ class Process:
         """(the step, the machine's state) while a panel is on the cups: its step carries one, whatever the state."""
         with self.lock:
             step = self.current_step
-            if self.job is None or step is None or step.name not in CARRIED or self.state_name in (IDLE, machine.COMPLETE):
+            if self.job is None or step is None or step.name not in CARRIED \
+                    or self.state_name in (IDLE, machine.COMPLETE):
                 return None
             return step.name, self.state_name
 
@@ -563,7 +564,8 @@ class Process:
             return
         start = self.store.start_pose(job.id, index)
         here = self.measured_q()
-        at_start = start is not None and here is not None and float(np.max(np.abs(np.subtract(here, start)))) <= AT_POSE_RAD
+        at_start = start is not None and here is not None \
+            and float(np.max(np.abs(np.subtract(here, start)))) <= AT_POSE_RAD
         if step.name == "place" and not at_start:
             raise StepFailed("ft restarted while the panel was held and it cannot be tared again near the nest: rewind "
                              "to the start of place (above the nest), then resume")

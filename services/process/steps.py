@@ -262,7 +262,8 @@ class Context:
     def T_world_place(self) -> np.ndarray:
         """The nominal tool pose that places the panel in its nest."""
         assert self.jp is not None
-        return self.cell.nest(self.jp.nest).T_world_nest.matrix() @ self.cell.panel(self.jp.panel).T_panel_grasp.matrix()
+        return (self.cell.nest(self.jp.nest).T_world_nest.matrix()
+                @ self.cell.panel(self.jp.panel).T_panel_grasp.matrix())
 
     def panel_obstacle(self) -> str:
         assert self.host.job is not None

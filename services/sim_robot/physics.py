@@ -164,7 +164,8 @@ class ContactModel:
         panel.cup_delta = delta
         forces = []
         for i in (int(j) for j in np.flatnonzero(delta > 0)):
-            f = self.k_cup[i] * delta[i] + self.c_cup[i] * delta_dot[i] + K_BOTTOMED * max(0.0, delta[i] - self.travel[i])
+            f = self.k_cup[i] * delta[i] + self.c_cup[i] * delta_dot[i] \
+                + K_BOTTOMED * max(0.0, delta[i] - self.travel[i])
             forces.append((lips[i], n * max(0.0, f)))
         return forces, delta >= self.vacuum.seal_compression
 

@@ -407,7 +407,8 @@ def main(config: CellConfig, stop: threading.Event) -> None:
                 dead = [name for name, alive in (("the F/T box", rdt.alive),
                                                  ("the cameras", cameras is None or cameras.alive))
                         if not alive]
-                problems = [f"{name} process died" for name in dead] + ([] if sim.session_active else ["no EGM session"])
+                problems = [f"{name} process died" for name in dead] \
+                    + ([] if sim.session_active else ["no EGM session"])
                 detail = "; ".join(problems)
                 return {"ok": sim.session_active and not dead, "detail": detail,
                         "loop_hz": 1.0 / sim.dt, "deadline_misses": int(sim.stats["missed_ticks"]),

@@ -1,7 +1,8 @@
 """Pose math of the vision service: rotation vectors, pose covariance from the reprojection, averaging, messages.
 
 Perturbation convention (used for covariances and errors): a pose ``T_a_b`` perturbed by ξ = (δp, δθ) is
-``[exp([δθ]×) R, p + δp]``: δp moves b's origin in a's axes [m], δθ rotates b about its origin, in a's axes [rad].
+``[exp([δθ]×) R, p + δp]``: δp moves b's origin in a's axes [m], δθ rotates b about its origin, in a's axes
+[rad].
 """
 
 from __future__ import annotations
@@ -84,15 +85,15 @@ def pose_covariance(
     Four parts, in px of corner error carried into ξ by the fit (A = JᵀJ):
     - the *erosion* b, every corner pulled towards its marker's centre alike (cornerSubPix's L-corner bias, ~0.17 px
       on the gripper camera): its share of the fit, g b with g = J⁺ n (n: the inward unit vectors), is mostly range
-      and the same frame after frame. b̂ = n⊥ᵀr / n⊥ᵀn⊥ from the residual's share along n outside J's span, n⊥;
-      b² is taken as b̂² less its variance, never below 0: b² g gᵀ.
+      and the same frame after frame. b̂ = n⊥ᵀr / n⊥ᵀn⊥ from the residual's share along n outside J's span,
+      n⊥; b² is taken as b̂² less its variance, never below 0: b² g gᵀ.
     - what the residual e (without the erosion) shows, markers as clusters: a marker's corner errors are correlated
       (an edge fit errs by the marker's shape, which moves the pose little), so not σ² A⁻¹ but the sandwich
-      A⁻¹ (Σₘ Jₘᵀ eₘ eₘᵀ Jₘ) A⁻¹ · M/(M - 1) (Liang-Zeger); with fewer than 3 markers, white: σ² A⁻¹, σ² = |e|²/(2N -
-      7).
+      A⁻¹ (Σₘ Jₘᵀ eₘ eₘᵀ Jₘ) A⁻¹ · M/(M - 1) (Liang-Zeger); with fewer than 3 markers, white:
+      σ² A⁻¹, σ² = |e|²/(2N - 7).
     - ``sigma_floor_px``² A⁻¹: the corners' error that the fit absorbs whole and the residual cannot show;
-    - ``sigma_shift_px``² (g_u g_uᵀ + g_v g_vᵀ), g_u = J⁺ (1, 0, 1, 0, ...): all the board's corners shifted alike
-      along u or v, which the fit takes whole as the board's lateral position (and, far away, its tilt).
+    - ``sigma_shift_px``² (g_u g_uᵀ + g_v g_vᵀ), g_u = J⁺ (1, 0, 1, 0, ...): all the board's corners shifted
+      alike along u or v, which the fit takes whole as the board's lateral position (and, far away, its tilt).
     """
     r = reprojection(obj, img, T, K, dist).reshape(-1)
     J = projection_jacobian(obj, T, K, dist)

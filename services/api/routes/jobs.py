@@ -140,7 +140,8 @@ async def post_job_start(job_id: JobId, link: LinkDep, settings: SettingsDep, us
     """Start a created job (operator), as ``/process/commands`` start (or step) would: 409 with the process's reason
     when it cannot (another job holds the cell, the job is not 'created')."""
     await _get(link, settings, job_id)  # 404 for an unknown job
-    kind = schemas.ProcessCommandKind.STEP if body is not None and body.mode == "step" else schemas.ProcessCommandKind.START
+    kind = schemas.ProcessCommandKind.STEP if body is not None and body.mode == "step" \
+        else schemas.ProcessCommandKind.START
     command = schemas.ProcessCommand(command=kind, job_id=job_id, user=user.name)
     with audit.entry(user, "jobs.start", {"job": job_id, "mode": kind.value}) as entry:
         reply = await run_in_threadpool(link.command, command)

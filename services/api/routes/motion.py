@@ -21,7 +21,16 @@ from starlette.concurrency import run_in_threadpool
 import schemas
 from schemas import keys
 from services.api import problems
-from services.api.deps import AuditDep, CellDep, ConfigDep, LinkDep, OperatorDep, SettingsDep, ViewerDep, not_while_running
+from services.api.deps import (
+    AuditDep,
+    CellDep,
+    ConfigDep,
+    LinkDep,
+    OperatorDep,
+    SettingsDep,
+    ViewerDep,
+    not_while_running,
+)
 from services.api.link import CellLink
 from services.api.models import (
     FollowRequest,
