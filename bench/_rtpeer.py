@@ -491,8 +491,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--spec", required=True, help="JSON: egm_target, rdt_bind, home_rad, v_max, a_max, lag_ms, "
                         "wrench, counts_per_force, counts_per_torque [, bandwidth_hz, period_s, deadline_s, miss_ms, "
-                        "grace_s, "
-                        "rdt_rate_hz, noise_force, noise_torque, seed, sched, fifo_priority]")
+                        "grace_s, rdt_rate_hz, noise_force, noise_torque, seed, sched, fifo_priority]")
     args = parser.parse_args()
     spec = json.loads(args.spec)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))

@@ -272,8 +272,7 @@ def main() -> None:
             except Exception as exc:  # a round that could not run is a result too: recorded, and the next one runs
                 print(f"round {k + 1}/{n} seed {seed}: could not run: {exc}", file=sys.stderr)
                 runs.append({"round": k, "seed": seed, "final": "error", "reason": str(exc), "wall_s": 0.0,
-                             "panels": [],
-                             "events": []})
+                             "panels": [], "events": []})
                 rounds.append([])
                 continue
         figures = round_figures(result)

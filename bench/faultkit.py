@@ -240,8 +240,8 @@ class TruthMonitor:
         for phase, e in self.snapshot().items():
             for axis, f, limit in zip("xyz", e.force_tool_n, force_limit_n, strict=True):
                 if f > limit:
-                    out.append(f"{phase}: true contact force {f:.0f} N along tool {axis} over the guard's {limit:.0f} "
-                               "N")
+                    out.append(f"{phase}: true contact force {f:.0f} N along tool {axis} over the guard's "
+                               f"{limit:.0f} N")
             if e.clearance_m < security_m:
                 out.append(f"{phase}: true clearance {e.clearance_m:.3f} m ({e.clearance_pair}) under {security_m} m")
             if e.obstacle_clearance_m <= obstacle_security_m:

@@ -477,8 +477,8 @@ def motion_figures(before: schemas.ServiceHealth, window: list[schemas.ServiceHe
         "cycle_p50_ms": worst("cycle_p50_ms"), "cycle_p99_ms": worst("cycle_p99_ms"),
         "cycle_max_ms": worst("cycle_max_ms"),
         "cycle_percentiles_published": any("cycle_p99_ms" in h.counters for h in window),
-        **{n: last.counters.get(n, 0.0) - before.counters.get(n, 0.0) for n in ("arms", "protective_stops",
-                                                                                "qp_failures")},
+        **{n: last.counters.get(n, 0.0) - before.counters.get(n, 0.0)
+           for n in ("arms", "protective_stops", "qp_failures")},
         "ok_at_end": last.ok, "detail_at_end": last.detail,
     }
 
@@ -688,8 +688,8 @@ class NoSimBench:
                             raise BenchError(f"the cell stopped during {name} (exit {cell.proc.returncode})")
                 finally:
                     op.close()
-                out["service_restarts"] = [s for _, s in cell.lines if " restarted (pid " in s or " exited with code "
-                                                                                                  "" in s]
+                out["service_restarts"] = [s for _, s in cell.lines
+                                           if " restarted (pid " in s or " exited with code " in s]
         finally:
             code = cell.stop()
             self.peer.stop()
@@ -1115,8 +1115,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--job-timeout", type=float, default=900.0, help="longest one job run may take [s]")
     parser.add_argument("--lag-ms", type=float, default=20.0, help="the peer's servo lag (pure delay) [ms], 10-40")
     parser.add_argument("--servo-bandwidth-hz", type=float, default=12.0,
-                        help="the peer servo's position-correction bandwidth after the delay [Hz] (the simulator's: "
-                             "12)")
+                        help="the peer servo's position-correction bandwidth after the delay [Hz] "
+                             "(the simulator's: 12)")
     parser.add_argument("--jog-every", type=int, default=3, help="a short jog every this many moving loops (0: none)")
     parser.add_argument("--peer-sched", choices=["fifo", "nice", "none"], default="fifo",
                         help="the peer's scheduling: SCHED_FIFO (where allowed), nice -15, or the default")
@@ -1165,8 +1165,8 @@ def run(args: argparse.Namespace, code: dict[str, Any], t0: float) -> int:
         "mode": {"scenario": args.scenario, "quick": args.quick,
                  "bus": "tls + access control" if args.tls else "plaintext",
                  "cell": "cell up --identify --run-job --job assembly --exit-when-done (simulator in real time)"
-                 if args.scenario == "job" else "cell up --no-sim (bench/_rtpeer.py is the controller and the F/T "
-                                                "box)"},
+                 if args.scenario == "job" else "cell up --no-sim (bench/_rtpeer.py is the controller "
+                                                "and the F/T box)"},
         "machine": {"cpus": os.cpu_count(), "loadavg_at_start": list(os.getloadavg())},
         "code": code,
     }

@@ -270,8 +270,7 @@ def markdown(a: dict[str, Any], faults: dict[str, Any] | None, plots: dict[str, 
         lines += ["## Fault campaign", "",
                   f"From `docs/bench/faults.json` (`bench/faults.py`, {faults.get('rounds', '?')} rounds, "
                   f"{faults.get('jobs', '?')} jobs, {faults.get('jobs_completed', '?')} completed). Each fault at a "
-                  "seeded "
-                  "moment of a job on the lock-step cell; limits are checked against ground truth.", ""]
+                  "seeded moment of a job on the lock-step cell; limits are checked against ground truth.", ""]
         cols = ["injected", "ended_held", "ended_faulted", "rode_out", "completed_after_recovery", "records_lost",
                 "limit_violations"]
         rows = faults.get("by_fault") or {}

@@ -41,8 +41,8 @@ PACKAGES = ["python3.11", "python3-pip", "ca-certificates"]
 FIXUP = ("ln -sf /usr/bin/python3.11 /usr/local/bin/python && ln -sf /usr/bin/pip3 /usr/local/bin/pip "
          "&& rm -f /usr/lib/python3.11/EXTERNALLY-MANAGED "
          "&& printf 'Dir::Cache::pkgcache \"\";\nDir::Cache::srcpkgcache \"\";\n' > /etc/apt/apt.conf.d/docker-clean "
-         "&& printf 'path-exclude /usr/share/doc/*\npath-include /usr/share/doc/*/copyright\npath-exclude "
-         "/usr/share/man/*\n"
+         "&& printf 'path-exclude /usr/share/doc/*\npath-include /usr/share/doc/*/copyright\n"
+         "path-exclude /usr/share/man/*\n"
          "path-exclude /usr/share/locale/*\npath-exclude /usr/share/info/*\n' > /etc/dpkg/dpkg.cfg.d/docker "
          "&& find /usr/share/doc -type f ! -name copyright -delete && rm -rf /usr/share/man/* /usr/share/locale/* "
          "/usr/share/info/* && apt-get clean && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin")

@@ -27,8 +27,8 @@ Vec6 = Annotated[list[float], Meta(min_length=6, max_length=6)]
 Vec3 = Annotated[list[float], Meta(min_length=3, max_length=3)]
 Quat = Annotated[list[float], Meta(min_length=4, max_length=4, description="unit quaternion (w, x, y, z)")]
 
-Stamp = Annotated[float, _d("robot time [s] (controller clock from EGM; sender's monotonic clock where no robot time "
-                            "applies)")]
+Stamp = Annotated[float, _d("robot time [s] (controller clock from EGM; "
+                            "sender's monotonic clock where no robot time applies)")]
 
 
 class Message(Struct, kw_only=True, omit_defaults=False):
@@ -75,8 +75,8 @@ class JointState(Message):
     armed: Annotated[bool, _d("the gateway forwards motion's commands; False while it holds")] = False
     hold_reason: Annotated[str, _d("why the gateway holds the measured position; empty when armed")] = ""
     repeated: Annotated[bool, _d("the packet before this one was answered late with the target sent before it again: "
-                                 "the command stream stood still at sent_position (motion restarts from there, at "
-                                 "rest)")] = False
+                                 "the command stream stood still at sent_position "
+                                 "(motion restarts from there, at rest)")] = False
     sent_position: Annotated[list[float],
                              _d("the joint target sent in answer to the packet before, when repeated [rad]")] = []
     still_since: Annotated[float, _d("robot time of the packet from which the stream stood still at sent_position, "
@@ -93,8 +93,8 @@ class JointCommand(Message):
     source: Annotated[str, _d("which motion mode produced it, e.g. 'trajectory', 'hold'")] = ""
     restart_of: Annotated[
         float, _d("the stand-still (JointState.still_since) this command's stream restarted from at rest; 0: none (the "
-                  "stream from the arm). While the stream stands still the gateway takes only a stream restarted from "
-                  "it")
+                  "stream from the arm). While the stream stands still the gateway takes only a stream "
+                  "restarted from it")
     ] = 0.0
     chain: Annotated[
         int, _d("which of motion's streams it belongs to: the seq of the state its restart began at, 0 from the arm. "
@@ -248,8 +248,8 @@ class PayloadSelect(Message):
     payload: Annotated[str, _d("name of a saved identification, e.g. 'gripper'")]
     tare: Annotated[bool, _d("also re-zero the force and torque bias at the current pose (no contact!)")] = False
     select: Annotated[bool,
-                      _d("false: only say whether the load is saved (and give it); nothing is selected or "
-                         "tared")] = True
+                      _d("false: only say whether the load is saved (and give it); "
+                         "nothing is selected or tared")] = True
 
 
 class VibrationMode(Message):
@@ -380,8 +380,8 @@ class LocaliseReply(Message):
     panel: Annotated[PanelPose | None, _d("target 'panel': its pose, grasp pose and confidence")] = None
     T_world_nest: Annotated[Pose | None, _d("target 'nest': the nest frame in the world")] = None
     confidence: Annotated[float,
-                          _d("0..1, from the markers seen, reprojection error and agreement of boards and "
-                             "frames")] = 0.0
+                          _d("0..1, from the markers seen, reprojection error "
+                             "and agreement of boards and frames")] = 0.0
     frames: Annotated[int, _d("frames in which the target was seen (of those asked for)")] = 0
     boards: Annotated[list[str], _d("boards the pose was computed from")] = []
     position_spread_m: Annotated[float,
@@ -552,8 +552,8 @@ class FollowPath(Message, tag="follow_path"):
     path_id: Annotated[str, _d("id from the PlanReply")]
     speed_scale: Annotated[float, Meta(gt=0.0, le=1.0, description="constant speed scaling along the path")] = 1.0
     shared: Annotated[bool,
-                      _d("shared control: SpeedOverride on motion/speed scales the speed along the path "
-                         "(deadman)")] = False
+                      _d("shared control: SpeedOverride on motion/speed scales "
+                         "the speed along the path (deadman)")] = False
     goal_id: Annotated[str, _d("caller's id of the goal, echoed in status; generated if empty")] = ""
     ignore_obstacles: Annotated[list[str],
                                 _d("obstacles the barriers leave out for this goal (the nest worked on)")] = []
@@ -741,8 +741,8 @@ class JobPanel(Message):
 
     panel: Annotated[str, _d("panel type from the cell description, e.g. 'tip'")]
     nest: Annotated[str, _d("assembly nest to place it in, e.g. 'assembly_a'")]
-    reference: Annotated[str, _d("board PBVS aligns to: the nest's reference board or a board of the panel placed "
-                                 "before")] = ""
+    reference: Annotated[str, _d("board PBVS aligns to: the nest's reference board "
+                                 "or a board of the panel placed before")] = ""
 
 
 class ProcessCommand(Message):

@@ -358,8 +358,7 @@ def _certs(out: Path, hosts: list[str], days: int, owner: int | None = None) -> 
         print(f"cell certs: {exc}", file=sys.stderr)
         return 2
     print(f"cell certs: the CA and {len(written) - 2} certificates in {out} ({', '.join(bus_security.IDENTITIES)}), "
-          "and "
-          f"zenoh-router.json5 for the router image; keys readable by their owner only")
+          f"and zenoh-router.json5 for the router image; keys readable by their owner only")
     return 0
 
 

@@ -366,8 +366,7 @@ def test_dockerfile_installs_what_the_services_import() -> None:
     text = (ROOT / "Dockerfile").read_text()
     for needed in ("COPY schemas ./schemas", "COPY services ./services", "COPY config ./config", "COPY pyproject.toml",
                    "['project']['dependencies']", "['project']['optional-dependencies']['sim']", "pip install",
-                   "libgomp1",
-                   "FROM deps AS cell", "FROM deps AS sim-deps", "FROM sim-deps AS sim",
+                   "libgomp1", "FROM deps AS cell", "FROM deps AS sim-deps", "FROM sim-deps AS sim",
                    "COPY --from=cell /cell /cell"):
         assert needed in text, needed
     assert (ROOT / "config" / "cell.toml").is_file()

@@ -62,8 +62,7 @@ def test_the_pages_steps_are_there() -> None:
     names = re.findall(r"<!-- step: (\w+) -->", DOC.read_text())
     assert sorted(names) == sorted(set(names)), "a step is marked twice"
     assert set(doc_steps()) == {"standins", "env", "lockstep", "rtprio", "build", "up", "health", "identify",
-                                "snapshot",
-                                "start", "progress", "restart", "recover", "down"}
+                                "snapshot", "start", "progress", "restart", "recover", "down"}
 
 
 # ---- the engine ----------------------------------------------------------------------------------------------

@@ -82,9 +82,8 @@ def test_compliance_settles_at_200_n_and_never_exceeds_250(tmp_path) -> None:
             cellkit.wait_until(lambda: any(s.settled for s in states), 60, 0.1, "compliance settled")
         except AssertionError:
             raise AssertionError(f"not settled: last state {states[-1] if states else None}, press "
-                                 f"{status.get('press')}, "
-                                 f"peak true force {max(np.linalg.norm(t.contact_force) for t in truth):.0f} "
-                                 "N") from None
+                                 f"{status.get('press')}, peak true force "
+                                 f"{max(np.linalg.norm(t.contact_force) for t in truth):.0f} N") from None
         with lock:
             t_settled = truth[-1].stamp
         cellkit.wait_until(lambda: truth[-1].stamp > t_settled + 1.0, 30, 0.1, "1 s more of robot time")

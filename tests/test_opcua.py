@@ -170,8 +170,7 @@ def test_the_packml_objects_browse_and_read(cell: Cell) -> None:
         assert {"Start", "Hold", "Unhold", "Suspend", "Unsuspend", "Reset"} <= methods
         vendor = {x.read_browse_name().Name for x in n["root"].get_children()}
         assert {"Step", "Rewind", "CreateJob", "StartJob", "CancelJob", "ListJobs", "GetJob", "CurrentStep",
-                "JobProgress",
-                "PanelRecords"} <= vendor
+                "JobProgress", "PanelRecords"} <= vendor
 
 
 def test_a_viewer_cannot_command(cell: Cell) -> None:
@@ -231,8 +230,8 @@ def test_an_operator_runs_a_job_and_subscribers_see_it_complete(cell: Cell) -> N
         sub.delete()
     audit = [json.loads(line) for line in (cell.data / "audit.jsonl").read_text().splitlines()]
     actions = [(a["user"], a["action"], a["outcome"].split(":")[0]) for a in audit]
-    assert ("olga", "opcua.StartJob", "accepted") in actions and ("olga", "opcua.ExecuteState.Hold",
-                                                                  "refused") in actions
+    assert ("olga", "opcua.StartJob", "accepted") in actions \
+        and ("olga", "opcua.ExecuteState.Hold", "refused") in actions
     assert ("vera", "opcua.ExecuteState.Hold", "refused") in actions  # the viewer's attempt, refused and audited
 
 

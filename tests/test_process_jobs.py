@@ -214,8 +214,8 @@ def test_killed_mid_panel_keeps_the_partial_record_and_completes_it(env) -> None
     partial = proc2.jobs_request(schemas.JobGet(id=job.id)).job
     assert partial.state == "active" and partial.machine_state == m.HELD
     rec = partial.records[0]
-    assert rec.status == "in progress" and set(rec.step_times) == {"home", "localize", "approach", "contact", "grip",
-                                                                   "lift"}
+    assert rec.status == "in progress" \
+        and set(rec.step_times) == {"home", "localize", "approach", "contact", "grip", "lift"}
     assert rec.grip_kpa and rec.grip_attempts == 1 and "transport" not in rec.step_end
     assert [e.kind for e in rec.events] == ["restarted"]
     assert partial.records[1].status == "pending"

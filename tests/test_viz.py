@@ -138,8 +138,8 @@ def test_foxglove_client_gets_the_robot_in_its_joint_configuration(cell: Cell, m
         got = watch(modules, cell, [fx.TF_TOPIC, fx.ROBOT_TOPIC, fx.JOINTS_TOPIC], count=2)
         cellkit.wait_until(lambda: _viz_counters(bus, cell.cfg)["streams_declared"] == 0, 10, 0.5,
                            "the joint stream given up once the client left")
-    assert not set(got["serverInfo"]["capabilities"]) & {"clientPublish", "services", "parameters",
-                                                         "parametersSubscribe"}
+    assert not set(got["serverInfo"]["capabilities"]) \
+        & {"clientPublish", "services", "parameters", "parametersSubscribe"}
     frames = {t["childFrameId"]: t for t in got["messages"][fx.TF_TOPIC][-1]["message"]["transforms"]}
     assert set(view.link_names) | {"camera:overhead", "camera:gripper"} <= set(frames)
     T_world_tool = cell.cfg.cell().kinematics.fk(np.array(Q), "tool")

@@ -390,8 +390,8 @@ class ProcessEvents(BaseModel):
 
 class Step(BaseModel):
     index: int = Field(description="from 0")
-    name: str = Field(description="the step's name; empty for a step not reached yet (the process does not publish its "
-                                  "list)")
+    name: str = Field(description="the step's name; empty for a step not reached yet "
+                                  "(the process does not publish its list)")
     status: Literal["done", "current", "pending"]
 
 

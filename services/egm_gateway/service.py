@@ -447,8 +447,8 @@ class Gateway:
                 return schemas.ArmReply(
                     armed=False,
                     reason=f"arm position is {np.degrees(abs(q[j] - pkt.q[j])):.3f} deg from joint {j + 1}'s "
-                           f"measured position; at most one cycle's motion ({np.degrees(self.v_max[j] * self.dt):.3f} "
-                           "deg)",
+                           f"measured position; at most one cycle's motion "
+                           f"({np.degrees(self.v_max[j] * self.dt):.3f} deg)",
                 )
             if pkt.seqno - req.state_seq > self.config.egm.watchdog_cycles:
                 return schemas.ArmReply(armed=False,

@@ -90,8 +90,7 @@ def build(name: str, panels: list[schemas.JobPanel], config: ProcessConfig, cell
         known = {b.name for b in nest.boards} | boards_seen
         if jp.reference and jp.reference not in known:
             raise JobError(f"panel {i}: reference {jp.reference!r} is neither a board of {jp.nest} nor of a panel "
-                           "placed "
-                           f"before it; known: {sorted(known)}")
+                           f"placed before it; known: {sorted(known)}")
         boards_seen |= {b.name for b in spec.boards}
     plan = [PlanStep(step, i) for i in range(len(panels)) for step in CYCLE] + [PlanStep("home", len(panels) - 1)]
     assert all(s.name in STEP_STATES for s in plan)

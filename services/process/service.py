@@ -685,8 +685,7 @@ class Process:
         return {"panel": jp.panel, "nest": jp.nest, "reference": jp.reference, "status": "pending", "step_times": {},
                 "peak_force": {}, "placement_error": [], "rotation_error": [], "grip_kpa": [], "grip_attempts": 0,
                 "note": "", "step_start": {}, "step_end": {}, "settled_force": {}, "carry_min_kpa": [],
-                "release_kpa": [],
-                "events": [], "sim_truth": None, "context": {}}
+                "release_kpa": [], "events": [], "sim_truth": None, "context": {}}
 
     def record(self, panel: int) -> dict[str, Any]:
         if self.job is None or panel < 0:

@@ -293,8 +293,8 @@ class Context:
             for b in boards:
                 if b.name == board:
                     return T_world_carrier @ b.T_carrier_board.matrix()
-        raise self.StepFailed(f"board {board!r} is on neither {self.jp.nest}, panel {self.jp.panel} nor a panel placed "
-                              "before")
+        raise self.StepFailed(f"board {board!r} is on neither {self.jp.nest}, panel {self.jp.panel} "
+                              "nor a panel placed before")
 
 
 def _overlap_in_plan(a: Any, b: Any) -> bool:
@@ -429,8 +429,8 @@ def grip(ctx: Context) -> None:
         ctx.io(out, write=0.0)
         ok, kpa = ctx.wait_vacuum(lambda v: max(v, default=0.0) < ctx.pc.release_kpa, ctx.pc.vacuum_wait_s)
         if not ok:
-            raise ctx.StepFailed(f"grip: vacuum {kpa} kPa still above {ctx.pc.release_kpa:.0f} kPa after switching it "
-                                 "off")
+            raise ctx.StepFailed(f"grip: vacuum {kpa} kPa still above {ctx.pc.release_kpa:.0f} kPa "
+                                 "after switching it off")
     for attempt, force in ((1, ctx.pc.contact_force_n), (2, ctx.pc.grip_retry_force_n)):
         ctx.record["grip_attempts"] = attempt
         press(ctx, force, ["compliance"], ["pickup"], level=True)
@@ -573,8 +573,7 @@ def place(ctx: Context) -> None:
                 last = ctx.host.pbvs
                 why = last.reason if last is not None and not last.valid and last.reason else "no frame"
                 raise ctx.StepFailed(f"PBVS: no new valid frame of {moving} in {reference} from the {CAMERA_PBVS} "
-                                     "camera "
-                                     f"for {PBVS_STALE_S:.0f} s ({why}); not aligned")
+                                     f"camera for {PBVS_STALE_S:.0f} s ({why}); not aligned")
             return False
         e_p, e_r = np.asarray(err.translation_error), np.asarray(err.rotation_error)
         return bool(np.linalg.norm(e_p[:2]) <= ctx.pc.pbvs_tolerance_m and abs(e_r[2]) <= PBVS_ROTATION_TOLERANCE_RAD)

@@ -138,8 +138,7 @@ class Store:
             stmts.append(("DELETE FROM step_starts WHERE job = ? AND step_index > ?",
                           (a.job, change.forget_starts_after)))
         stmts.append(("INSERT INTO current (id, state, job, step_index, mode, reason, updated) VALUES (1, ?, ?, ?, ?, "
-                      "?, ?) "
-                      "ON CONFLICT(id) DO UPDATE SET state=excluded.state, job=excluded.job, "
+                      "?, ?) ON CONFLICT(id) DO UPDATE SET state=excluded.state, job=excluded.job, "
                       "step_index=excluded.step_index, "
                       "mode=excluded.mode, reason=excluded.reason, updated=excluded.updated",
                       (a.state, a.job, a.step_index, a.mode, a.reason, now)))

@@ -86,8 +86,8 @@ def run(args: argparse.Namespace) -> dict[str, object]:
         entries = json.loads(Path(args.poses).read_text())
         images = [_read(e["image"]) for e in entries]
         robot = [
-            np.asarray(e["T_world_tool"]) if "T_world_tool" in e else cell.kinematics.fk(np.radians(e["joints_deg"]),
-                                                                                         "tool")
+            np.asarray(e["T_world_tool"]) if "T_world_tool" in e
+            else cell.kinematics.fk(np.radians(e["joints_deg"]), "tool")
             for e in entries
         ]
     else:

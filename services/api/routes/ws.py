@@ -161,8 +161,8 @@ def _teleop(link: CellLink, session: Session, sample: TeleopSample, audit: Audit
     authorize(session.user, "operator")
     if sample.deadman != session.deadman:
         audit.write(
-            session.user, "motion.teleop.press" if sample.deadman else "motion.teleop.release", {"seq": sample.seq},
-            "sent"
+            session.user, "motion.teleop.press" if sample.deadman else "motion.teleop.release",
+            {"seq": sample.seq}, "sent"
         )
     session.deadman, session.seq = sample.deadman, max(session.seq, sample.seq)
     link.teleop(
