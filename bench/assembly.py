@@ -105,8 +105,8 @@ def round_figures(result: dict[str, Any]) -> list[dict[str, Any]]:
             if series is not None and len(series):
                 t = series[:, 0]
                 window = series[(t > tr["t1"]) & (t <= tr["t1"] + RESIDUAL_WINDOW_S)]
-                entry["after_transport_max_mm"] = round(float(np.abs(window[:, 4]).max()) * 1000,
-                                                        3) if len(window) else None
+                entry["after_transport_max_mm"] = round(float(np.abs(window[:, 4]).max()) * 1000, 3) \
+                    if len(window) else None
         if "place" in by_name:
             # as the panel goes down onto the nest
             entry["place_start_vibration_mm"] = by_name["place"]["start_amplitude_mm"]

@@ -274,8 +274,8 @@ def markdown(a: dict[str, Any], faults: dict[str, Any] | None, plots: dict[str, 
         cols = ["injected", "ended_held", "ended_faulted", "rode_out", "completed_after_recovery", "records_lost",
                 "limit_violations"]
         rows = faults.get("by_fault") or {}
-        lines += ["| fault | " + " | ".join(c.replace("_",
-                                                      " ") for c in cols) + " | recovery [s] mean / max | reasons |",
+        lines += ["| fault | " + " | ".join(c.replace("_", " ") for c in cols)
+                  + " | recovery [s] mean / max | reasons |",
                   "|---|" + "---|" * (len(cols) + 2)]
         for kind, v in rows.items():
             rec = v.get("recovery_s") or {}

@@ -76,8 +76,8 @@ def gripper(cfg: config_mod.CellConfig, rig: CameraRig, frames: int) -> dict[str
     boards = [b for p in d.panels for b in p.boards] + [b for n in d.nests for b in n.boards]
     detector = BoardDetector(boards, CameraCalibration.nominal(cam.spec), VisionConfig())
     rng = np.random.default_rng(7)
-    images = [render(cam.model, np.eye(4), [(moving, T_cam_moving), (reference, T_cam_ref)], [],
-                     rng) for _ in range(frames)]
+    images = [render(cam.model, np.eye(4), [(moving, T_cam_moving), (reference, T_cam_ref)], [], rng)
+              for _ in range(frames)]
     cv2.setNumThreads(1)
     times, rel, absolute = [], [], []
     for image in images:

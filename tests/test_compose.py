@@ -265,8 +265,8 @@ def test_lockstep_settings_pass_through() -> None:
         assert _env(svc, shell)[var] == value
         section, key = var.removeprefix("CELL__").lower().split("__")
         assert getattr(getattr(_config(owner, shell), section), key) == _value(value), var
-        assert getattr(getattr(defaults[owner], section), key) == getattr(getattr(config_mod.load(environ={}), section),
-                                                                          key)
+        assert getattr(getattr(defaults[owner], section), key) \
+            == getattr(getattr(config_mod.load(environ={}), section), key)
 
 
 def _value(text: str) -> Any:

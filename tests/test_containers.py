@@ -199,8 +199,8 @@ class Cell:
             try:
                 seen = self.get("/health")
                 services = seen.get("services", seen)
-                if services and all(s.get("ok") for s in (services.values() if isinstance(services,
-                                                                                          dict) else services)):
+                if services and all(s.get("ok") for s in (services.values() if isinstance(services, dict)
+                                                          else services)):
                     return
             except httpx.HTTPError as exc:
                 seen = repr(exc)

@@ -23,8 +23,8 @@ def test_localise_panel_matches_sim_truth(tmp_path) -> None:
     cfg = cellkit.load({k: v for k, v in env.items() if k.startswith("CELL__")})
     truth: list[schemas.SimTruth] = []
     boards: list[schemas.BoardDetections] = []
-    with cellkit.router(cfg), cellkit.bus(cfg) as bus, cellkit.services(["sim_robot", "vision"], env,
-                                                                        tmp_path) as procs:
+    with cellkit.router(cfg), cellkit.bus(cfg) as bus, \
+            cellkit.services(["sim_robot", "vision"], env, tmp_path) as procs:
         bus.subscribe(keys.sim_truth(cfg.cell_id), schemas.SimTruth, truth.append)
         bus.subscribe(keys.board_detections(cfg.cell_id, "overhead"), schemas.BoardDetections, boards.append)
         cellkit.wait_until(lambda: {"sim_robot", "vision"} <= bus.alive_services(), 60, 0.2,

@@ -211,8 +211,8 @@ class CellServer:
                 self.server.link_method(node, self._unsupported(f"{machine}.{method}"))
         ns = self.nodes.ns
         for name, cmd in packml.VENDOR_COMMANDS.items():
-            await self.nodes.root.add_method(ua.NodeId(0, ns), ua.QualifiedName(name, ns), self._method(name, cmd), [],
-                                             [])
+            await self.nodes.root.add_method(ua.NodeId(0, ns), ua.QualifiedName(name, ns), self._method(name, cmd),
+                                             [], [])
         text = ua.VariantType.String
         await self.nodes.root.add_method(ua.NodeId(0, ns), ua.QualifiedName("CreateJob", ns), self._create_job,
                                          [_arg("Order", text),

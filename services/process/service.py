@@ -279,8 +279,8 @@ class Process:
             try:
                 if machine.target(self.state_name, cmd.command.value) == machine.RESUMED:
                     return
-                job = self._created_job(cmd) if cmd.job_id else jobs.build(cmd.job, list(cmd.panels), self.pc,
-                                                                           self.cell)
+                job = self._created_job(cmd) if cmd.job_id \
+                    else jobs.build(cmd.job, list(cmd.panels), self.pc, self.cell)
             except (Refused, JobError):
                 return  # refused by _command, with the machine's or the job's own reason
         if not any(step.panel >= 0 for step in job.plan):

@@ -296,8 +296,8 @@ class Vision:
             raise VisionError(f"no camera {name!r}; known: {sorted(self.cameras)}")
         return self.cameras[name]
 
-    def fresh(self, cam: Camera, count: int, deadline: float) -> tuple[list[tuple[schemas.CameraFrame, Detections]],
-                                                                       list[str]]:
+    def fresh(self, cam: Camera, count: int,
+              deadline: float) -> tuple[list[tuple[schemas.CameraFrame, Detections]], list[str]]:
         """Detections of up to ``count`` fresh frames (camera trigger) before ``deadline``, and what went wrong."""
         out: list[tuple[schemas.CameraFrame, Detections]] = []
         problems: list[str] = []
