@@ -103,8 +103,8 @@ def test_manipulability_gradient_matches_central_differences(safe: SafeControlle
         assert g[k] == pytest.approx(fd, rel=1e-3, abs=1e-6)
 
 
-# derandomised: the same 12 starts every run (a random run once found a gripper 2.01 mm inside assembly_b's 20 mm
-# security distance, past the 2 mm braking slack; docs/design.md, Motion: open)
+# derandomised: the same 12 starts every run, so CI cannot fail on a fresh draw (an open case: docs/design.md,
+# Motion, "a barrier's braking slack")
 @settings(max_examples=12, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 2**31 - 1))
 def test_random_motions_never_cross_a_barrier_or_a_joint_limit(safe: SafeController, seed: int) -> None:

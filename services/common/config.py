@@ -52,12 +52,10 @@ class BusConfig(_Strict):
     """The Zenoh session every service opens."""
 
     # The sessions that join as peers (direct links between them, listening on ``listen``): the services of the
-    # 4 ms loop, and the two ends of the camera frames (vision, the simulator's camera process: 5-20 MB frames
-    # through the router were lost, a localize found no overhead frame in 10 s and a place no gripper frame).
-    # Every other session (the process, the api, the simulator's tick loop, the launcher, tools, benches) is a
-    # client of the router, whose joining and leaving is the router's business: a peer leaving makes every peer
-    # re-route, and the robot states stood still for 40 ms in motion's subscriber, past the gateway's watchdog
-    # (docs/design.md, "Bus").
+    # 4 ms loop, and the two ends of the camera frames (vision, the simulator's camera process: the router does not
+    # carry 5-20 MB frames reliably). Every other session (the process, the api, the simulator's tick loop, the
+    # launcher, tools, benches) is a client of the router, whose joining and leaving is the router's business: a
+    # peer leaving makes every peer re-route, long enough to trip the gateway's watchdog (docs/design.md, "Bus").
     peers: list[str] = msgspec.field(default_factory=lambda: ["egm_gateway", "motion", "ft", "vision", "sim_cameras"])
     listen: list[str] = msgspec.field(default_factory=lambda: ["tcp/127.0.0.1:0"])
     connect: list[str] = msgspec.field(default_factory=lambda: ["tcp/127.0.0.1:7447"])

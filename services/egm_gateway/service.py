@@ -258,14 +258,13 @@ class Gateway:
                     cmd.state_seq == self.sent[0] or cmd.stamp <= self.forwarded[0]
                     or (self.standing and cmd.restart_of != self.forwarded[0])
                     or (not self.standing and self.chain is not None and cmd.chain != self.chain)):
-                # nothing newer than what was sent: late, or a command computed from a state no later than the
-                # one a coast or a stand-still stood in for, which does not know of it (on time or not: the
-                # pipelined command of the state the stand-still began at once took the stream back 0.6 deg to
-                # where motion's clock had run on), or, while standing, one not of a stream restarted from this
-                # stand-still, or one of another of motion's streams than the one taken. The last command's
-                # continuation, or the same target again, so the stream stands still there from this packet on; the
-                # next command is checked against that, and motion restarts from it at rest (JointState.repeated)
-                # instead of jumping to where its clock ran on
+                # nothing newer than what was sent: late, or a command computed from a state no later than the one a
+                # coast or a stand-still stood in for, which does not know of it (on time or not: it would take the
+                # stream back to where motion's clock had run on), or, while standing, one not of a stream restarted
+                # from this stand-still, or one of another of motion's streams than the one taken. The last command's
+                # continuation, or the same target again, so the stream stands still there from this packet on; the next
+                # command is checked against that, and motion restarts from it at rest (JointState.repeated) instead of
+                # jumping to where its clock ran on
                 q_last = self.sent[1]
                 self.unused += 1
                 # fresh commands, none continuing what was sent, for twice the watchdog (a stand-still and motion's

@@ -128,7 +128,7 @@ class NetFtBackend(FtBackend):
                 if not readable:
                     if time.monotonic() >= deadline:
                         # a reader descheduled past its deadline finds the select timed out with a record come in
-                        # meanwhile: that sensor was not silent (a starved ft once stopped the robot for it)
+                        # meanwhile: that sensor was not silent, so what came in is drained, not a timeout
                         return self._drain()
                     continue
             batch = self._drain()

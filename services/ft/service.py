@@ -303,8 +303,7 @@ class FtCore:
             out.sensor = _wrench(stamp, "ft_sensor", rows[i_diag][6:12], seqs[i_diag], ident)
             if self.law is not None or self.moving:
                 # the mode is the held panel's free swing: a window the robot moved in, or pressed on something in (or
-                # a bad sample broke), fits the motion's or the contact's own dynamics (0.7 Hz and 1.8 Hz were seen on
-                # the job, and motion shaped the transport for them)
+                # a bad sample broke), fits the motion's or the contact's own dynamics (docs/design.md, Force/torque)
                 self.mode.restart()
             else:
                 first = 0

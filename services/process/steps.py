@@ -386,9 +386,8 @@ def press(ctx: Context, force: float, sources: list[str], ignore: list[str], unt
                                **kw))
 
         def done() -> bool:
-            # settled at this press's set point: a state of the law before (settled at its own set point, still on
-            # the bus as this one starts) once let a release switch its vacuum off half way down its ease, and the
-            # cups sprang back onto a seated panel still pushed with 57 N: 236 N true
+            # settled at this press's set point: a state of the law before (settled at its own set point) can still
+            # be on the bus as this one starts (docs/design.md, Process)
             cs = ctx.host.compliance
             return bool(ctx.host.compliance_seq > seq0 and cs is not None and cs.settled
                         and abs(cs.set_point - force) <= 1e-6 and (until is None or until()))

@@ -21,8 +21,8 @@ from bench import faultkit
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1200)]
 SEED = int(os.environ.get("FAULT_SEED", "10"))
-# Kills in every step, grip and release included: what once failed there is fixed (a resumed grip no longer presses
-# with the vacuum holding, a hold no longer escapes the nest's buffer, a press ends only at its own set point)
+# Kills in every step, grip and release included: a re-run step is safe there (docs/design.md, Process, "Re-running
+# a step after a crash")
 AVOID: tuple[str, ...] = ()
 TWO_PANELS = [schemas.JobPanel(panel="tip", nest="assembly_a", reference="nest_a_ref"),
               schemas.JobPanel(panel="mid", nest="assembly_b", reference="tip_3x8")]

@@ -19,8 +19,8 @@ import pytest
 
 from bench import faultkit
 
-# opt-in (CELL_TEST_POWER=1): it passed alone every time (110-150 s) but failed once inside the whole suite, cause not
-# found before the stop; a suite that can fail on it would hold every other change back
+# opt-in (CELL_TEST_POWER=1): not yet reliable inside the whole suite (docs/design.md, Process), and a suite that can
+# fail on it would hold every other change back
 pytestmark = [pytest.mark.slow, pytest.mark.skipif(not os.environ.get("CELL_TEST_POWER"),
                                                    reason="opt-in: CELL_TEST_POWER=1 (flaked once in the suite)")]
 SEED = 5
