@@ -25,8 +25,8 @@ def _corners(blur: float) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...
     camera = _camera("gripper")
     board, spec = _board("tip_4x4")
     image = render(camera, [(board, T_045)], Look(blur_sigma_px=blur), np.random.default_rng(0))
-    detector = cv2.aruco.ArucoDetector(  # type: ignore[attr-defined]
-        dictionary(spec.dictionary), detector_parameters(VisionConfig()))
+    detector = cv2.aruco.ArucoDetector(dictionary(spec.dictionary),  # type: ignore[attr-defined]
+                                       detector_parameters(VisionConfig()))
     corners, ids, _ = detector.detectMarkers(image)
     grid = cv2.aruco.GridBoard((board.cols, board.rows), board.marker_length, board.gap,
                                cv2.aruco.getPredefinedDictionary(board.dictionary),

@@ -34,8 +34,8 @@ class JobOut(schemas.JobInfo):
     """A job, its records and its recordings."""
 
     # the same field, each record with the API's additions (a subtype: what msgspec encodes and validates)
-    records: Annotated[list[RecordOut],  # type: ignore[assignment]
-                       Meta(description="one record per panel, in order")] = []
+    records: Annotated[list[RecordOut],
+                       Meta(description="one record per panel, in order")] = []  # type: ignore[assignment]
     recordings: Annotated[list[str], Meta(description="the job's recordings, oldest first")] = []
     tolerance_mm: Annotated[float, Meta(description="the in-plane PBVS tolerance a placement is held to [mm]")] = 0.0
 

@@ -104,12 +104,12 @@ class CellScene:
             g = obj.geometry
             if isinstance(g, coal.Box):
                 size = tuple(float(2 * h) for h in g.halfSide)
-                shapes.append(Shape(obj.name, link.name, "box", size,  # type: ignore[arg-type]
-                                    *pose_of(T_link_geom), rgba))
+                shapes.append(Shape(obj.name, link.name, "box",
+                                    size, *pose_of(T_link_geom), rgba))  # type: ignore[arg-type]
             elif isinstance(g, coal.Cylinder):
                 d, length = 2 * float(g.radius), 2 * float(g.halfLength)
-                shapes.append(Shape(obj.name, link.name, "cylinder", (d, d, length),  # type: ignore[arg-type]
-                                    *pose_of(T_link_geom), rgba))
+                shapes.append(Shape(obj.name, link.name, "cylinder", (d, d, length),
+                                    *pose_of(T_link_geom), rgba))  # type: ignore[arg-type]
         return shapes
 
     # ---- what does not move --------------------------------------------------------------

@@ -108,8 +108,8 @@ class Health:
             counters = dict(fields.get("counters") or {})  # type: ignore[call-overload]
             counters["callback_errors"] = float(self._bus.callback_errors)
             fields["counters"] = counters
-        self._pub.put(schemas.ServiceHealth(stamp=time.monotonic(), service=self._bus.service,  # type: ignore[arg-type]
-                                            **fields))
+        self._pub.put(schemas.ServiceHealth(stamp=time.monotonic(), service=self._bus.service,
+                                            **fields))  # type: ignore[arg-type]
 
     def _run(self) -> None:
         log = logging.getLogger("health")
