@@ -138,8 +138,8 @@ def distribution_ms(seconds: list[float]) -> dict[str, float]:
 
 
 def over_windows(windows: list[tuple[float, float, float]]) -> dict[str, float | int | None]:
-    """Summary of per-window (median, p99, max) [ms]: median of the medians, max and median of the p99s, max of the
-    maxima."""
+    """Summary of per-window (median, p99, max) [ms]: median of the medians,
+    max and median of the p99s, max of the maxima."""
     if not windows:
         return {"median_ms": None, "p99_ms": None, "p99_ms_median_window": None, "max_ms": None, "windows": 0}
     med, p99, top = (np.asarray(c) for c in zip(*windows, strict=True))

@@ -235,8 +235,8 @@ def press_on_cell(bus: Bus, cfg, rec: Recorder, procs) -> dict[str, object]:
 # ---- the guard, in process ----------------------------------------------------------------------------------
 
 class StepSource:
-    """The simulated sensor's sample function: zero, or a 300 N push once ``step`` is set (records when it sampled
-    it)."""
+    """The simulated sensor's sample function: zero, or a 300 N push once ``step`` is set
+    (records when it sampled it)."""
 
     def __init__(self) -> None:
         self.step = threading.Event()

@@ -153,8 +153,8 @@ def _ticking(work: float) -> list[float]:
 
 
 def at_rates(description: CellDescription, seconds: float) -> dict[str, object]:
-    """Both cameras at their rates in this thread, the ticker in another: CPU share, frames per second, ticks'
-    lateness."""
+    """Both cameras at their rates in this thread, the ticker in another: CPU share,
+    frames per second, ticks' lateness."""
     scenes = {}
     for name in RATES_HZ:
         camera = CameraModel.from_spec(next(c for c in description.cameras if c.name == name))

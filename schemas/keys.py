@@ -214,8 +214,8 @@ def pbvs_teach(cell_id: str) -> Query[m.PbvsTeach, m.PbvsReply]:
 
 
 def pbvs_track(cell_id: str) -> Query[m.PbvsTrack, m.PbvsReply]:
-    """Query to vision: :class:`schemas.PbvsTrack` -> :class:`schemas.PbvsReply` (which pair to publish the error
-    of)."""
+    """Query to vision: :class:`schemas.PbvsTrack` -> :class:`schemas.PbvsReply`
+    (which pair to publish the error of)."""
     return Query(key(cell_id, "vision", "pbvs/track"), m.PbvsTrack, m.PbvsReply)
 
 

@@ -652,8 +652,8 @@ class SceneReply(Message):
 
 
 class SceneState(Message):
-    """What motion's collision model holds, on ``motion/scene/state`` after every change it accepts (for the 3D
-    views)."""
+    """What motion's collision model holds, on ``motion/scene/state`` after every change it accepts
+    (for the 3D views)."""
 
     stamp: Stamp
     obstacles: Annotated[list[SceneObject],

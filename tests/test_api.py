@@ -546,8 +546,8 @@ def test_openapi_has_examples(client: TestClient) -> None:
 
 
 def test_operator_page(client: TestClient) -> None:
-    """GET / serves the operator page: HTML using the API's routes, every process command as a button, no external
-    assets."""
+    """GET / serves the operator page: HTML using the API's routes,
+    every process command as a button, no external assets."""
     response = client.get("/")
     assert response.status_code == 200
     assert response.headers["content-type"].startswith("text/html")

@@ -221,8 +221,8 @@ ORANGE_BGR = (0, 110, 255)  # the robot's links, rgba (1.0, 0.43, 0.0) in servic
 
 
 def _robot_pixels(png: Path) -> tuple[np.ndarray, np.ndarray]:
-    """The screenshot (BGR) and the mask of its orange pixels: the robot's lit and shaded faces alike (hue, not
-    value)."""
+    """The screenshot (BGR) and the mask of its orange pixels:
+    the robot's lit and shaded faces alike (hue, not value)."""
     img = cv2.imread(str(png))
     b, g, r = (img[..., i].astype(float) for i in range(3))
     return img, (r > 100) & (g > 0.3 * r) & (g < 0.6 * r) & (b < 0.15 * r)

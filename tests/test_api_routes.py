@@ -183,8 +183,8 @@ def audit_actions(api: Api) -> list[str]:
 def test_teleop_starts_a_jog_and_forwards_samples(
     cell: Api, client: TestClient, motion: FakeMotion, process: FakeProcess
 ) -> None:
-    """POST /motion/teleop sends a Jog goal; samples (REST and WebSocket) reach motion/teleop as TeleopInput with the
-    user."""
+    """POST /motion/teleop sends a Jog goal;
+    samples (REST and WebSocket) reach motion/teleop as TeleopInput with the user."""
     r = client.post(f"{V1}/motion/teleop", json={"frame": "cylindrical", "pivot": [0.0, 0.0, 1.0], "speed_scale": 0.1},
                     headers={"X-Operator": "ana"})  # fmt: skip
     assert r.status_code == 200, r.text
@@ -371,8 +371,8 @@ def test_ft_down_is_503(bare: Api) -> None:
 
 
 def test_snapshot_is_a_jpeg_with_the_boards_drawn(client: TestClient, peers: dict[str, Any]) -> None:
-    """The snapshot triggers the camera, waits for vision's detections of that frame, and draws them (colour on
-    grey)."""
+    """The snapshot triggers the camera, waits for vision's detections of that frame,
+    and draws them (colour on grey)."""
     r = client.get(f"{V1}/vision/cameras/overhead/snapshot", params={"max_width": 400})
     assert r.status_code == 200, r.text
     assert r.headers["content-type"] == "image/jpeg" and r.headers["x-detections"] == "matched"
@@ -414,8 +414,8 @@ def test_steps_are_learned_from_the_states(client: TestClient, process: FakeProc
 def test_a_job_is_recorded_to_mcap(
     cell: Api, client: TestClient, process: FakeProcess, ft: FakeFt, peers: dict[str, Any]
 ) -> None:
-    """A job (state leaves Idle until Stopped) is one MCAP file with JSON schemas; it reads back with the mcap
-    library."""
+    """A job (state leaves Idle until Stopped) is one MCAP file with JSON schemas;
+    it reads back with the mcap library."""
     from mcap.reader import make_reader
 
     before = {r["name"] for r in client.get(f"{V1}/recordings").json()["data"]}

@@ -1,5 +1,5 @@
-"""ft's guard: a limit crossing stops on the very sample that crossed; silence or a sensor error while armed stops
-too."""
+"""ft's guard: a limit crossing stops on the very sample that crossed;
+silence or a sensor error while armed stops too."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""ft's load model: the gravity regressor, the least-squares identification, compensation in any orientation, the
-files."""
+"""ft's load model: the gravity regressor, the least-squares identification,
+compensation in any orientation, the files."""
 
 from __future__ import annotations
 

@@ -18,8 +18,8 @@ def model() -> CollisionModel:
 
 
 def test_distance_gradient_matches_finite_differences(model: CollisionModel) -> None:
-    """∂d/∂q from the witness point's Jacobian equals the finite difference of coal's distance, for every near
-    pair."""
+    """∂d/∂q from the witness point's Jacobian equals the finite difference of coal's distance,
+    for every near pair."""
     rng = np.random.default_rng(3)
     checked = 0
     for _ in range(20):

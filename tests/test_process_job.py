@@ -180,8 +180,8 @@ def test_teleop_and_back_to_automatic(env) -> None:
 
 
 def test_illegal_unknown_and_malformed_commands_change_nothing(env) -> None:
-    """resume in idle, an unknown job, a bad panel and undecodable bytes are refused with a reason; nothing is
-    stored."""
+    """resume in idle, an unknown job, a bad panel and undecodable bytes are refused with a reason;
+    nothing is stored."""
     proc, _ = make(env)
     before = proc.store.transitions()
     r = cmd(proc, Cmd.RESUME)

@@ -100,8 +100,8 @@ def empty(camera: CameraModel, seed: int = 0) -> np.ndarray:
 
 
 def test_board_object_is_the_spec() -> None:
-    """The OpenCV board has the spec's grid and ids, marker (row, col) at (col, row) x (marker + gap), corners
-    clockwise."""
+    """The OpenCV board has the spec's grid and ids,
+    marker (row, col) at (col, row) x (marker + gap), corners clockwise."""
     board = board_object(BOARD_3X8)
     assert board.getGridSize() == (8, 3)
     assert board.getIds().ravel().tolist() == list(range(16, 40))
@@ -119,8 +119,8 @@ def test_board_object_is_the_spec() -> None:
 
 @pytest.mark.parametrize("yaw_deg", [0.0, 20.0])
 def test_marker_edges_are_where_the_pinhole_puts_them(gripper: CameraModel, yaw_deg: float) -> None:
-    """Without blur or noise, each marker's left and right edges (paper fraction summed across them) are within 0.05
-    px."""
+    """Without blur or noise, each marker's left and right edges
+    (paper fraction summed across them) are within 0.05 px."""
     T = centred(BOARD_4X4, (0.013, -0.007, 0.5), (0.0, 0.0, yaw_deg))
     image = render(gripper, np.eye(4), [(BOARD_4X4, T)], [], np.random.default_rng(0), blur_sigma_px=0.0,
                    noise_sigma=0.0)
@@ -139,8 +139,8 @@ def test_marker_edges_are_where_the_pinhole_puts_them(gripper: CameraModel, yaw_
 
 
 def test_undistortion_maps_invert_the_distortion(overhead: CameraModel) -> None:
-    """The canvas point each image pixel is read from projects back, through the distortion, onto that pixel (< 0.02
-    px)."""
+    """The canvas point each image pixel is read from projects back, through the distortion,
+    onto that pixel (< 0.02 px)."""
     canvas = overhead.canvas
     assert canvas.maps is not None
     map_x, map_y = cv2.convertMaps(*canvas.maps, cv2.CV_32FC1)
@@ -162,8 +162,8 @@ def test_undistortion_maps_invert_the_distortion(overhead: CameraModel) -> None:
     ],
 )
 def test_gripper_camera_board_pose(gripper: CameraModel, spec: BoardSpec, xyz: Vec3, rpy_deg: Vec3) -> None:
-    """At 0.5 m every marker is detected and solvePnP recovers the pose within 0.5 mm and 0.1° (measured <= 0.10 mm,
-    0.05°)."""
+    """At 0.5 m every marker is detected and solvePnP recovers the pose within 0.5 mm and 0.1°
+    (measured <= 0.10 mm, 0.05°)."""
     T = centred(spec, xyz, rpy_deg)
     image = render(gripper, np.eye(4), [(spec, T)], [], np.random.default_rng(1))
     T_est, ids = solve_pose(gripper, spec, image)
@@ -237,8 +237,8 @@ def test_occluder_across_the_board_hides_only_where_it_is_nearer(gripper: Camera
 
 
 def test_panel_hides_the_nest_board_under_it_not_its_own(gripper: CameraModel) -> None:
-    """Looking down from 0.5 m: a panel's own board (on its plane) shows, a nest board 6 mm under it not; the panel is
-    grey."""
+    """Looking down from 0.5 m: a panel's own board (on its plane) shows,
+    a nest board 6 mm under it not; the panel is grey."""
     T_world_camera = translation(0.0, 0.0, 1.5) @ FACE_DOWN
     panel_z = 1.0
     panel = np.array([[-1.0, -1.0, panel_z], [1.0, -1.0, panel_z], [1.0, 1.0, panel_z], [-1.0, 1.0, panel_z]])
@@ -263,15 +263,15 @@ def test_panel_hides_the_nest_board_under_it_not_its_own(gripper: CameraModel) -
     ids=["behind", "facing-away", "outside"],
 )
 def test_boards_not_in_view_are_not_drawn(gripper: CameraModel, T_camera_board: np.ndarray) -> None:
-    """A board behind the camera, turned away from it, or outside the field of view leaves the frame as the empty
-    one."""
+    """A board behind the camera, turned away from it,
+    or outside the field of view leaves the frame as the empty one."""
     image = render(gripper, np.eye(4), [(BOARD_4X4, T_camera_board)], [], np.random.default_rng(0))
     np.testing.assert_array_equal(image, empty(gripper, seed=0))
 
 
 def test_frames_are_seeded_and_noise_exposure_as_asked(gripper: CameraModel) -> None:
-    """Same rng seed, same frame; another seed, another; on empty space the mean is exposure x background, the std
-    noise_sigma."""
+    """Same rng seed, same frame; another seed, another; on empty space the mean is exposure x background,
+    the std noise_sigma."""
     scene = ([(BOARD_4X4, centred(BOARD_4X4, (0.0, 0.0, 0.5), (5.0, 5.0, 5.0)))], [])
     a = render(gripper, np.eye(4), *scene, np.random.default_rng(11))
     np.testing.assert_array_equal(a, render(gripper, np.eye(4), *scene, np.random.default_rng(11)))

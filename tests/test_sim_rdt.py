@@ -227,8 +227,8 @@ def test_status_word_gets_through(source: Source, raw: socket.socket) -> None:
 
 
 def test_malformed_requests_are_counted_and_ignored(server: RdtServer, sensor, raw: socket.socket) -> None:
-    """Short, long, wrong-header and unknown-command requests are counted, start nothing, and the server keeps
-    serving."""
+    """Short, long, wrong-header and unknown-command requests are counted, start nothing,
+    and the server keeps serving."""
     bad = [
         b"\x12\x34\x00",
         request(0x0002, 1) + b"\x00",

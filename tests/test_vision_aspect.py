@@ -46,8 +46,8 @@ def _exact_corners(detector: BoardDetector, name: str, T: np.ndarray, K: np.ndar
 
 def _frames(camera: str, placed: list[tuple[BoardSpec, np.ndarray]], frames: int,
             true_ppm: float = 0.0) -> list[np.ndarray]:
-    """``frames`` noise seeds of the scene on tests/renderer.py, the true camera's fy/fx ``true_ppm`` above the
-    cell's."""
+    """``frames`` noise seeds of the scene on tests/renderer.py,
+    the true camera's fy/fx ``true_ppm`` above the cell's."""
     spec = CFG.cell().camera(camera)
     K = np.asarray(spec.K(), float)
     K[0, 0] /= np.sqrt(1.0 + 1e-6 * true_ppm)

@@ -75,8 +75,8 @@ def test_intrinsics_recover_the_true_camera(rig: CameraRig) -> None:
 
 
 def test_intrinsics_recover_a_distortion() -> None:
-    """A camera with barrel distortion (k1 = -0.1, k2 = 0.05): calibration recovers k1 within 0.01 and fx within 0.2
-    %."""
+    """A camera with barrel distortion (k1 = -0.1, k2 = 0.05):
+    calibration recovers k1 within 0.01 and fx within 0.2 %."""
     K = np.array([[2446.9, 0.0, 1259.4], [0.0, 2430.9, 1130.1], [0.0, 0.0, 1.0]])
     cam = CameraModel(K, np.array([-0.1, 0.05, 0.0, 0.0, 0.0]), 2448, 2048)
     views, _ = calibration.collect(calibration.grid_target(TARGET), views_of(cam, TARGET, 12, seed=2))

@@ -37,8 +37,8 @@ def model(c: CameraCalibration) -> CameraModel:
 def centred(
     spec: BoardSpec, xyz: tuple[float, float, float], rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
 ) -> np.ndarray:
-    """T_camera_board of a board whose centre is at xyz [m], turned by rpy [deg] about its centre (print facing the
-    camera)."""
+    """T_camera_board of a board whose centre is at xyz [m], turned by rpy [deg] about its centre
+    (print facing the camera)."""
     T = np.eye(4)
     T[:2, 3] = [
         -(spec.cols * spec.marker_length + (spec.cols - 1) * spec.gap) / 2,
@@ -135,8 +135,8 @@ def test_partial_occlusion_by_the_panel(gripper: CameraCalibration) -> None:
 
 
 def test_too_few_markers_are_rejected_with_a_reason(gripper: CameraCalibration) -> None:
-    """With all but two markers of a 4x4 board covered, the board is rejected, naming the count; nothing is reported as
-    a pose."""
+    """With all but two markers of a 4x4 board covered, the board is rejected, naming the count;
+    nothing is reported as a pose."""
     T = centred(PANEL_4X4, (0.0, 0.0, 0.5))
     cut = T[0, 3] + 3 * 0.040 + 2.5 * 0.0075  # covers columns 0..2
     cover = np.array([[-0.6, -0.6, 0.495], [cut, -0.6, 0.495], [cut, 0.6, 0.495], [-0.6, 0.6, 0.495]])

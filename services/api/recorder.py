@@ -146,8 +146,8 @@ class Recorder:
         self._put(item)
 
     def _put(self, item: _Msg | _Open | _Close) -> None:
-        """Queue ``item``; messages beyond ``queue_size`` waiting are dropped and counted (file boundaries never
-        are)."""
+        """Queue ``item``; messages beyond ``queue_size`` waiting are dropped and counted
+        (file boundaries never are)."""
         if isinstance(item, _Msg):
             with self._pending_lock:
                 if self._pending >= self.queue_size:

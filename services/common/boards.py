@@ -25,8 +25,8 @@ def dictionary(name: str) -> cv2.aruco.Dictionary:
 
 
 def board_object(spec: BoardSpec) -> cv2.aruco.GridBoard:
-    """The OpenCV grid board of a spec: (cols, rows) markers of marker_length [m], gap [m] apart, ids first_id.. row by
-    row."""
+    """The OpenCV grid board of a spec: (cols, rows) markers of marker_length [m], gap [m] apart,
+    ids first_id.. row by row."""
     markers = dictionary(spec.dictionary)
     count = spec.cols * spec.rows
     size = markers.bytesList.shape[0]

@@ -62,8 +62,8 @@ SKELETON = [PlanStep("home", joint_pose="home"), PlanStep("approach", joint_pose
 
 
 def build(name: str, panels: list[schemas.JobPanel], config: ProcessConfig, cell: Cell) -> Job:
-    """The job ``name`` (with ``panels``, or the configured ones), checked against the cell; :class:`JobError` if
-    not."""
+    """The job ``name`` (with ``panels``, or the configured ones), checked against the cell;
+    :class:`JobError` if not."""
     name = name or config.job
     if name == "skeleton" and not panels:
         return Job(_new_id(name), name, [], list(SKELETON))

@@ -470,8 +470,8 @@ class Process:
         self._halt()
 
     def shutdown(self) -> None:
-        """The service stops: the worker stops, the robot holds; the stored state stays, so a restart comes back
-        held."""
+        """The service stops: the worker stops, the robot holds; the stored state stays,
+        so a restart comes back held."""
         with self.lock:
             self.generation += 1
             running = self.state_name in STEP_STATES or self.state_name == REWINDING

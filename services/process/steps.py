@@ -158,8 +158,8 @@ class Context:
         return reply
 
     def wait(self, predicate: Callable[[], bool], what: str, timeout: float) -> None:
-        """Until ``predicate()`` (evaluated under the process lock, woken by new data), or StepFailed naming
-        ``what``."""
+        """Until ``predicate()`` (evaluated under the process lock, woken by new data),
+        or StepFailed naming ``what``."""
         end = time.monotonic() + timeout
         with self.host.news:
             while not predicate():

@@ -141,8 +141,8 @@ def _draw(
     canvas: Canvas, T_camera_world: np.ndarray, boards: list[Board], occluders: list[np.ndarray], background: int,
     surface: int
 ) -> tuple[np.ndarray, list[Box]]:
-    """The canvas (uint8) with the occluders and boards drawn on the uniform background, and boxes covering what was
-    drawn."""
+    """The canvas (uint8) with the occluders and boards drawn on the uniform background,
+    and boxes covering what was drawn."""
     image: np.ndarray = np.full((canvas.height, canvas.width), background, np.uint8)
     polygons = [p for p in (_Polygon.seen(canvas, T_camera_world, o) for o in occluders) if p is not None]
     polygons.sort(key=lambda p: -p.depth)
@@ -206,8 +206,8 @@ def _dilated(box: Box, r: int, width: int, height: int) -> Box:
 
 
 def _merged(boxes: list[Box]) -> list[Box]:
-    """Boxes covering the pixels of ``boxes``, none overlapping another: overlapping ones replaced by their bounding
-    box."""
+    """Boxes covering the pixels of ``boxes``, none overlapping another:
+    overlapping ones replaced by their bounding box."""
     merged: list[Box] = []
     for box in boxes:
         while hit := next((m for m in merged if m[0] < box[2] and box[0] < m[2] and m[1] < box[3] and box[1] < m[3]),
@@ -246,8 +246,8 @@ class _Polygon:
 def _draw_board(
     image: np.ndarray, canvas: Canvas, spec: BoardSpec, T_camera_board: np.ndarray, polygons: list[_Polygon]
 ) -> Box | None:
-    """Warp the board's texture into the canvas on its bounding box, except where a nearer occluder covers it; that
-    box."""
+    """Warp the board's texture into the canvas on its bounding box,
+    except where a nearer occluder covers it; that box."""
     R, t = T_camera_board[:3, :3], T_camera_board[:3, 3]
     if R[:, 2] @ t <= 0.0:  # the camera is behind the print
         return None
@@ -303,8 +303,8 @@ def _draw_board(
 
 
 def _texture_pitch(spec: BoardSpec, marker_px: float) -> tuple[int, int]:
-    """Texels of a marker and of a gap: in the exact ratio gap/marker_length, whole bits, >= _OVERSAMPLE x the
-    image's."""
+    """Texels of a marker and of a gap: in the exact ratio gap/marker_length, whole bits,
+    >= _OVERSAMPLE x the image's."""
     ratio = Fraction(spec.gap / spec.marker_length).limit_denominator(64)
     bits = board_object(spec).getDictionary().markerSize + 2
     marker = math.lcm(ratio.denominator, bits)
@@ -349,8 +349,8 @@ def _texture(
 
 
 def _sensor(image: np.ndarray, rng: np.random.Generator, noise_sigma: float, exposure: float) -> np.ndarray:
-    """Exposure gain, then Gaussian noise, saturated to uint8, in place: blocks of rows read at random places in the
-    bank."""
+    """Exposure gain, then Gaussian noise, saturated to uint8, in place:
+    blocks of rows read at random places in the bank."""
     if noise_sigma <= 0.0:
         return image if exposure == 1.0 else cv2.convertScaleAbs(image, dst=image, alpha=exposure)
     height, width = image.shape

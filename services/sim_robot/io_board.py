@@ -184,8 +184,8 @@ class IoBoard:
 
     @property
     def controller_state(self) -> str:
-        """``init``, ``motoron``, ``motoroff``, ``guardstop``, ``emergencystop``, ``emergencystopreset``,
-        ``sysfail``."""
+        """``init``, ``motoron``, ``motoroff``, ``guardstop``, ``emergencystop``,
+        ``emergencystopreset``, ``sysfail``."""
         with self._lock:
             return self._controller_state
 

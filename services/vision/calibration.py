@@ -103,8 +103,8 @@ class Intrinsics:
 def calibrate_intrinsics(
     views: Sequence[Points], size: tuple[int, int], K_guess: np.ndarray | None = None, flags: int = 0
 ) -> Intrinsics:
-    """cv2.calibrateCamera over the views; ``size`` is (width, height) [px]. A guess helps with few or planar-ish
-    views."""
+    """cv2.calibrateCamera over the views; ``size`` is (width, height) [px].
+    A guess helps with few or planar-ish views."""
     if len(views) < MIN_VIEWS:
         raise CalibrationFailed(f"intrinsics need at least {MIN_VIEWS} views of the target, got {len(views)}")
     obj = [v[0].astype(np.float32) for v in views]

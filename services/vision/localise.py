@@ -169,8 +169,8 @@ def combine(target: Target, estimates: Sequence[Estimate], frames_asked: int) ->
 
 
 def best_target(description: CellDescription, kind: str, detections: Sequence[Detections]) -> Target | None:
-    """The panel type (or nest) with the most markers accepted over the frames; None if none of their boards was
-    seen."""
+    """The panel type (or nest) with the most markers accepted over the frames;
+    None if none of their boards was seen."""
     best, most = None, 0
     for target in targets(description, kind):
         count = sum(d.poses[b].markers for d in detections for b in target.boards if b in d.poses)

@@ -76,8 +76,8 @@ def _goal_id(kind: str) -> str:
 
 @router.post("/teleop", response_model=GoalReply, responses=GOAL_ERRORS)
 async def post_teleop(body: TeleopRequest, link: LinkDep, user: OperatorDep, audit: AuditDep) -> Response:
-    """Enter teleoperation in ``frame`` (a Jog goal to motion); 409 while the process runs a job or when motion
-    refuses."""
+    """Enter teleoperation in ``frame`` (a Jog goal to motion);
+    409 while the process runs a job or when motion refuses."""
     not_while_running(link)
     goal = schemas.Jog(frame=body.frame, pivot=body.pivot, speed_scale=body.speed_scale, goal_id=_goal_id("jog"))
     with audit.entry(user, "motion.teleop", body.model_dump()) as entry:
