@@ -58,7 +58,8 @@ def percentiles(values_s: list[float]) -> dict[str, float]:
     if not values_s:
         return {"n": 0}
     ms = np.asarray(values_s) * 1e3
-    return {"n": int(ms.size), "p50_ms": round(float(np.percentile(ms, 50)), 3), "p99_ms": round(float(np.percentile(ms, 99)), 3),
+    return {"n": int(ms.size), "p50_ms": round(float(np.percentile(ms, 50)), 3),
+            "p99_ms": round(float(np.percentile(ms, 99)), 3),
             "max_ms": round(float(ms.max()), 3)}  # fmt: skip
 
 
@@ -127,7 +128,8 @@ async def _hammer(port: int, path: str, t_end: float, latencies: list[float]) ->
             t0 = time.monotonic()
             writer.write(request)
             head = await reader.readuntil(b"\r\n\r\n")
-            length = next(int(line.split(b":")[1]) for line in head.split(b"\r\n") if line.lower().startswith(b"content-length"))
+            length = next(int(line.split(b":")[1]) for line in head.split(b"\r\n")
+                          if line.lower().startswith(b"content-length"))
             await reader.readexactly(length)
             latencies.append(time.monotonic() - t0)
             errors += not head.startswith(b"HTTP/1.1 200")
@@ -184,14 +186,16 @@ class Loop:
             self.seq += 1
             ticks += 1
             self.sent[self.seq] = time.monotonic()
-            self.pub.put(schemas.JointState(stamp=self.seq * PERIOD_S, seq=self.seq, position=[0.001 * (self.seq % 1000)] * 6,
+            self.pub.put(schemas.JointState(stamp=self.seq * PERIOD_S, seq=self.seq,
+                                            position=[0.001 * (self.seq % 1000)] * 6,
                                             velocity=[0.0] * 6, received_at=time.monotonic(), armed=True))  # fmt: skip
             next_t += PERIOD_S
             time.sleep(max(0.0, next_t - time.monotonic()))
         time.sleep(0.05)
         lost = len(self.sent)
         self.sent.clear()
-        return {"states": ticks, "unanswered": lost, "late_ticks": self.late_ticks, "round_trip": percentiles(self.rtts)}
+        return {"states": ticks, "unanswered": lost, "late_ticks": self.late_ticks,
+                "round_trip": percentiles(self.rtts)}
 
 
 CLK_TCK = os.sysconf("SC_CLK_TCK")

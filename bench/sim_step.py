@@ -59,7 +59,8 @@ def _ms(values: list[float], upper: int) -> dict[str, float]:
 
 
 def _arrived(sim: SimController) -> bool:
-    return bool(np.max(np.abs(sim.servo.target - sim.servo.q)) < ARRIVED_RAD and np.max(np.abs(sim.servo.v)) < ARRIVED_RAD)
+    return bool(np.max(np.abs(sim.servo.target - sim.servo.q)) < ARRIVED_RAD
+                and np.max(np.abs(sim.servo.v)) < ARRIVED_RAD)
 
 
 def measure_advance(sim: SimController, poses: list[np.ndarray], ticks: int) -> dict[str, Any]:
@@ -148,7 +149,8 @@ def process(seconds: float) -> dict[str, Any]:
         counter = FrameCounter(bus, list(cameras))
         with services(["sim_robot"], env) as procs:
             log.info("process: sim_robot alone, waiting for a first frame of %s", ", ".join(cameras))
-            wait_until(lambda: min(counter.now()[0].values()) > 0, 180.0, "a first frame of every streaming camera", procs)
+            wait_until(lambda: min(counter.now()[0].values()) > 0, 180.0, "a first frame of every streaming camera",
+                       procs)
             roots = {"sim_robot": procs["sim_robot"].pid}
             h0 = book.next("sim_robot")
             t0, c0, (n0, s0), cpu0 = time.monotonic(), time.process_time(), counter.now(), sample(roots)

@@ -76,7 +76,8 @@ def gripper(cfg: config_mod.CellConfig, rig: CameraRig, frames: int) -> dict[str
     boards = [b for p in d.panels for b in p.boards] + [b for n in d.nests for b in n.boards]
     detector = BoardDetector(boards, CameraCalibration.nominal(cam.spec), VisionConfig())
     rng = np.random.default_rng(7)
-    images = [render(cam.model, np.eye(4), [(moving, T_cam_moving), (reference, T_cam_ref)], [], rng) for _ in range(frames)]
+    images = [render(cam.model, np.eye(4), [(moving, T_cam_moving), (reference, T_cam_ref)], [], rng)
+              for _ in range(frames)]
     cv2.setNumThreads(1)
     times, rel, absolute = [], [], []
     for image in images:
@@ -119,7 +120,8 @@ def overhead(cfg: config_mod.CellConfig, sim: SimController, rig: CameraRig) -> 
     cam = next(c for c in rig.cameras if c.name == "overhead")
     image = rig.render(cam, sim.snapshot)
     calib = CameraCalibration.nominal(cam.spec)
-    boards = [b for p in cfg.description.panels for b in p.boards] + [b for n in cfg.description.nests for b in n.boards]
+    boards = [b for p in cfg.description.panels for b in p.boards] \
+        + [b for n in cfg.description.nests for b in n.boards]
     detector = BoardDetector(boards, calib, VisionConfig())
     target = localise.find_target(cfg.description, "panel", sim.snapshot.panels[0][1])
     out: dict[str, object] = {"size": [cam.spec.width, cam.spec.height]}
@@ -215,7 +217,8 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
             "found": len(e), "missed": missed,
             "lateral_mm": {"median": round(float(np.median(lateral)), 4), "max": round(float(lateral.max()), 4)}
             if len(e) else None,
-            "depth_mm": {"median": round(float(np.median(e[:, 2])), 4), "max_abs": round(float(np.abs(e[:, 2]).max()), 4)}
+            "depth_mm": {"median": round(float(np.median(e[:, 2])), 4),
+                         "max_abs": round(float(np.abs(e[:, 2]).max()), 4)}
             if len(e) else None,
             "depth_bias_ppm": round(1e3 * float(np.median(e[:, 2])) / z) if len(e) else None,
             # of the true error against the reported covariance, mean: 3 (position) and 6 (pose) if honest
@@ -236,8 +239,10 @@ def _pair_scene() -> tuple[Any, Any, Any, list[tuple[BoardSpec, np.ndarray]], An
     cfg = config_mod.load(environ={})
     cam_name, placed = aspect_scenes(cfg)["gripper, PBVS pair at 0.5 m"]
     cam = cfg.cell().camera(cam_name)
-    camera = r.Camera(cam.width, cam.height, np.asarray(cam.K(), float), np.asarray(cam.distortion, float))  # type: ignore[attr-defined]
-    drawn = [(r.Board(b.cols, b.rows, b.marker_length, b.gap, b.first_id), T) for b, T in placed]  # type: ignore[attr-defined]
+    camera = r.Camera(cam.width, cam.height,  # type: ignore[attr-defined]
+                      np.asarray(cam.K(), float), np.asarray(cam.distortion, float))
+    drawn = [(r.Board(b.cols, b.rows, b.marker_length, b.gap, b.first_id), T)  # type: ignore[attr-defined]
+             for b, T in placed]
     return r, cam, camera, placed, r.scene(camera, drawn)  # type: ignore[attr-defined]
 
 
@@ -254,7 +259,8 @@ def pbvs_pair(frames: int, refine: str) -> dict[str, object]:
         detector = BoardDetector([b for b, _ in placed], CameraCalibration.nominal(cam), settings)
         rows = []
         for seed in range(frames):
-            image = r.expose(light, camera, r.Look(blur_sigma_px=sigma), np.random.default_rng(seed))  # type: ignore[attr-defined]
+            image = r.expose(light, camera, r.Look(blur_sigma_px=sigma),  # type: ignore[attr-defined]
+                             np.random.default_rng(seed))
             found = detector.detect(image).poses
             rel = inverse(found[reference.name].T_camera_board) @ found[moving.name].T_camera_board
             e = (rel[:3, 3] - truth[:3, 3]) * 1e3
@@ -315,7 +321,8 @@ def aspect_scenes(cfg: config_mod.CellConfig) -> dict[str, tuple[str, list[tuple
     T_camera_panel = inverse(overhead.T_mount_camera.matrix()) @ pickup.T_world_nest.matrix() @ PoseSpec(
         xyz=[0.01, -0.02, 0.0], rpy_deg=[0.5, -0.3, 2.0]).matrix()  # a panel laid a little off the nest's centre
     on_nest = [(b, T_camera_panel @ b.T_carrier_board.matrix()) for b in panel.boards]
-    return {"gripper, PBVS pair at 0.5 m": ("gripper", gripper_pair), "overhead, tip panel at 3.2 m": ("overhead", on_nest)}
+    return {"gripper, PBVS pair at 0.5 m": ("gripper", gripper_pair),
+            "overhead, tip panel at 3.2 m": ("overhead", on_nest)}
 
 
 def _xi(T: np.ndarray, T_true: np.ndarray) -> np.ndarray:
@@ -404,12 +411,14 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=20)
     parser.add_argument("--independent", action="store_true", help="the issue-17 table on tests/renderer.py's frames")
-    parser.add_argument("--aspect", action="store_true", help="the aspect refinement on an exact calibration (issue 17)")
+    parser.add_argument("--aspect", action="store_true",
+                        help="the aspect refinement on an exact calibration (issue 17)")
     parser.add_argument("--refine", choices=["subpix", "apriltag", "apriltag_roi", "edges"], default="subpix",
                         help="with --independent: vision.corner_refinement")
     parser.add_argument("--times", type=str, default="",
                         help="comma-separated refinements: detect times on the PBVS pair's frame, in turn")
-    parser.add_argument("--decimate", type=float, default=0.0, help="with --refine apriltag: vision.apriltag_quad_decimate")
+    parser.add_argument("--decimate", type=float, default=0.0, help="with --refine apriltag: "
+                                                                    "vision.apriltag_quad_decimate")
     args = parser.parse_args()
     if args.times:
         result = detect_times(args.frames, args.times.split(","))

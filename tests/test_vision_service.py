@@ -57,7 +57,8 @@ class Harness:
         self.env = cellkit.cell_env()
         self.cfg = cellkit.load(self.env)
         self.settings = VisionConfig(data_dir=str(tmp_path / "data"), calibration_dir=str(tmp_path / "calibration"),
-                                     idle_rate_hz=1000.0)  # every frame pushed is detected (the throttle has its own test)
+                                     # every frame pushed is detected (the throttle has its own test)
+                                     idle_rate_hz=1000.0)
         self.cameras = {c.name: FakeCamera(c.name) for c in self.cfg.description.cameras}
         self.received: dict[str, list[object]] = {"boards": [], "pbvs": []}
         self.event = threading.Event()
@@ -92,12 +93,13 @@ def gripper_scene(h: Harness, moving_offset: np.ndarray | None = None) -> Callab
     if moving_offset is not None:
         T_cam_moving = T_cam_ref @ moving_offset @ inverse(T_cam_ref) @ T_cam_moving
     cam = h.models("gripper")
-    return lambda seed: render(cam, np.eye(4), [(moving, T_cam_moving), (reference, T_cam_ref)], [], np.random.default_rng(seed))
+    return lambda seed: render(cam, np.eye(4), [(moving, T_cam_moving), (reference, T_cam_ref)], [],
+                               np.random.default_rng(seed))
 
 
 def test_bad_frames_are_rejected_with_reasons_and_counted(harness: tuple[Harness, Vision]) -> None:
-    """Wrong size, truncated bytes, an unknown encoding, garbage bytes and a frame without markers are each published as a
-    rejection naming the problem and counted in health; a good frame after them is still detected."""
+    """Wrong size, truncated bytes, an unknown encoding, garbage bytes and a frame without markers are each published as
+    a rejection naming the problem and counted in health; a good frame after them is still detected."""
     h, vision = harness
     cam = h.cameras["gripper"]
     w, h_px = 2448, 2048
@@ -161,12 +163,13 @@ def test_pbvs_error_is_zero_at_the_taught_pose(harness: tuple[Harness, Vision]) 
 def test_localise_panel_from_the_overhead_view(harness: tuple[Harness, Vision]) -> None:
     """A tip panel at a known pose on the pick-up nest, seen by the overhead camera (nominal model): localise gives its
     pose within 0.3 mm in x, y (1.5 mm in z: OpenCV's corners sit ~0.2 px inside each marker, a range bias of ~0.1 %)
-    and 0.15° (0.02° in yaw), both boards fitted as one rigid object; the grasp pose as T_world_panel · T_panel_grasp,
-    and a confidence above 0.5."""
+    and 0.15° (0.02° in yaw), both boards fitted as one rigid object; the grasp pose as
+    T_world_panel · T_panel_grasp, and a confidence above 0.5."""
     h, vision = harness
     d = h.cfg.description
     spec = h.cfg.cell().panel("tip")
-    T_world_panel = d.nests[0].T_world_nest.matrix() @ PoseSpec(xyz=[0.03, -0.02, 0.006], rpy_deg=[0.0, 0.0, 3.0]).matrix()
+    T_world_panel = d.nests[0].T_world_nest.matrix() @ PoseSpec(xyz=[0.03, -0.02, 0.006],
+                                                                rpy_deg=[0.0, 0.0, 3.0]).matrix()
     cam = h.models("overhead")
     T_camera_world = inverse(h.cfg.cell().camera("overhead").T_mount_camera.matrix())
     boards = [(b, T_world_panel @ b.T_carrier_board.matrix()) for b in spec.boards]
@@ -208,7 +211,8 @@ def test_untracked_cameras_are_detected_at_the_idle_rate(tmp_path: Path) -> None
     h = Harness(tmp_path)
     h.settings = msgspec.structs.replace(h.settings, idle_rate_hz=2.0)
     with cellkit.router(h.cfg), cellkit.bus(h.cfg, "vision") as bus, cellkit.bus(h.cfg, "observer") as obs:
-        obs.subscribe(keys.board_detections(h.cfg.cell_id, "gripper"), schemas.BoardDetections, h.received["boards"].append)
+        obs.subscribe(keys.board_detections(h.cfg.cell_id, "gripper"), schemas.BoardDetections,
+                      h.received["boards"].append)
         with Vision(h.cfg, h.settings, bus, backends=dict(h.cameras)) as vision:
             time.sleep(0.3)
             image = np.full((2048, 2448), 80, np.uint8)
@@ -223,8 +227,8 @@ def test_untracked_cameras_are_detected_at_the_idle_rate(tmp_path: Path) -> None
 
 def test_pbvs_law_publishes_the_servo_twist_in_world(harness: tuple[Harness, Vision]) -> None:
     """With a gain, each valid PBVS error is published as the 'pbvs' servo twist: in the reference board's axes the
-    angular velocity is −λ e_θ and the board's velocity −λ e_p on the driven axes (z left to compliance), turned into
-    world with the camera placed by the robot state; without a robot state near the frame no twist goes out."""
+    angular velocity is −λ e_θ and the board's velocity −λ e_p on the driven axes (z left to compliance), turned
+    into world with the camera placed by the robot state; without a robot state near the frame no twist goes out."""
     h, vision = harness
     cid = h.cfg.cell_id
     twists: list[schemas.ServoTwist] = []
@@ -272,7 +276,8 @@ def test_teach_from_the_cells_geometry(harness: tuple[Harness, Vision]) -> None:
     reply = vision.teach(schemas.PbvsTeach(moving="tip_4x4", reference="nest_a_ref", desired=desired))
     assert reply.accepted and reply.frames == 0
     wrong = schemas.Pose(parent="tip_4x4", child="nest_a_ref", p=p, q=q)
-    assert "must be of" in vision.teach(schemas.PbvsTeach(moving="tip_4x4", reference="nest_a_ref", desired=wrong)).reason
+    assert "must be of" in vision.teach(schemas.PbvsTeach(moving="tip_4x4", reference="nest_a_ref",
+                                                          desired=wrong)).reason
     nan = schemas.Pose(parent="nest_a_ref", child="tip_4x4", p=[float("nan"), 0, 0], q=q)
     assert not vision.teach(schemas.PbvsTeach(moving="tip_4x4", reference="nest_a_ref", desired=nan)).accepted
     assert vision.track(schemas.PbvsTrack(moving="tip_4x4", reference="nest_a_ref")).accepted

@@ -34,7 +34,8 @@ class JobOut(schemas.JobInfo):
     """A job, its records and its recordings."""
 
     # the same field, each record with the API's additions (a subtype: what msgspec encodes and validates)
-    records: Annotated[list[RecordOut], Meta(description="one record per panel, in order")] = []  # type: ignore[assignment]
+    records: Annotated[list[RecordOut],
+                       Meta(description="one record per panel, in order")] = []  # type: ignore[assignment]
     recordings: Annotated[list[str], Meta(description="the job's recordings, oldest first")] = []
     tolerance_mm: Annotated[float, Meta(description="the in-plane PBVS tolerance a placement is held to [mm]")] = 0.0
 
@@ -71,7 +72,8 @@ def job_out(info: schemas.JobInfo, directory: Path, active: str | None, toleranc
                                  rotation_error_deg=[round(math.degrees(x), 5) for x in rec.rotation_error],
                                  recording=recording or ""))
     base = {k: v for k, v in msgspec.structs.asdict(info).items() if k != "records"}
-    return JobOut(**base, records=records, recordings=[p.name for p in files], tolerance_mm=round(tolerance_m * 1000, 4))
+    return JobOut(**base, records=records, recordings=[p.name for p in files],
+                  tolerance_mm=round(tolerance_m * 1000, 4))
 
 
 def row(record: Any) -> dict[str, Any]:

@@ -99,7 +99,8 @@ class CommandSlot:
 
     def put(self, cmd: schemas.JointCommand) -> None:
         with self._cond:
-            if self.latest is None or cmd.state_seq >= self.latest.state_seq or cmd.state_seq < self.latest.state_seq - 1000:
+            if self.latest is None or cmd.state_seq >= self.latest.state_seq \
+                    or cmd.state_seq < self.latest.state_seq - 1000:
                 self.latest = cmd
                 self._cond.notify_all()
 
@@ -208,7 +209,8 @@ class Gateway:
         if self.prev is not None and pkt.robot_time > self.prev.robot_time:
             velocity = (pkt.q - self.prev.q) / (pkt.robot_time - self.prev.robot_time)
         if self.prev is not None and self.prev.egm_state != pkt.egm_state:
-            self._event(pkt.robot_time, "session", f"controller EGM state {self.prev.egm_state} -> {pkt.egm_state}", False)
+            self._event(pkt.robot_time, "session", f"controller EGM state {self.prev.egm_state} -> {pkt.egm_state}",
+                        False)
         self.prev, self.prev_velocity = pkt, velocity
         self.last_packet_at = received_at
         stopped = controller_stop(pkt)
@@ -256,21 +258,21 @@ class Gateway:
                     cmd.state_seq == self.sent[0] or cmd.stamp <= self.forwarded[0]
                     or (self.standing and cmd.restart_of != self.forwarded[0])
                     or (not self.standing and self.chain is not None and cmd.chain != self.chain)):
-                # nothing newer than what was sent: late, or a command computed from a state no later than the
-                # one a coast or a stand-still stood in for, which does not know of it (on time or not: the
-                # pipelined command of the state the stand-still began at once took the stream back 0.6 deg to
-                # where motion's clock had run on), or, while standing, one not of a stream restarted from this
-                # stand-still, or one of another of motion's streams than the one taken. The last command's
-                # continuation, or the same target again, so the stream stands still there from this packet on; the
-                # next command is checked against that, and motion restarts from it at rest (JointState.repeated)
-                # instead of jumping to where its clock ran on
+                # nothing newer than what was sent: late, or a command computed from a state no later than the one a
+                # coast or a stand-still stood in for, which does not know of it (on time or not: it would take the
+                # stream back to where motion's clock had run on), or, while standing, one not of a stream restarted
+                # from this stand-still, or one of another of motion's streams than the one taken. The last command's
+                # continuation, or the same target again, so the stream stands still there from this packet on; the next
+                # command is checked against that, and motion restarts from it at rest (JointState.repeated) instead of
+                # jumping to where its clock ran on
                 q_last = self.sent[1]
                 self.unused += 1
                 # fresh commands, none continuing what was sent, for twice the watchdog (a stand-still and motion's
                 # restart from it take a few cycles more than the stall itself): a motion that never restarts
                 if self.unused > 2 * self.config.egm.watchdog_cycles:
                     self.stats["watchdog_trips"] += 1
-                    self._trip(pkt, f"watchdog: no command continuing the stream for {self.unused} packets (newest from "
+                    self._trip(pkt,
+                               f"watchdog: no command continuing the stream for {self.unused} packets (newest from "
                                     f"packet {cmd.state_seq}, stream {cmd.chain})", "watchdog")
                     self.unused = 0
                     return self._choose(pkt, velocity, None, on_time)
@@ -444,10 +446,12 @@ class Gateway:
                 return schemas.ArmReply(
                     armed=False,
                     reason=f"arm position is {np.degrees(abs(q[j] - pkt.q[j])):.3f} deg from joint {j + 1}'s "
-                           f"measured position; at most one cycle's motion ({np.degrees(self.v_max[j] * self.dt):.3f} deg)",
+                           f"measured position; at most one cycle's motion "
+                           f"({np.degrees(self.v_max[j] * self.dt):.3f} deg)",
                 )
             if pkt.seqno - req.state_seq > self.config.egm.watchdog_cycles:
-                return schemas.ArmReply(armed=False, reason=f"arm request from packet {req.state_seq} is stale (now {pkt.seqno})")
+                return schemas.ArmReply(armed=False,
+                                        reason=f"arm request from packet {req.state_seq} is stale (now {pkt.seqno})")
             self.armed, self.hold_reason, self.hold_q, self.brake, self.braked = True, "", None, None, False
             self.brake_k = 0
             self.forwarded = self.own = (req.stamp, q, np.zeros(6))
@@ -463,7 +467,8 @@ class Gateway:
 
     def figures(self) -> schemas.EgmStats:
         lat = np.asarray(self.latencies) * 1e3
-        median, p99, worst = (float(np.median(lat)), float(np.percentile(lat, 99)), float(lat.max())) if lat.size else (0.0,) * 3
+        median, p99, worst = (float(np.median(lat)), float(np.percentile(lat, 99)),
+                              float(lat.max())) if lat.size else (0.0,) * 3
         s = self.stats
         return schemas.EgmStats(
             stamp=time.monotonic(), packet_rate_hz=self.rate.rate_hz, latency_median_ms=median, latency_p99_ms=p99,
@@ -525,7 +530,8 @@ def controller_io(config: CellConfig) -> ControllerIo:
     user, password = os.environ.get(egm.rws_user_env), os.environ.get(egm.rws_password_env)
     logs.secret(password)
     if user is None or password is None:
-        log.info("no RWS credentials in %s/%s: using the controller's default account", egm.rws_user_env, egm.rws_password_env)
+        log.info("no RWS credentials in %s/%s: using the controller's default account", egm.rws_user_env,
+                 egm.rws_password_env)
     return ControllerIo(egm.rws_url, user, password, egm.io_timeout_s)
 
 

@@ -47,7 +47,16 @@ from services.common.service import Health
 from services.ft.backend import FtBackend, FtBatch, FtError, FtSample
 from services.ft.compliance import AdmittanceLaw, ComplianceError
 from services.ft.guard import Guard
-from services.ft.load import G_WORLD, IdentificationError, Load, LoadStore, PayloadNotFound, fit_load, from_message, to_message
+from services.ft.load import (
+    G_WORLD,
+    IdentificationError,
+    Load,
+    LoadStore,
+    PayloadNotFound,
+    fit_load,
+    from_message,
+    to_message,
+)
 from services.ft.modal import ModeTracker
 from services.ft.rdt import NetFtBackend
 
@@ -294,8 +303,7 @@ class FtCore:
             out.sensor = _wrench(stamp, "ft_sensor", rows[i_diag][6:12], seqs[i_diag], ident)
             if self.law is not None or self.moving:
                 # the mode is the held panel's free swing: a window the robot moved in, or pressed on something in (or
-                # a bad sample broke), fits the motion's or the contact's own dynamics (0.7 Hz and 1.8 Hz were seen on
-                # the job, and motion shaped the transport for them)
+                # a bad sample broke), fits the motion's or the contact's own dynamics (docs/design.md, Force/torque)
                 self.mode.restart()
             else:
                 first = 0
@@ -305,7 +313,8 @@ class FtCore:
                 fit = self.mode.add_batch(stamp, [r[9:12] for r in rows[first:]]) if first < n else None
                 if fit is not None:
                     out.mode = schemas.VibrationMode(stamp=stamp, frequency_hz=fit.frequency_hz, damping=fit.damping,
-                                                     amplitude=fit.amplitude, confidence=fit.confidence, cycles=fit.cycles)
+                                                     amplitude=fit.amplitude, confidence=fit.confidence,
+                                                     cycles=fit.cycles)
         return out
 
     def _tick(self, n: int) -> None:
@@ -351,12 +360,14 @@ class FtCore:
             except ComplianceError as exc:
                 return schemas.ComplianceReply(accepted=False, reason=str(exc))
             reason = "" if self.identified else f"compensating {self.payload}: identify the load for an accurate force"
-        log.info("compliance on along %s: %.0f N, then %.0f N after contact", req.axis, req.force_before, req.force_after)
+        log.info("compliance on along %s: %.0f N, then %.0f N after contact", req.axis, req.force_before,
+                 req.force_after)
         return schemas.ComplianceReply(accepted=True, reason=reason)
 
     # ---- waiting for samples (worker threads) ---------------------------------------------------
 
-    def collect(self, t0: float, duration: float, deadline: float, min_samples: int = 50) -> tuple[np.ndarray, np.ndarray, int]:
+    def collect(self, t0: float, duration: float, deadline: float,
+                min_samples: int = 50) -> tuple[np.ndarray, np.ndarray, int]:
         """Mean raw wrench and mean gravity (sensor frame) of the samples stamped from robot time ``t0`` [s] on,
         once they span ``duration`` [s] of robot time and number at least ``min_samples`` (a stalled stream makes
         the window longer, never empty); FtError at ``deadline`` (monotonic [s])."""
@@ -493,7 +504,8 @@ def select_payload(core: FtCore, req: schemas.PayloadSelect) -> schemas.Identify
                 break
             time.sleep(0.01)
         if moving:
-            return schemas.IdentifyReply(ok=False, reason=f"tare needs a still robot (and robot state): not still within "
+            return schemas.IdentifyReply(ok=False,
+                                         reason=f"tare needs a still robot (and robot state): not still within "
                                                           f"{TARE_STILL_WAIT_S:.0f} s")
         tare_s = core.config.ft.tare_s
         try:

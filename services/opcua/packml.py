@@ -117,7 +117,8 @@ async def build(server: Server) -> CellNodes:
     pns = await server.get_namespace_index(PACKML_URI)
     ns = await server.register_namespace(CELL_URI)
     base_type = server.get_node(ua.NodeId(BASE_OBJECT_TYPE, pns))
-    root = await server.nodes.objects.add_object(ua.NodeId(0, ns), ua.QualifiedName("PanelCell", ns), objecttype=base_type.nodeid,
+    root = await server.nodes.objects.add_object(ua.NodeId(0, ns), ua.QualifiedName("PanelCell", ns),
+                                                 objecttype=base_type.nodeid,
                                                  instantiate_optional=True)
     await complete(server, root, base_type)
 
@@ -139,7 +140,8 @@ async def build(server: Server) -> CellNodes:
         for child in await node.get_children(refs=ua.ObjectIds.HasComponent, nodeclassmask=ua.NodeClass.Method):
             methods[(name, (await child.read_browse_name()).Name)] = child
     admin = {(await c.read_browse_name()).Name: c for c in await (await root.get_child(f"{pns}:Admin")).get_children()}
-    status = {(await c.read_browse_name()).Name: c for c in await (await root.get_child(f"{pns}:Status")).get_children()}
+    status = {(await c.read_browse_name()).Name: c
+              for c in await (await root.get_child(f"{pns}:Status")).get_children()}
     vendor = {}
     for name, value, kind in (
         ("ProcessState", "", ua.VariantType.String), ("CurrentStep", "", ua.VariantType.String),

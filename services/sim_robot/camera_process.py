@@ -105,7 +105,8 @@ class _Cameras:
             def trigger(req: schemas.CameraTrigger, cam: RigCamera = cam) -> schemas.CameraFrame:
                 return self.frame(cam, req.publish)
 
-            bus.queryable(keys.camera_trigger(config.cell_id, cam.name), schemas.CameraTrigger, trigger, executor=self.worker)
+            bus.queryable(keys.camera_trigger(config.cell_id, cam.name), schemas.CameraTrigger, trigger,
+                          executor=self.worker)
 
     def is_lost(self, name: str) -> bool:
         return self.lost is not None and bool(self.lost[self.names.index(name)])

@@ -164,7 +164,8 @@ class ContactModel:
         panel.cup_delta = delta
         forces = []
         for i in (int(j) for j in np.flatnonzero(delta > 0)):
-            f = self.k_cup[i] * delta[i] + self.c_cup[i] * delta_dot[i] + K_BOTTOMED * max(0.0, delta[i] - self.travel[i])
+            f = self.k_cup[i] * delta[i] + self.c_cup[i] * delta_dot[i] \
+                + K_BOTTOMED * max(0.0, delta[i] - self.travel[i])
             forces.append((lips[i], n * max(0.0, f)))
         return forces, delta >= self.vacuum.seal_compression
 
@@ -288,7 +289,8 @@ class ContactModel:
             w = 2 * np.pi * held.spec.mode_hz
             k, c = m_eff * w * w, 2 * held.spec.mode_damping * w * m_eff
             add(T[:3, 3], held.spec.mass * (G_WORLD - self.a_tool))
-            add(T[:3, 3] + T[:3, 1] * held.spec.mode_lever, n * (k * held.u + c * held.u_dot + m_eff * float(n @ self.a_tool)))
+            add(T[:3, 3] + T[:3, 1] * held.spec.mode_lever,
+                n * (k * held.u + c * held.u_dot + m_eff * float(n @ self.a_tool)))
         self.contact_force = contact
         self.wrench_world = np.concatenate([F, tau])
 

@@ -19,8 +19,8 @@ import pytest
 
 from bench import faultkit
 
-# opt-in (CELL_TEST_POWER=1): it passed alone every time (110-150 s) but failed once inside the whole suite, cause not
-# found before the stop; a suite that can fail on it would hold every other change back
+# opt-in (CELL_TEST_POWER=1): not yet reliable inside the whole suite (docs/design.md, Process), and a suite that can
+# fail on it would hold every other change back
 pytestmark = [pytest.mark.slow, pytest.mark.skipif(not os.environ.get("CELL_TEST_POWER"),
                                                    reason="opt-in: CELL_TEST_POWER=1 (flaked once in the suite)")]
 SEED = 5
@@ -52,7 +52,8 @@ def test_a_power_cut_mid_job_comes_back_held_and_completes(tmp_path: Path) -> No
         assert f"restored job {job}" in " ".join(e.text for e in c.events)
         c.command_ok("resume")
         c.wait_state(lambda s: s.job == job and s.state in faultkit.STEPS, "the job running again")
-        end = c.wait_state(lambda s: s.job == job and s.state in ("complete", "fault", "held", "stopped"), "the job ended")
+        end = c.wait_state(lambda s: s.job == job and s.state in ("complete", "fault", "held", "stopped"),
+                           "the job ended")
         assert end.state == "complete", (end.state, end.step, end.reason)
         assert faultkit.check_records(c, job, 1) == []
         assert faultkit.limit_violations(c) == []
