@@ -408,8 +408,9 @@ def main(config: CellConfig, stop: threading.Event) -> None:
                                                  ("the cameras", cameras is None or cameras.alive))
                         if not alive]
                 warming = cameras is not None and cameras.alive and not cameras.ready
-                problems = ([f"{name} process died" for name in dead] + ([] if sim.session_active else ["no EGM session"])
-                            + (["the cameras are building their caches"] if warming else []))
+                problems = [f"{name} process died" for name in dead] \
+                    + ([] if sim.session_active else ["no EGM session"]) \
+                    + (["the cameras are building their caches"] if warming else [])
                 detail = "; ".join(problems)
                 return {"ok": not problems, "detail": detail,
                         "loop_hz": 1.0 / sim.dt, "deadline_misses": int(sim.stats["missed_ticks"]),
