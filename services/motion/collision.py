@@ -45,6 +45,7 @@ class Obstacle:
     T_world_obstacle: np.ndarray
     radius: float  # bounding sphere [m]
     kind: str  # 'cell' (walls, floor, posts), 'nest', 'scene'
+    half: np.ndarray  # the box's half sizes [m]
 
 
 @dataclass(slots=True)
@@ -75,6 +76,12 @@ def _corners(size: list[float] | np.ndarray) -> np.ndarray:
     return np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
 
 
+def _skew(r: np.ndarray) -> np.ndarray:
+    """[r]×, so that [r]× w = r × w (built from floats: numpy's own ops cost more than the product on a 3-vector)."""
+    x, y, z = r.tolist()
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a × b for 3-vectors or (n, 3) rows (numpy's cross is ten times slower on small arrays)."""
     ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
@@ -86,10 +93,12 @@ def _points_to_box(points: np.ndarray, obs: Obstacle) -> tuple[np.ndarray, np.nd
     """Distances from points (n, 3) to a box obstacle [m] and the unit normals from the box to them (world)."""
     T = obs.T_world_obstacle
     local = (points - T[:3, 3]) @ T[:3, :3]
-    half = np.asarray(obs.shape.halfSide)
-    delta = local - np.clip(local, -half, half)
-    d = np.linalg.norm(delta, axis=1)
+    half = obs.half
+    delta = local - np.minimum(np.maximum(local, -half), half)
+    d = np.sqrt((delta * delta).sum(axis=1))
     outside = d > 1e-12
+    if outside.all():  # the usual case, in fewer numpy calls
+        return d, (delta / d[:, None]) @ T[:3, :3].T
     n_local = np.zeros_like(local)
     n_local[outside] = delta[outside] / d[outside, None]
     if not np.all(outside):  # inside: out through the nearest face
@@ -157,7 +166,8 @@ class CollisionModel:
 
     def _add_obstacle(self, name: str, size: list[float], T_world_obstacle: np.ndarray, kind: str) -> None:
         shape, r = _box(size)
-        self.obstacles[name] = Obstacle(name, shape, np.asarray(T_world_obstacle, dtype=float), r, kind)
+        self.obstacles[name] = Obstacle(name, shape, np.asarray(T_world_obstacle, dtype=float), r, kind,
+                                        np.asarray(size, dtype=float) / 2)
         self._version += 1
 
     def add_box(self, name: str, size: list[float], T_world_box: np.ndarray) -> None:
@@ -202,7 +212,7 @@ class CollisionModel:
         obs = list(self.obstacles.values())
         lo, hi = [], []
         for o in obs:
-            half = np.array([o.shape.halfSide[0], o.shape.halfSide[1], o.shape.halfSide[2]])
+            half = o.half
             extent = np.abs(o.T_world_obstacle[:3, :3]) @ half
             lo.append(o.T_world_obstacle[:3, 3] - extent)
             hi.append(o.T_world_obstacle[:3, 3] + extent)
@@ -232,6 +242,7 @@ class CollisionModel:
             self._cache, self._cache_key = {}, key
         pin.computeJointJacobians(self.model, self.data, q)
         self._joint_J: dict[int, np.ndarray] = {}  # this call's joint Jacobians, as the pairs ask for them
+        self._body_tf: dict[int, coal.Transform3s] = {}  # and the bodies' placements, as coal takes them
         bodies = self.bodies
         T_world_bodies = [self.data.oMi[b.joint].homogeneous @ b.T_joint_body for b in bodies]
         centres = np.array([T[:3, 3] for T in T_world_bodies])
@@ -271,7 +282,10 @@ class CollisionModel:
         i, k = ik
         body, obs = bodies[i], self._obs[k]
         self.result.clear()
-        d = self._pair(body, obs)(_transform(T_world_bodies[i]), self._obs_tf[k], self.request, self.result)
+        tf = self._body_tf.get(i)
+        if tf is None:
+            tf = self._body_tf[i] = _transform(T_world_bodies[i])
+        d = self._pair(body, obs)(tf, self._obs_tf[k], self.request, self.result)
         if d > within:
             return []
         p1 = self.result.getNearestPoint1()
@@ -283,8 +297,8 @@ class CollisionModel:
         if J is None:
             J = self._joint_J[body.joint] = pin.getJointJacobian(self.model, self.data, body.joint, pin.LOCAL_WORLD_ALIGNED)
         o = self.data.oMi[body.joint].translation
-        # ḋ = −nᵀ (v_o + ω × r) = −nᵀ J_v q̇ − (r × n)ᵀ J_ω q̇
-        gradient = -(n @ J[:3] + _cross(p1 - o, n) @ J[3:]) / nn
+        # ḋ = −nᵀ (v_o + ω × r) = −nᵀ (J_v − [r]× J_ω) q̇: the witness point's own Jacobian
+        gradient = -(n @ (J[:3] - _skew(p1 - o) @ J[3:])) / nn
         out = [Proximity(body.name, obs.name, float(d), gradient, p1.copy(), self.result.getNearestPoint2().copy())]
         if body.corners is not None:
             # a big flat box facing a flat obstacle has its nearest point jump from corner to
@@ -295,7 +309,8 @@ class CollisionModel:
             T_wb = T_world_bodies[i]
             pcs = body.corners @ T_wb[:3, :3].T + T_wb[:3, 3]
             dcs, ncs = _points_to_box(pcs, obs)
-            keep = np.flatnonzero((dcs <= within) & (np.linalg.norm(pcs - p1, axis=1) > 1e-6))
+            apart = pcs - p1
+            keep = np.flatnonzero((dcs <= within) & ((apart * apart).sum(axis=1) > 1e-12))
             if keep.size:
                 n_k = ncs[keep]  # from the obstacle to each corner
                 grads = n_k @ J[:3] + _cross(pcs[keep] - o, n_k) @ J[3:]

@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -114,6 +115,10 @@ class _Piece:
         m[0] = (self.q[1] - self.q[0]) / h[0]
         m[-1] = (self.q[-1] - self.q[-2]) / h[-1]
         self.m = m
+        # each segment's cubic in its own u = (s - s_i) / h_i, (n - 1, 4, joints): q(u) = Σ c_k u^k
+        p0, p1, m0, m1 = self.q[:-1], self.q[1:], m[:-1] * h[:, None], m[1:] * h[:, None]
+        self._coef = np.stack([p0, m0, 3 * (p1 - p0) - 2 * m0 - m1, 2 * (p0 - p1) + m0 + m1], axis=1)
+        self._knots = self.s_knots.tolist()  # bisect on a list: numpy's searchsorted costs more for one value
         # the tightest scalar limits: |q'(s)| ṡ ≤ v, |q'| s̈ + |q''| ṡ² ≤ a (a third kept for q'')
         dq_ds = np.maximum(np.max(np.abs(m), axis=0), 1e-9)
         d2q_ds2 = np.max(np.abs(np.diff(m, axis=0) / h[:, None]), axis=0)
@@ -140,15 +145,15 @@ class _Piece:
 
     def q_at(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q, dq/ds, d²q/ds² at arc length s."""
-        i = int(np.clip(np.searchsorted(self.s_knots, s, side="right") - 1, 0, len(self.s_knots) - 2))
-        s0, s1 = self.s_knots[i], self.s_knots[i + 1]
-        h = s1 - s0
+        knots = self._knots
+        i = min(max(bisect.bisect_right(knots, s) - 1, 0), len(knots) - 2)
+        s0, h = knots[i], knots[i + 1] - knots[i]
         u = min(max((s - s0) / h, 0.0), 1.0)
-        p0, p1, m0, m1 = self.q[i], self.q[i + 1], self.m[i] * h, self.m[i + 1] * h
-        u2, u3 = u * u, u * u * u
-        q = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * m1
-        d1 = ((6 * u2 - 6 * u) * p0 + (3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) * p1 + (3 * u2 - 2 * u) * m1) / h
-        d2 = ((12 * u - 6) * p0 + (6 * u - 4) * m0 + (-12 * u + 6) * p1 + (6 * u - 2) * m1) / (h * h)
+        # one product for the three: the cubic's value, and its first and second derivative in s
+        basis = np.array([[1.0, u, u * u, u * u * u],
+                          [0.0, 1.0 / h, 2.0 * u / h, 3.0 * u * u / h],
+                          [0.0, 0.0, 2.0 / (h * h), 6.0 * u / (h * h)]])
+        q, d1, d2 = basis @ self._coef[i]
         return q, d1, d2
 
 
