@@ -96,7 +96,8 @@ def main() -> None:
     parts = instrument(ctl)
 
     def press(c: MotionController, seq: int) -> None:
-        c.inputs.put_teleop(schemas.TeleopInput(stamp=time.monotonic(), axes=[0, 0, -1, 0, 0, 0], deadman=True, seq=seq))
+        c.inputs.put_teleop(schemas.TeleopInput(stamp=time.monotonic(), axes=[0, 0, -1, 0, 0, 0], deadman=True,
+                                                seq=seq))
     totals, _ = run(ctl, q0, args.cycles, press)
     rows = {"cycle": stats_ms(totals)} | {k: stats_ms(v) for k, v in parts.items() if v}
     results["jog_into_floor_barrier"] = {"cycles": len(totals), "limit_at_end": ctl.status.limit, **rows}

@@ -36,8 +36,8 @@ i = snap.step_index if snap is not None else 0
 while True:
     i += 1
     record = {"stamp": float(i), "status": "running", "note": "x" * (i % 97), "step": i}
-    store.commit(Change(source="run", trigger="step_done", after=Snapshot(state="run", job="j1", step_index=i, mode="auto"),
-                        extra=[panel_statement("j1", 0, record)]))
+    after = Snapshot(state="run", job="j1", step_index=i, mode="auto")
+    store.commit(Change(source="run", trigger="step_done", after=after, extra=[panel_statement("j1", 0, record)]))
     print(i, flush=True)
 """
 

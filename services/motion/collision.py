@@ -141,7 +141,8 @@ class CollisionModel:
         T_tool_gripper[2, 3] = -bz / 2  # the box lies behind the cup lips (as in the simulator's scene)
         shape, r = _box([bx, by, bz])
         T = self.T_joint_tool @ T_tool_gripper
-        self.gripper = Body("gripper", shape, self.tool_joint, T, r + float(np.linalg.norm(T[:3, 3])), _corners([bx, by, bz]))
+        self.gripper = Body("gripper", shape, self.tool_joint, T, r + float(np.linalg.norm(T[:3, 3])),
+                            _corners([bx, by, bz]))
         self.attached: Body | None = None
         self.attached_panel = ""
         self.obstacles: dict[str, Obstacle] = {}
@@ -295,7 +296,8 @@ class CollisionModel:
             return []
         J = self._joint_J.get(body.joint)
         if J is None:
-            J = self._joint_J[body.joint] = pin.getJointJacobian(self.model, self.data, body.joint, pin.LOCAL_WORLD_ALIGNED)
+            J = self._joint_J[body.joint] = pin.getJointJacobian(self.model, self.data, body.joint,
+                                                                 pin.LOCAL_WORLD_ALIGNED)
         o = self.data.oMi[body.joint].translation
         # ḋ = −nᵀ (v_o + ω × r) = −nᵀ (J_v − [r]× J_ω) q̇: the witness point's own Jacobian
         gradient = -(n @ (J[:3] - _skew(p1 - o) @ J[3:])) / nn

@@ -51,7 +51,8 @@ class Inputs:
 
     def put_teleop(self, msg: schemas.TeleopInput) -> None:
         with self.lock:
-            if self.teleop is not None and msg.seq and msg.seq <= self.teleop.seq and time.monotonic() - self.teleop_at < 1:
+            if (self.teleop is not None and msg.seq and msg.seq <= self.teleop.seq
+                    and time.monotonic() - self.teleop_at < 1):
                 return  # an older sample arriving late
             self.teleop, self.teleop_at = msg, time.monotonic()
 
@@ -237,9 +238,11 @@ class JogSpeeds:
 class Jog(Mode):
     """Teleoperation through the safe controller, in one of five frames (see :class:`schemas.Jog`)."""
 
-    def __init__(self, goal: schemas.Jog, inputs: Inputs, speeds: JogSpeeds, deadman_s: float, eps: tuple[float, float]) -> None:
+    def __init__(self, goal: schemas.Jog, inputs: Inputs, speeds: JogSpeeds, deadman_s: float,
+                 eps: tuple[float, float]) -> None:
         self.frame, self.pivot = goal.frame, np.asarray(goal.pivot, dtype=float)
-        self.scale, self.inputs, self.speeds, self.deadman_s, self.eps = goal.speed_scale, inputs, speeds, deadman_s, eps
+        self.scale, self.inputs, self.speeds = goal.speed_scale, inputs, speeds
+        self.deadman_s, self.eps = deadman_s, eps
         self.name = f"jog_{goal.frame}"
 
     def want(self, ctx: Context, stamp: float) -> Want:

@@ -69,7 +69,8 @@ class Planner:
         self.mode_hz, self.mode_damping, self.mode_source = frequency_hz, damping, "identified"
 
     def held_shaper(self, kind: str = "zvd") -> Shaper | None:
-        """The shaper for the held panel's mode (identified, configured, or the panel's own); None with no panel held."""
+        """The shaper for the held panel's mode (identified, configured, or the panel's own); None with no panel
+        held."""
         if not self.collision.attached_panel:
             return None
         mode_hz = self.mode_hz or self.cell.panel(self.collision.attached_panel).mode_hz
@@ -188,7 +189,8 @@ class Planner:
     def tool_arc_length(self, path: np.ndarray) -> np.ndarray:
         """The tool's arc length along a joint path: travel [m] plus rotation times ROTATION_LEVER."""
         Ts = [_tool_pose(self.safe, q) for q in path]
-        steps = [np.linalg.norm(b[:3, 3] - a[:3, 3]) + ROTATION_LEVER * np.linalg.norm(pin.log3(a[:3, :3].T @ b[:3, :3]))
+        steps = [np.linalg.norm(b[:3, 3] - a[:3, 3])
+                 + ROTATION_LEVER * np.linalg.norm(pin.log3(a[:3, :3].T @ b[:3, :3]))
                  for a, b in zip(Ts[:-1], Ts[1:], strict=True)]
         return np.concatenate([[0.0], np.cumsum(steps)])
 
@@ -228,7 +230,8 @@ class Planner:
         if near:
             d_min, pair = min(near)
         else:
-            closest = min((self.collision.clearance(q, within=CLEARANCE_RANGE) for q in path[:: max(1, len(path) // 20)]),
+            sampled = path[:: max(1, len(path) // 20)]
+            closest = min((self.collision.clearance(q, within=CLEARANCE_RANGE) for q in sampled),
                           key=lambda p: p.distance if p else np.inf, default=None)
             d_min, pair = (closest.distance, closest.pair) if closest else (CLEARANCE_RANGE, "")
         feasible = all(r.reached for r in reports)
@@ -237,11 +240,13 @@ class Planner:
         tool = [_tool_position(self.safe, path[i]) for i in idx]
         missed = [r for r in reports if not r.reached]
         reason = "" if feasible else "; ".join(
-            f"waypoint {r.index}: {r.position_error * 1e3:.0f} mm / {np.degrees(r.rotation_error):.1f} deg off ({r.reason})"
+            f"waypoint {r.index}: {r.position_error * 1e3:.0f} mm / {np.degrees(r.rotation_error):.1f} deg off"
+            f" ({r.reason})"
             for r in missed)
         reply = schemas.PlanReply(
-            feasible=feasible, path_id=f"path-{digest}", reason=reason, duration=timing.duration, min_clearance=float(d_min),
-            clearance_pair=pair, waypoints=reports, joints=[path[i].tolist() for i in idx], tool_path=tool,
+            feasible=feasible, path_id=f"path-{digest}", reason=reason, duration=timing.duration,
+            min_clearance=float(d_min), clearance_pair=pair, waypoints=reports,
+            joints=[path[i].tolist() for i in idx], tool_path=tool,
             shaping=timing.shaper.name, mode_hz=timing.shaper.mode_hz, planning_time=time.perf_counter() - t0,
         )
         return reply, timing

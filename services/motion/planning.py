@@ -198,7 +198,8 @@ class PlanningProcess:
             answer = self._conn.recv()
         except (EOFError, OSError, TimeoutError) as exc:
             self._replace(f"{type(exc).__name__}: {exc}")
-            raise PlanningError(f"the planner process failed during {method} ({exc}); it was restarted, retry") from None
+            raise PlanningError(f"the planner process failed during {method} ({exc}); it was restarted, retry") \
+                from None
         if answer[0] == "error":
             raise _ERRORS.get(answer[1], PlanningError)(answer[2])
         return answer[1]

@@ -119,7 +119,8 @@ class MotionController:
         goal_id = goal.goal_id or uuid.uuid4().hex[:12]
         with self.lock:
             if self.q_cmd is None or time.monotonic() - self.last_state_at > self.state_timeout:
-                return schemas.GoalReply(accepted=False, goal_id=goal_id, reason="no robot state: is the EGM session up?")
+                return schemas.GoalReply(accepted=False, goal_id=goal_id,
+                                         reason="no robot state: is the EGM session up?")
             if self.last_state is not None and not self.last_state.armed:
                 reason = f"the gateway holds the robot ({self.last_state.hold_reason}); motion is re-arming it, retry"
                 return schemas.GoalReply(accepted=False, goal_id=goal_id, reason=reason)
@@ -161,7 +162,8 @@ class MotionController:
         if isinstance(goal, schemas.Servo):
             return modes.Servo(goal, self.inputs, mc.servo_speed_scale, self.eps, frozenset(goal.ignore_obstacles))
         if isinstance(goal, schemas.MoveTool):
-            T_target = pose_to_matrix(_finite(goal.target.p, "target position"), _finite(goal.target.q, "target quaternion"))
+            T_target = pose_to_matrix(_finite(goal.target.p, "target position"),
+                                      _finite(goal.target.q, "target quaternion"))
             s = goal.speed_scale * TIMING_MARGIN
             with self.plan_lock:  # holding a panel, the line is ZVD-shaped at its mode, as planned paths are
                 line = self.planner.line(q0, T_target, frozenset(goal.ignore_obstacles), goal.tolerance,
@@ -177,7 +179,8 @@ class MotionController:
             planned, ignore = entry
             start_error = float(np.max(np.abs(planned.q_path[0] - q0)))
             if start_error > 0.01:
-                raise ValueError(f"path {goal.path_id} starts {np.degrees(start_error):.1f} deg from where the robot is; re-plan")
+                raise ValueError(f"path {goal.path_id} starts {np.degrees(start_error):.1f} deg from where the robot"
+                                 " is; re-plan")
             return modes.FollowJoints(planned, 1e-3, mc.settle_timeout_s, self.a_max, speed_scale=goal.speed_scale,
                                       shared=goal.shared, inputs=self.inputs, deadman_s=mc.deadman_s,
                                       ignore=ignore | frozenset(goal.ignore_obstacles), name="path")
@@ -233,7 +236,8 @@ class MotionController:
         """
         panel = self.safe.collision.attached_panel
         if not panel or mode.confidence < 0.5 or not 0.0 <= mode.damping <= MODE_DAMPING_MAX:
-            log.debug("vibration mode %.3f Hz, damping %.3f not taken (panel %r)", mode.frequency_hz, mode.damping, panel)
+            log.debug("vibration mode %.3f Hz, damping %.3f not taken (panel %r)", mode.frequency_hz, mode.damping,
+                      panel)
             return
         nominal = self.cell.panel(panel).mode_hz or self.config.motion.mode_hz
         if nominal and not MODE_BAND[0] <= mode.frequency_hz / nominal <= MODE_BAND[1]:
@@ -263,7 +267,8 @@ class MotionController:
                 with self.lock:
                     apply_scene(self.safe.collision, update)
             except (CollisionError, ValueError, PlanningError) as exc:
-                return schemas.SceneReply(accepted=False, reason=str(exc), obstacles=sorted(self.safe.collision.obstacles),
+                return schemas.SceneReply(accepted=False, reason=str(exc),
+                                          obstacles=sorted(self.safe.collision.obstacles),
                                           attached=self.safe.collision.attached_panel)
             for name in update.remove:
                 self.scene_objects.pop(name, None)
@@ -273,7 +278,8 @@ class MotionController:
             elif update.attach:
                 self.T_tool_panel = update.T_tool_panel
             self.scene_now = schemas.SceneState(stamp=time.monotonic(), obstacles=list(self.scene_objects.values()),
-                                                attached=self.safe.collision.attached_panel, T_tool_panel=self.T_tool_panel)
+                                                attached=self.safe.collision.attached_panel,
+                                                T_tool_panel=self.T_tool_panel)
             return schemas.SceneReply(accepted=True, obstacles=sorted(self.safe.collision.obstacles),
                                       attached=self.safe.collision.attached_panel)
 
@@ -402,7 +408,8 @@ class MotionController:
     def check_state_lost(self) -> None:
         """Abort an active goal when robot state stops arriving (called periodically)."""
         with self.lock:
-            if (self.goal_active or self.active.name != "hold") and time.monotonic() - self.last_state_at > self.state_timeout:
+            moving = self.goal_active or self.active.name != "hold"
+            if moving and time.monotonic() - self.last_state_at > self.state_timeout:
                 self._halt("robot state lost")
 
 
@@ -460,11 +467,13 @@ def main(config: CellConfig, stop: threading.Event) -> None:
         def probe() -> dict[str, object]:
             policy = realtime.apply()  # Zenoh starts threads as links come up
             cycles = np.asarray(ctl.cycles) * 1e3
-            p50, p99, worst = (np.percentile(cycles, 50), np.percentile(cycles, 99), cycles.max()) if cycles.size else (0.0,) * 3
+            p50, p99, worst = ((np.percentile(cycles, 50), np.percentile(cycles, 99), cycles.max()) if cycles.size
+                               else (0.0,) * 3)
             state = ctl.last_state
             fresh = time.monotonic() - ctl.last_state_at < ctl.state_timeout
             ok = fresh and state is not None and state.armed
-            detail = "" if ok else "no robot state" if not fresh else f"gateway holds: {state.hold_reason if state else ''}"
+            held = f"gateway holds: {state.hold_reason if state else ''}"
+            detail = "" if ok else "no robot state" if not fresh else held
             return {"ok": ok, "detail": detail, "loop_hz": ctl.rate.rate_hz,
                     "counters": {"goal_active": float(ctl.goal_active), "arms": float(ctl.arms),
                                  "protective_stops": float(ctl.stops), "qp_failures": float(ctl.qp_failures),
