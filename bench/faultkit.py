@@ -278,6 +278,8 @@ class Cell:
         env = lockstep_env(work, realtime, CELL__API__RECORDINGS_DIR=str(work / "recordings"),
                            CELL__API__AUDIT_LOG=str(work / "audit.jsonl"), **extra)
         self.egm = UdpProxy(("127.0.0.1", int(env["CELL__EGM__PORT"])), seed)
+        # the proxies sit in the wires: each end is then set apart (the simulator's follows the cell's unless set)
+        env["CELL__SIM__RDT_BIND"] = env["CELL__FT__RDT_ADDRESS"]
         self.rdt = UdpProxy(host_port(env["CELL__SIM__RDT_BIND"]), seed + 1)
         env["CELL__SIM__EGM_REMOTE"] = self.egm.address
         env["CELL__FT__RDT_ADDRESS"] = self.rdt.address

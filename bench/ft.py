@@ -96,7 +96,6 @@ def simulated_cell(n_poses: int) -> dict[str, object]:
     data_dir = Path(tempfile.mkdtemp(prefix="bench-ft-"))
     env = _cell.cell_env(CELL__SIM__MODE="lockstep", CELL__SIM__CAMERAS="false", CELL__EGM__ANSWER_DEADLINE_S="0.1",
                          CELL__FT__DATA_DIR=str(data_dir))
-    env["CELL__FT__RDT_ADDRESS"] = env["CELL__SIM__RDT_BIND"]
     cfg = _cell.load(env)
     cid = cfg.cell_id
     with _cell.router(cfg), Bus(cfg, "bench") as bus:

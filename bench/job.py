@@ -49,7 +49,6 @@ def lockstep_env(work: Path, realtime: bool = False, **extra: str) -> dict[str, 
     # lock-step, the F/T guard's staleness included (localcell.LOCKSTEP)
     env = cell_env("job", **({} if realtime else LOCKSTEP), CELL__FT__DATA_DIR=str(ft),
                    CELL__VISION__DATA_DIR=str(work / "vision"), CELL__PROCESS__DB=str(work / "process.db"), **extra)
-    env["CELL__FT__RDT_ADDRESS"] = env["CELL__SIM__RDT_BIND"]
     return env
 
 

@@ -49,6 +49,22 @@ def test_environment_lists_are_json() -> None:
     assert cfg.bus.connect == ["tcp/127.0.0.1:9"]
 
 
+def test_each_wire_is_described_once_at_the_cells_end() -> None:
+    """The simulator's ends of the EGM, RWS and RDT wires follow the cell's own settings unless set; set, they stay
+    (containers: the two ends' hosts differ)."""
+    cfg = config.load(environ={"CELL__EGM__PORT": "6600", "CELL__EGM__RWS_URL": "http://127.0.0.2:8990",
+                               "CELL__FT__RDT_ADDRESS": "127.0.0.3:49999"})
+    assert (cfg.sim.egm_remote, cfg.sim.rws_bind, cfg.sim.rdt_bind) == \
+        ("127.0.0.1:6600", "127.0.0.2:8990", "127.0.0.3:49999")
+    assert config.load(environ={"CELL__EGM__BIND_HOST": "0.0.0.0"}).sim.egm_remote == "127.0.0.1:6510"
+    apart = config.load(environ={"CELL__SIM__EGM_REMOTE": "10.0.0.5:6510", "CELL__SIM__RWS_BIND": "0.0.0.0:8880",
+                                 "CELL__SIM__RDT_BIND": "0.0.0.0:49152"})
+    assert (apart.sim.egm_remote, apart.sim.rws_bind, apart.sim.rdt_bind) == \
+        ("10.0.0.5:6510", "0.0.0.0:8880", "0.0.0.0:49152")
+    with pytest.raises(config.ConfigError, match="names no host"):
+        config.load(environ={"CELL__EGM__RWS_URL": "sim_robot:8880"})
+
+
 @pytest.mark.parametrize(
     "env, named",
     [

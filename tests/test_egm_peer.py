@@ -162,7 +162,6 @@ def test_io_through_rws(tmp_path) -> None:
     simulator's controller), refuses a bad value and an unknown signal with the controller's reason, and
     answers within its deadline with a clear error when the controller is unreachable."""
     env = cellkit.cell_env(CELL__SIM__CAMERAS="false")
-    env["CELL__EGM__RWS_URL"] = f"http://{env['CELL__SIM__RWS_BIND']}"
     cfg = cellkit.load(env)
     controllers: list[schemas.ControllerState] = []
     with cellkit.router(cfg), cellkit.bus(cfg) as bus:

@@ -33,7 +33,6 @@ def test_compliance_settles_at_200_n_and_never_exceeds_250(tmp_path) -> None:
     # lock-step: the robot's clock stops while the loaded machine stalls, so motion's wall-clock
     # state timeout is widened here (it guards real-time cells)
     env = cellkit.cell_env(**LOCKSTEP, CELL__SIM__CAMERAS="false", CELL__FT__DATA_DIR=str(data))
-    env["CELL__FT__RDT_ADDRESS"] = env["CELL__SIM__RDT_BIND"]
     cfg = cellkit.load(env)
     cid = cfg.cell_id
     lock = threading.Lock()

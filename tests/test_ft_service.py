@@ -22,7 +22,7 @@ class FtCell:
 
     def __init__(self, tmp_path) -> None:
         env = cellkit.cell_env(**LOCKSTEP, CELL__SIM__CAMERAS="false", CELL__FT__DATA_DIR=str(tmp_path / "ft"))
-        self.env = env | {"CELL__FT__RDT_ADDRESS": env["CELL__SIM__RDT_BIND"]}
+        self.env = env
         self.cfg = cellkit.load(self.env)
         self.tmp_path = tmp_path
         self.lock = threading.Lock()

@@ -19,6 +19,7 @@ import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
+from urllib.parse import urlsplit
 
 import msgspec
 
@@ -136,12 +137,15 @@ class SimConfig(_Strict):
 
     mode: Literal["realtime", "lockstep"] = "realtime"
     seed: int = 0
-    egm_remote: str = "127.0.0.1:6510"  # where the simulated controller sends EgmRobot
+    # The three wires' far ends: empty (the default) takes the cell's own end, so each wire is described once, where
+    # the cell meets it (egm.bind_host and egm.port, egm.rws_url, ft.rdt_address); set them where the two ends'
+    # hosts differ (containers).
+    egm_remote: str = ""  # where the simulated controller sends EgmRobot
     egm_bind: str = "127.0.0.1:0"  # its own UDP socket (0: any free port)
-    rws_bind: str = "127.0.0.1:8880"  # RWS (HTTP, digest auth) for I/O and controller state
+    rws_bind: str = ""  # RWS (HTTP, digest auth) for I/O and controller state
     rws_user: str = "Default User"  # the simulated controller's own account (not a secret)
     rws_password: str = "robotics"
-    rdt_bind: str = "127.0.0.1:49152"  # ATI Net F/T RDT (UDP)
+    rdt_bind: str = ""  # ATI Net F/T RDT (UDP)
     # nice, not FIFO: its physics beside the loop's real-time threads put 2 cores past the kernel's RT budget
     # (sched_rt_runtime_us), which then throttled every FIFO thread for tens of ms (control steps of 40-55 ms)
     realtime: RealtimeConfig = msgspec.field(default_factory=lambda: RealtimeConfig(policy="nice", fifo_priority=60))
@@ -432,6 +436,19 @@ class CellConfig(_Strict):
     vision: VisionConfig = msgspec.field(default_factory=VisionConfig)
     ft: FtConfig = msgspec.field(default_factory=FtConfig)
     description: CellDescription = msgspec.field(default_factory=CellDescription)
+
+    def __post_init__(self) -> None:
+        sim = self.sim
+        if not sim.egm_remote:
+            host = self.egm.bind_host if self.egm.bind_host not in ("", "0.0.0.0", "::") else "127.0.0.1"
+            sim.egm_remote = f"{host}:{self.egm.port}"
+        if not sim.rws_bind:
+            url = urlsplit(self.egm.rws_url)
+            if url.hostname is None:
+                raise ValueError(f"egm.rws_url {self.egm.rws_url!r} names no host")
+            sim.rws_bind = f"{url.hostname}:{url.port or 80}"
+        if not sim.rdt_bind:
+            sim.rdt_bind = self.ft.rdt_address
 
     def cell(self) -> Cell:
         return Cell(self.description)

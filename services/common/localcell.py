@@ -51,17 +51,14 @@ def cell_env(prefix: str = "t", **overrides: str) -> dict[str, str]:
     """CELL__ variables giving a cell its own id, router, EGM, RWS, RDT and API ports (RWS wired to the sim)."""
     router = f'["tcp/127.0.0.1:{free_port()}"]'
     egm, rws = free_port(socket.SOCK_DGRAM), free_port()
-    rdt = f"127.0.0.1:{free_port(socket.SOCK_DGRAM)}"
+    rdt = free_port(socket.SOCK_DGRAM)
     env = {
         "CELL__CELL_ID": f"{prefix}{uuid.uuid4().hex[:8]}",
         "CELL__BUS__ROUTER_LISTEN": router,
         "CELL__BUS__CONNECT": router,
-        "CELL__EGM__PORT": str(egm),
-        "CELL__SIM__EGM_REMOTE": f"127.0.0.1:{egm}",
-        "CELL__SIM__RWS_BIND": f"127.0.0.1:{rws}",
+        "CELL__EGM__PORT": str(egm),  # each wire once, at the cell's end: the simulator takes the other
         "CELL__EGM__RWS_URL": f"http://127.0.0.1:{rws}",
-        "CELL__SIM__RDT_BIND": rdt,
-        "CELL__FT__RDT_ADDRESS": rdt,
+        "CELL__FT__RDT_ADDRESS": f"127.0.0.1:{rdt}",
         "CELL__API__PORT": str(free_port()),
         "CELL__OPCUA__PORT": str(free_port()),
         "CELL__VIZ__PORT": str(free_port()),
