@@ -15,7 +15,7 @@ import logging
 import os
 import threading
 
-from services.common.config import RealtimeConfig
+from services.common.settings.base import RealtimeConfig
 
 log = logging.getLogger("realtime")
 

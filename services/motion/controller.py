@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from services.common.cell import Cell
-from services.common.config import MotionConfig
+from services.common.settings.motion import MotionConfig
 from services.motion.collision import CollisionModel
 from services.motion.control import (
     AccelerationLimit,

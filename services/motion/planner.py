@@ -19,8 +19,8 @@ import pinocchio as pin
 
 import schemas
 from services.common.cell import Cell
-from services.common.config import MotionConfig
 from services.common.frames import clamp_norm, pose_to_matrix
+from services.common.settings.motion import MotionConfig
 from services.motion.control import QpError, TwistTask
 from services.motion.controller import COMMAND_ACCELERATION_SHARE, SafeController
 from services.motion.timing import PathTiming, Shaper, TimingError, shaper

@@ -42,8 +42,9 @@ from schemas import ProcessCommandKind as Cmd
 from schemas import keys
 from services.common.audit import AuditLog, User
 from services.common.bus import Bus, BusError, QueryTimeout
-from services.common.config import CellConfig, ConfigError, OpcuaConfig
+from services.common.config import CellConfig, ConfigError
 from services.common.service import Health
+from services.common.settings.opcua import OpcuaConfig
 from services.opcua import packml
 
 log = logging.getLogger("opcua")

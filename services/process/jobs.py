@@ -16,7 +16,7 @@ import msgspec
 
 import schemas
 from services.common.cell import Cell, CellError
-from services.common.config import ProcessConfig
+from services.common.settings.process import ProcessConfig
 from services.process.machine import CYCLE, STEP_STATES
 
 

@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 
 import schemas
-from services.common.config import ProcessConfig
 from services.common.frames import matrix_to_pose
+from services.common.settings.process import ProcessConfig
 
 
 def guard_request(pc: ProcessConfig, step: str, armed: bool = True) -> schemas.GuardSet:

@@ -35,7 +35,8 @@ if TYPE_CHECKING:
 
     from services.common.bus import Bus
     from services.common.cell import Cell
-    from services.common.config import CellConfig, ProcessConfig
+    from services.common.config import CellConfig
+    from services.common.settings.process import ProcessConfig
     from services.process.jobs import Job
 
 R = TypeVar("R")

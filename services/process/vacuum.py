@@ -25,7 +25,7 @@ from typing import Literal
 import schemas
 from schemas import keys
 from services.common.bus import BusError
-from services.common.config import ProcessConfig
+from services.common.settings.process import ProcessConfig
 from services.process.machine import STEP_STATES, TELEOP
 
 log = logging.getLogger("process.vacuum")

@@ -37,7 +37,7 @@ import numpy as np
 
 from services.common.boards import board_object, dictionary
 from services.common.cell import BoardSpec
-from services.common.config import VisionConfig
+from services.common.settings.vision import VisionConfig
 from services.vision import pose
 from services.vision.calibration_file import CameraCalibration
 from services.vision.edges import refine_edges

@@ -27,10 +27,11 @@ import schemas
 from schemas import keys
 from services.common.bus import Bus, Publisher
 from services.common.cell import CameraSpec, CellError
-from services.common.config import CellConfig, VisionConfig
+from services.common.config import CellConfig
 from services.common.frames import clamp_norm, inverse
 from services.common.loop import RateMeter
 from services.common.service import Health
+from services.common.settings.vision import VisionConfig
 from services.vision import calibration_file, localise, pbvs
 from services.vision.backends import BusCamera, CameraBackend
 from services.vision.decode import RawFrame, to_frame, to_image

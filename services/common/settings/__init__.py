@@ -1,0 +1,1 @@
+"""One module per service's section of the configuration; services/common/config.py composes and loads them."""
