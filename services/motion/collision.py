@@ -303,11 +303,9 @@ class CollisionModel:
         gradient = -(n @ (J[:3] - _skew(p1 - o) @ J[3:])) / nn
         out = [Proximity(body.name, obs.name, float(d), gradient, p1.copy(), self.result.getNearestPoint2().copy())]
         if body.corners is not None:
-            # a big flat box facing a flat obstacle has its nearest point jump from corner to
-            # corner; one row per corner keeps every corner out, not just this cycle's nearest.
-            # Far away too: the 2 m gripper swung by joint 1 has its nearest corner slowing in
-            # while the other end comes in fast, and when the nearest point jumped to that end
-            # (0.7 m from the wall, approaching at 1.4 m/s) it was already past braking
+            # a big flat box facing a flat obstacle has its nearest point jump from corner to corner: a row
+            # per corner, at any distance, brakes every corner in time, not just this cycle's nearest
+            # (docs/design.md, Motion: "A row per corner")
             T_wb = T_world_bodies[i]
             pcs = body.corners @ T_wb[:3, :3].T + T_wb[:3, 3]
             dcs, ncs = _points_to_box(pcs, obs)

@@ -34,10 +34,8 @@ from services.motion.control.barriers import Clearance
 from services.motion.control.problem import Problem, Solver, Task
 
 WRIST_JOINT = 6  # manipulability is taken at joint 6's origin: where the frame is does not move a singularity
-# The commands' acceleration bound, a share of the drives' limits: the drive's servo needs the rest to
-# correct its lag. A command at the drives' own limit (a catch-up, then the trajectory's braking at
-# 0.85 of it) left the simulator's servo no way back: it overshot the command by 5° (the gateway's
-# lead check allows 4.8° on joint 1) and the gateway held the robot.
+# The commands' acceleration bound, a share of the drives' limits: the servo needs the rest to correct
+# its lag (docs/design.md, Motion: "Commands within 0.9 of the drives' acceleration")
 COMMAND_ACCELERATION_SHARE = 0.9
 
 
