@@ -321,6 +321,11 @@ class VisionConfig(_Strict):
     corner_refinement_by_camera: dict[str, Literal["subpix", "apriltag", "apriltag_roi", "edges"]] = msgspec.field(
         default_factory=lambda: {"overhead": "apriltag_roi", "gripper": "edges"})  # overhead: localise, on trigger
     apriltag_quad_decimate: Annotated[float, msgspec.Meta(ge=0.0, le=8.0)] = 0.0
+    # markers are found on the frame reduced by this factor (INTER_AREA), their corners refined at full resolution;
+    # not with "apriltag" (bench/vision.py --times edges,edges+half; docs/design.md, Vision). The gripper's: 2
+    detect_downscale: Annotated[int, msgspec.Meta(ge=1, le=4)] = 1
+    detect_downscale_by_camera: dict[str, Annotated[int, msgspec.Meta(ge=1, le=4)]] = msgspec.field(
+        default_factory=lambda: {"gripper": 2})  # its markers are 100-200 px wide at 0.5 m, 2.5x the limit
     # a board whose corners miss the target fitted to all its boards by more than this RMS contradicts the target's
     # geometry: localise refuses the frame (a 5 mm displaced board at the overhead camera's 3.2 m is ~8 px)
     max_board_disagreement_px: float = 2.0

@@ -3,7 +3,10 @@
 Per frame: the markers of each dictionary are detected once (sub-pixel corners: cornerSubPix, then per camera
 ``vision.corner_refinement``: AprilTag's edges in a box around each marker, or our own edge lines, edges.py);
 each board of the cell gathers its own ids (``matchImagePoints``), so markers of other ids or dictionaries are never
-ours. A board's
+ours. With
+``vision.detect_downscale`` (per camera ``detect_downscale_by_camera``) above 1 the markers are found on the frame
+reduced that many times, their corners refined by cornerSubPix and the refinement at full resolution
+(:func:`detect_reduced`): ArUco's own search is most of a frame's time and shrinks with the area. A board's
 pose comes from ``solvePnPGeneric(SOLVEPNP_IPPE)``, which returns both solutions of the planar problem (the
 board and its mirror tilt about the line of sight); each is refined by Levenberg-Marquardt on the reprojection
 error. The better one is the pose when the worse one's RMS error is at least ``ambiguity_ratio`` times the
@@ -93,8 +96,49 @@ def detector_parameters(settings: VisionConfig, refinement: str = "subpix") -> c
     return params
 
 
+def subpix_window(corners: np.ndarray, bits: int, params: cv2.aruco.DetectorParameters) -> int:
+    """cornerSubPix's half window [px] for a marker's (4, 2) corners, as ArUco's detector picks it (OpenCV 4.14,
+    aruco_detector.cpp): ``relativeCornerRefinmentWinSize`` of a bit's side, at most ``cornerRefinementWinSize``."""
+    perimeter = float(np.sum(np.linalg.norm(corners - np.roll(corners, -1, axis=0), axis=1)))
+    module = perimeter / (4 * (bits + 2 * params.markerBorderBits))
+    return min(params.cornerRefinementWinSize, max(1, round(params.relativeCornerRefinmentWinSize * module)))
+
+
+def smallest_side(corners: Sequence[np.ndarray]) -> float:
+    """The shortest side of any of the markers [px] (inf if none)."""
+    c = np.asarray(corners, float).reshape(-1, 4, 2)
+    return float(np.linalg.norm(c - np.roll(c, -1, axis=1), axis=2).min()) if len(c) else np.inf
+
+
+def detect_reduced(image: np.ndarray, scale: int, coarse: cv2.aruco.ArucoDetector, bits: int,
+                   params: cv2.aruco.DetectorParameters) -> tuple[tuple[np.ndarray, ...], np.ndarray | None]:
+    """Markers found on ``image`` reduced ``scale`` times (an area average) and their corners refined by cornerSubPix at
+    full resolution, as ``detectMarkers`` with ``params`` does them: (corners, ids) in the full image's pixels.
+
+    ArUco's cost is the thresholds and contours of the whole frame, which shrink with its area; the corners' accuracy
+    is the full image's."""
+    h, w = (image.shape[0] // scale) * scale, (image.shape[1] // scale) * scale
+    small = cv2.resize(image[:h, :w], (w // scale, h // scale), interpolation=cv2.INTER_AREA)
+    found, ids, _ = coarse.detectMarkers(small)
+    if ids is None or len(ids) == 0:
+        return (), None
+    criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, params.cornerRefinementMaxIterations,
+                params.cornerRefinementMinAccuracy)
+    out = []
+    for c in found:
+        # reduced pixel i covers full pixels scale i .. scale i + scale - 1: its centre is at scale i + (scale - 1) / 2
+        full = (c.reshape(4, 2) * scale + (scale - 1) / 2).astype(np.float32)
+        win = subpix_window(full, bits, params)
+        out.append(cv2.cornerSubPix(image, full, (win, win), (-1, -1), criteria).reshape(1, 4, 2))
+    return tuple(out), ids
+
+
 # AprilTag's corners put pixel centres at +0.5 (AprilRobotics/apriltag#121), OpenCV's camera model at 0
 APRILTAG_PIXEL_OFFSET = 0.5
+# the reduced search finds every marker down to ~40 px (at 2: the 3x8's 25 mm markers at 1.5 m from the gripper) and
+# loses some under ~30 px (2 m); a frame whose smallest marker found is under this in the reduced image, or with none,
+# is searched again at full resolution (bench/vision.py --times; tests/test_vision_downscale.py)
+MIN_REDUCED_SIDE_PX = 24.0
 ROI_MARGIN_PX = 20  # "apriltag_roi": each marker's edges are fitted again in its box grown by this
 
 
@@ -141,33 +185,58 @@ class BoardDetector:
         params = detector_parameters(settings, self.refinement)
         names = {b.dictionary for b in boards}
         self.detectors = {name: cv2.aruco.ArucoDetector(dictionary(name), params) for name in names}
+        # AprilTag's whole-frame refinement is its detection: it is not reduced
+        self.downscale = 1 if self.refinement == "apriltag" else settings.detect_downscale_by_camera.get(
+            calib.camera, settings.detect_downscale)
+        self.params = params
+        coarse = detector_parameters(settings, self.refinement)
+        coarse.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_NONE  # refined at full resolution
+        coarse.minDistanceToBorder = max(1, params.minDistanceToBorder // self.downscale)
+        self.coarse = {name: cv2.aruco.ArucoDetector(dictionary(name), coarse) for name in names}
         fine = detector_parameters(settings, "apriltag")
         self.fine = {name: cv2.aruco.ArucoDetector(dictionary(name), fine) for name in names} \
             if self.refinement == "apriltag_roi" else {}
         self.bits = {name: dictionary(name).markerSize for name in names}
+        self.full_searches = 0  # reduced searches done again at full resolution: no markers, or small ones
         self.edge_fallbacks: Counter[str] = Counter()  # "edges": markers that kept cornerSubPix's corners, by reason
         self.known_ids: dict[str, set[int]] = {spec.dictionary: set() for spec in boards}
         for spec in boards:
             self.known_ids[spec.dictionary] |= set(range(spec.first_id, spec.first_id + spec.cols * spec.rows))
+
+    def markers(self, image: np.ndarray, dict_name: str) -> tuple[tuple[np.ndarray, ...], np.ndarray | None, set[int]]:
+        """The markers of one dictionary: their refined corners ((1, 4, 2) each, pixels), ids (N, 1), and the ids of
+        those whose corners are cornerSubPix's though the refinement is not."""
+        ids = None
+        if self.downscale > 1:
+            corners, ids = detect_reduced(image, self.downscale, self.coarse[dict_name], self.bits[dict_name],
+                                          self.params)
+            if ids is None or smallest_side(corners) < MIN_REDUCED_SIDE_PX * self.downscale:
+                self.full_searches += 1  # small markers may have been lost: the full frame finds them
+                ids = None
+        if ids is None:
+            corners, ids, _ = self.detectors[dict_name].detectMarkers(image)
+        coarse: set[int] = set()
+        if ids is None or len(ids) == 0:
+            return tuple(corners), None, coarse
+        if self.refinement == "apriltag":
+            corners = tuple(c - APRILTAG_PIXEL_OFFSET for c in corners)
+        elif self.refinement == "apriltag_roi":
+            corners = refine_in_boxes(image, corners, ids, self.fine[dict_name])
+        elif self.refinement == "edges":
+            corners, reasons = refine_edges(image, corners, self.bits[dict_name], self.K_nominal, self.dist)
+            self.edge_fallbacks.update(r for r in reasons if r)
+            coarse = {int(i) for i, r in zip(ids.ravel(), reasons, strict=True) if r}
+        return tuple(corners), ids, coarse
 
     def detect(self, image: np.ndarray) -> Detections:
         poses: dict[str, BoardPose] = {}
         rejected: dict[str, str] = {}
         total = 0
         foreign: set[int] = set()
-        for dict_name, detector in self.detectors.items():
-            corners, ids, _ = detector.detectMarkers(image)
-            if ids is None or len(ids) == 0:
+        for dict_name in self.detectors:
+            corners, ids, coarse = self.markers(image, dict_name)
+            if ids is None:
                 continue
-            coarse: set[int] = set()  # ids of markers whose corners are cornerSubPix's though the refinement is not
-            if self.refinement == "apriltag":
-                corners = tuple(c - APRILTAG_PIXEL_OFFSET for c in corners)
-            elif self.refinement == "apriltag_roi":
-                corners = refine_in_boxes(image, corners, ids, self.fine[dict_name])
-            elif self.refinement == "edges":
-                corners, reasons = refine_edges(image, corners, self.bits[dict_name], self.K_nominal, self.dist)
-                self.edge_fallbacks.update(r for r in reasons if r)
-                coarse = {int(i) for i, r in zip(ids.ravel(), reasons, strict=True) if r}
             total += len(ids)
             foreign |= {int(i) for i in ids.ravel()} - self.known_ids[dict_name]
             for name, (spec, board) in self.boards.items():
