@@ -4,8 +4,8 @@ Each board is OpenCV's own board image (``cv2.aruco.GridBoard.generateImage`` at
 and seen through the camera model (OpenCV's pinhole and distortion: each image pixel is sampled ``supersample`` ×
 ``supersample`` times, undistorted with ``cv2.undistortPoints``, cast as a ray onto the board's plane and looked up in
 the board image), then the optics and the sensor: Gaussian blur, vignetting, a lighting gradient, motion blur and
-noise, each a parameter. Nothing here is imported from the services but the cell description's numbers: what the
-detector and the simulator get wrong together cannot hide here.
+noise, each a parameter; flat occluders on a board's print (:class:`Occluder`). Nothing here is imported from the
+services but the cell description's numbers: what the detector and the simulator get wrong together cannot hide here.
 
 Frames: ``T_camera_board`` is OpenCV's GridBoard frame (OpenCV >= 4.7): origin at the outer corner of the first
 marker, drawn top left by ``generateImage``, x along the columns, y along the rows, z into the print (the printed
@@ -26,8 +26,37 @@ BLACK, WHITE = 20.0, 230.0  # grey levels of the print under full light
 
 
 @dataclass(frozen=True)
+class Occluder:
+    """A flat rectangle lying on a board's print (a sheet, a tape, a part left on it), drawn into its image.
+
+    ``box`` (x0, y0, x1, y1): its extent in shares of the board's markers' area (0..1 from the first marker's outer
+    corner along the columns, x, and the rows, y; beyond 0..1 it covers the margin too). Its face is ``grey``, or with
+    ``checker_mm`` a checker of that pitch [mm] alternating ``grey`` ± ``contrast`` (a textured object's edges)."""
+
+    box: tuple[float, float, float, float]
+    grey: float = 128.0
+    checker_mm: float = 0.0
+    contrast: float = 60.0
+
+    @staticmethod
+    def edge_on(share: float, side: str = "left", grey: float = 128.0) -> Occluder:
+        """``share`` of the board hidden from one side ("left", "right", "top", "bottom") with its margin."""
+        a, b = -0.5, 1.5  # well past the margin
+        box = {"left": (a, a, share, b), "right": (1 - share, a, b, b), "top": (a, a, b, share),
+               "bottom": (a, 1 - share, b, b)}[side]
+        return Occluder(box, grey)
+
+    @staticmethod
+    def across(share: float, along: str = "x", grey: float = 128.0) -> Occluder:
+        """A band hiding ``share`` of the board across its middle, running along its x (columns) or y (rows)."""
+        lo, hi = 0.5 - share / 2, 0.5 + share / 2
+        return Occluder((-0.5, lo, 1.5, hi) if along == "x" else (lo, -0.5, hi, 1.5), grey)
+
+
+@dataclass(frozen=True)
 class Board:
-    """An ArUco grid board: (cols, rows) markers of ``marker_length`` [m], ``gap`` [m] apart, ids from ``first_id``."""
+    """An ArUco grid board: (cols, rows) markers of ``marker_length`` [m], ``gap`` [m] apart, ids from ``first_id``;
+    ``occluders`` lie on its print."""
 
     cols: int
     rows: int
@@ -35,6 +64,7 @@ class Board:
     gap: float
     first_id: int
     dictionary: int = cv2.aruco.DICT_ARUCO_ORIGINAL
+    occluders: tuple[Occluder, ...] = ()
 
     @property
     def size_m(self) -> tuple[float, float]:
@@ -80,7 +110,19 @@ def board_image(board: Board) -> tuple[np.ndarray, float]:
         raise ValueError(f"{board}: marker and gap are not whole pixels at {PX_PER_MM} px/mm")
     size = (round(w_m * 1e3 * PX_PER_MM) + 2 * margin, round(h_m * 1e3 * PX_PER_MM) + 2 * margin)
     image = grid.generateImage(size, marginSize=margin, borderBits=1)
-    return np.where(image > 127, WHITE, BLACK).astype(np.float32), float(margin)
+    out = np.where(image > 127, WHITE, BLACK).astype(np.float32)
+    grid_px = np.array([w_m, h_m]) * 1e3 * PX_PER_MM
+    for occ in board.occluders:
+        # pixel (i, j) of the image is the print's square [i, i + 1) x [j, j + 1) from its outer corner
+        (x0, y0), (x1, y1) = (np.clip(margin + np.asarray(corner) * grid_px, 0, [size[0], size[1]]).round().astype(int)
+                              for corner in ((occ.box[0], occ.box[1]), (occ.box[2], occ.box[3])))
+        face = np.full((y1 - y0, x1 - x0), occ.grey, np.float32)
+        if occ.checker_mm > 0:
+            pitch = occ.checker_mm * PX_PER_MM
+            jj, ii = np.mgrid[y0:y1, x0:x1]
+            face += np.where((ii // pitch + jj // pitch) % 2 == 0, occ.contrast, -occ.contrast).astype(np.float32)
+        out[y0:y1, x0:x1] = face
+    return out, float(margin)
 
 
 @lru_cache(maxsize=32)
