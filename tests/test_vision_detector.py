@@ -252,5 +252,12 @@ def test_an_outlying_marker_is_left_out(gripper: CameraCalibration) -> None:
     few = detector.board_pose(PANEL_4X4.name, np.vstack([obj[:8], obj[-4:]]), np.vstack([img[:8], img[-4:]]))
     assert isinstance(few, str) and "reprojection error" in few
     strict = BoardDetector([PANEL_4X4], gripper, VisionConfig(refine_aspect=False, min_markers=2))
-    few = strict.board_pose(PANEL_4X4.name, np.vstack([obj[:8], obj[-4:]]), np.vstack([img[:8], img[-4:]]))
+    # two markers in different rows and columns (two in one row are refused: the tilt about it is not measured)
+    first = obj[0, :2]
+    other = next(4 * i for i in range(1, 16) if np.all(np.abs(obj[4 * i, :2] - first) > 0.01))
+    pick = np.r_[0:4, other:other + 4, len(obj) - 4:len(obj)]
+    few = strict.board_pose(PANEL_4X4.name, obj[pick], img[pick])
     assert not isinstance(few, str) and few.outliers == 1
+    in_a_row = next(4 * i for i in range(1, 16) if abs(obj[4 * i, 1] - first[1]) < 0.01)
+    pick = np.r_[0:4, in_a_row:in_a_row + 4, len(obj) - 4:len(obj)]
+    assert "all in one row" in str(strict.board_pose(PANEL_4X4.name, obj[pick], img[pick]))

@@ -307,6 +307,12 @@ class VisionConfig(_Strict):
     data_dir: str = "var/vision"  # taught PBVS poses (taught.json)
     min_markers: int = 3  # a board pose needs at least this many of its markers
     max_reprojection_px: float = 1.5  # RMS reprojection error above which a board pose is rejected [px]
+    # and by refinement: the fitted edges' boards fit to ~0.03 px, 1.2 px with a third of their markers partly hidden
+    max_reprojection_px_by_refinement: dict[str, float] = msgspec.field(default_factory=lambda: {"edges": 0.5})
+    # a marker whose worst corner misses the board's fit by this many times the median marker's, and by at least the
+    # floor, is left out (a marker partly hidden, found narrower; detector.py's board_pose)
+    outlier_ratio: float = 4.0
+    outlier_floor_px: float = 0.3
     ambiguity_ratio: float = 1.5  # IPPE's two solutions are ambiguous when err2 < ratio * max(err1, floor)
     ambiguity_floor_px: float = 0.15  # RMS errors below this are corner noise, not evidence for one solution [px]
     min_marker_perimeter_rate: float = 0.01  # of the image's larger side: the overhead camera's 25 mm markers
@@ -321,11 +327,10 @@ class VisionConfig(_Strict):
     corner_refinement_by_camera: dict[str, Literal["subpix", "apriltag", "apriltag_roi", "edges"]] = msgspec.field(
         default_factory=lambda: {"overhead": "apriltag_roi", "gripper": "edges"})  # overhead: localise, on trigger
     apriltag_quad_decimate: Annotated[float, msgspec.Meta(ge=0.0, le=8.0)] = 0.0
-    # markers are found on the frame reduced by this factor (INTER_AREA), their corners refined at full resolution;
-    # not with "apriltag" (bench/vision.py --times edges,edges+half; docs/design.md, Vision). The gripper's: 2
+    # markers found on the frame reduced this many times, corners refined at full size (detector.py; not "apriltag")
     detect_downscale: Annotated[int, msgspec.Meta(ge=1, le=4)] = 1
     detect_downscale_by_camera: dict[str, Annotated[int, msgspec.Meta(ge=1, le=4)]] = msgspec.field(
-        default_factory=lambda: {"gripper": 2})  # its markers are 100-200 px wide at 0.5 m, 2.5x the limit
+        default_factory=lambda: {"gripper": 2})  # "edges" 48 -> 25 ms a PBVS frame, one core (bench/vision.py --times)
     # a board whose corners miss the target fitted to all its boards by more than this RMS contradicts the target's
     # geometry: localise refuses the frame (a 5 mm displaced board at the overhead camera's 3.2 m is ~8 px)
     max_board_disagreement_px: float = 2.0

@@ -340,15 +340,27 @@ class BoardDetector:
         ``min_markers`` are left: DICT_ARUCO_ORIGINAL's ids are close enough that a sub-pattern of another
         board's marker now and then decodes as one of ours (a second id 0 inside the nest's board), and that
         one far-off marker put the held panel's whole board at 325 px RMS, frame after frame, until the place
-        step gave up."""
+        step gave up. A marker whose worst corner misses by ``outlier_ratio`` times the board's median marker's (and
+        ``outlier_floor_px``) is dropped likewise: a marker partly hidden by something lying on it is found as a
+        narrower one, its contour along the occluder's edge, a few pixels off on one side (tests/renderer.py's
+        Occluder; 4 mm of range at 0.5 m). So is a fit over the refinement's own RMS limit (the fitted edges: 0.03 px
+        clean, 1.2 px with four such markers of twelve). Markers left in one row or column are refused: the tilt
+        about it would rest on one marker's width, which such a cut changes unseen."""
         markers = len(obj) // 4
         if markers < self.settings.min_markers:
             return f"{markers} markers seen, {self.settings.min_markers} needed"
         dropped = 0
         fit = self._fit(obj, img)
-        limit = self.settings.max_reprojection_px
-        while not isinstance(fit, str) and fit[0] > limit and len(obj) // 4 > self.settings.min_markers:
-            worst = int(np.argmax(np.abs(pose.reprojection(obj, img, fit[1], self.K, self.dist)).reshape(-1, 8).max(axis=1)))
+        limit = self.settings.max_reprojection_px_by_refinement.get(self.refinement, self.settings.max_reprojection_px)
+        while not isinstance(fit, str) and len(obj) // 4 > self.settings.min_markers:
+            per_marker = np.abs(pose.reprojection(obj, img, fit[1], self.K, self.dist)).reshape(-1, 8).max(axis=1)
+            worst = int(np.argmax(per_marker))
+            outlying = per_marker[worst] > max(self.settings.outlier_ratio * float(np.median(per_marker)),
+                                               self.settings.outlier_floor_px)
+            if fit[0] <= limit and not outlying:
+                break
+            if fit[0] <= self.settings.max_reprojection_px:  # not a far-off false decode: which one is it?
+                worst = self._worst_marker(obj, img)
             keep = np.ones(len(obj), dtype=bool)
             keep[4 * worst:4 * worst + 4] = False
             obj, img, dropped = obj[keep], img[keep], dropped + 1
@@ -356,12 +368,35 @@ class BoardDetector:
         if isinstance(fit, str):
             return fit
         error, T, ambiguous = fit
-        if error > self.settings.max_reprojection_px:
-            after = f" (with {dropped} outlying marker(s) left out)" if dropped else ""
-            return f"reprojection error {error:.2f} px > {self.settings.max_reprojection_px:.2f} px{after}"
+        after = f" (with {dropped} outlying marker(s) left out)" if dropped else ""
+        if error > limit:
+            return f"reprojection error {error:.2f} px > {limit:.2f} px{after}"
+        if line := self._one_line(name, obj):
+            return f"{len(obj) // 4} markers seen, all in one {line}: its tilt across it is not measured{after}"
         sigma = sigma_px or (self.sigma_floor_px, self.sigma_shift_px)
         cov = pose.pose_covariance(obj, img, T, self.K, self.dist, *sigma)
         return BoardPose(name, T, len(obj) // 4, error, cov, ambiguous, obj, img, dropped, sigma)
+
+    def _worst_marker(self, obj: np.ndarray, img: np.ndarray) -> int:
+        """The marker whose leaving out fits the others best (lowest RMS): with several markers a few pixels off the
+        fit bends towards them, and the largest residual is often a good marker's."""
+        errors = []
+        for i in range(len(obj) // 4):
+            keep = np.ones(len(obj), dtype=bool)
+            keep[4 * i:4 * i + 4] = False
+            fit = self._fit(obj[keep], img[keep])
+            errors.append(np.inf if isinstance(fit, str) else fit[0])
+        return int(np.argmin(errors))
+
+    def _one_line(self, name: str, obj: np.ndarray) -> str:
+        """"row" or "column" when the markers whose corners are ``obj`` lie in one of the board's (of several), else ""."""
+        spec = self.boards[name][0]
+        cells = np.rint(obj[::4, :2] / (spec.marker_length + spec.gap)).astype(int)  # each marker's first corner
+        if spec.rows > 1 and len(set(cells[:, 1])) == 1:
+            return "row"
+        if spec.cols > 1 and len(set(cells[:, 0])) == 1:
+            return "column"
+        return ""
 
     def _fit(self, obj: np.ndarray, img: np.ndarray) -> tuple[float, np.ndarray, bool] | str:
         """(RMS error [px], T_camera_board, ambiguous) of IPPE's better solution after LM, or why there is none."""
