@@ -18,8 +18,13 @@ calibration error, default blur and noise), detected with the *nominal* camera v
   blur σ 0.5-1.5 px, a lighting gradient and 2 px of motion blur; and the Mahalanobis² of the true error against the
   reported covariance; and the PBVS pair's relative pose at blur σ 0.5-1.5 px (issue 17, item 4). Timings there are
   indicative only: the rates are the default run's.
-- ``--times subpix,edges,...``: BoardDetector.detect on the PBVS pair's frame of tests/renderer.py, one core, the
-  refinements taken in turn on each frame, so that a shared machine's load falls on all alike.
+- ``--times subpix,edges,edges+half,...``: BoardDetector.detect on the PBVS pair's frame of tests/renderer.py, one
+  core, the methods taken in turn on each frame, so that a shared machine's load falls on all alike; a refinement
+  alone at full resolution, with ``+half`` (``+third``, ``+quarter``) the markers found on the reduced frame
+  (``vision.detect_downscale``). ``--independent --downscale 1`` gives the table without the gripper's reduction.
+- ``--occlusion``: boards partly hidden by a flat occluder (tests/renderer.py's Occluder, 10-50 % of the board, at
+  its edge or across its middle, grey, black, white or a checker): the gripper's PBVS pair and an overhead board,
+  measured within 2x the goals, rejected with a reason, or silently wrong (``occlusion``).
 - ``--aspect``: the aspect refinement (issue 17, item 3) on the same renderer, per camera (the gripper's PBVS pair, the
   overhead's panel on the pick-up nest) and its default corner refinement, exact and 0.1 %-off fy/fx: the estimate,
   the pose errors with and without it, and the Mahalanobis² of the true error against the reported covariance.
@@ -27,7 +32,8 @@ calibration error, default blur and noise), detected with the *nominal* camera v
     .venv/bin/python bench/vision.py [--frames 20]
     .venv/bin/python bench/vision.py --independent [--frames 5]
     .venv/bin/python bench/vision.py --aspect [--frames 16]
-    .venv/bin/python bench/vision.py --times subpix,edges,apriltag_roi [--frames 20]
+    .venv/bin/python bench/vision.py --times subpix,edges,edges+half [--frames 20]
+    .venv/bin/python bench/vision.py --occlusion [--frames 3]
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections import Counter
 from typing import Any
 
 import cv2
@@ -48,7 +55,7 @@ from services.common.frames import inverse
 from services.sim_robot.camera_rig import CameraRig
 from services.sim_robot.cameras import render
 from services.sim_robot.service import SimController
-from services.vision import localise, pose
+from services.vision import localise, pbvs, pose
 from services.vision.calibration_file import CameraCalibration
 from services.vision.detector import BoardDetector
 
@@ -163,7 +170,8 @@ def main(frames: int) -> dict[str, object]:
         sim.close()
 
 
-def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> dict[str, object]:
+def independent(frames: int, refine: str = "subpix", decimate: float = 0.0,
+                downscale: int | None = None) -> dict[str, object]:
     """Board position errors on tests/renderer.py's frames (see the module docstring)."""
     import sys
     from pathlib import Path
@@ -185,18 +193,20 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
             cases.append((f"overhead {name} at {z} m", "overhead", name, z, Look()))
     out: dict[str, object] = {"renderer": "tests/renderer.py (OpenCV GridBoard.generateImage, 28 px/mm)",
                               "frames": frames, "opencv": cv2.__version__, "corner_refinement": refine,
-                              "apriltag_quad_decimate": decimate}
+                              "apriltag_quad_decimate": decimate,
+                              "detect_downscale": "the cameras' defaults" if downscale is None else downscale}
+    reduce = {} if downscale is None else {"detect_downscale": downscale, "detect_downscale_by_camera": {}}
     table = {}
     for label, cam_name, board_name, z, look in cases:
         spec, cam = boards[board_name], cfg.cell().camera(cam_name)
         camera = Camera(cam.width, cam.height, np.asarray(cam.K(), float), np.asarray(cam.distortion, float))
         board = Board(spec.cols, spec.rows, spec.marker_length, spec.gap, spec.first_id)
         settings = VisionConfig(corner_refinement=refine, corner_refinement_by_camera={},  # type: ignore[arg-type]
-                                apriltag_quad_decimate=decimate)
+                                apriltag_quad_decimate=decimate, **reduce)
         detector = BoardDetector([spec], CameraCalibration.nominal(cam), settings)
         T = PoseSpec(xyz=[-0.05, -0.04, z] if cam_name == "gripper" else [0.3, -0.2, z],
                      rpy_deg=[4.0, -3.0, 12.0] if cam_name == "gripper" else [2.0, -1.0, 30.0]).matrix()
-        errors, missed, walls, m2 = [], 0, [], []
+        errors, missed, walls, m2, markers = [], 0, [], [], []
         for seed in range(frames):
             image = render(camera, [(board, T)], look, np.random.default_rng(seed))
             t0 = time.perf_counter()
@@ -205,6 +215,7 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
             if found is None:
                 missed += 1
                 continue
+            markers.append(found.markers)
             errors.append((found.T_camera_board[:3, 3] - T[:3, 3]) * 1e3)
             xi = _xi(found.T_camera_board, T)
             m2.append((float(xi[:3] @ np.linalg.solve(found.covariance[:3, :3], xi[:3])),
@@ -212,7 +223,7 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
         e = np.asarray(errors).reshape(-1, 3)
         lateral = np.linalg.norm(e[:, :2], axis=1) if len(e) else np.zeros(0)
         table[label] = {
-            "found": len(e), "missed": missed,
+            "found": len(e), "missed": missed, "markers": [min(markers), max(markers)] if markers else None,
             "lateral_mm": {"median": round(float(np.median(lateral)), 4), "max": round(float(lateral.max()), 4)}
             if len(e) else None,
             "depth_mm": {"median": round(float(np.median(e[:, 2])), 4), "max_abs": round(float(np.abs(e[:, 2]).max()), 4)}
@@ -225,7 +236,7 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0) -> d
         }
     out["cases"] = table
     out["goal_depth_bias_ppm"] = 50
-    out["pbvs_pair"] = pbvs_pair(frames, refine)
+    out["pbvs_pair"] = pbvs_pair(frames, refine, reduce)
     return out
 
 
@@ -241,21 +252,23 @@ def _pair_scene() -> tuple[Any, Any, Any, list[tuple[BoardSpec, np.ndarray]], An
     return r, cam, camera, placed, r.scene(camera, drawn)  # type: ignore[attr-defined]
 
 
-def pbvs_pair(frames: int, refine: str) -> dict[str, object]:
+def pbvs_pair(frames: int, refine: str, reduce: dict[str, Any] | None = None) -> dict[str, object]:
     """The gripper's PBVS pair (aspect_scenes) on tests/renderer.py's frames at blur σ 0.5-1.5 px: the held board's
     pose in the reference board's frame against the truth, in its plane (x, y) [mm], about its normal [deg] and along
     it [mm] (issue 17, item 4: ≤ 0.05 mm, ≤ 0.02°, ≤ 0.1 mm), median and max over ``frames`` seeds."""
     r, cam, camera, placed, light = _pair_scene()
-    settings = VisionConfig(corner_refinement=refine, corner_refinement_by_camera={})  # type: ignore[arg-type]
+    settings = VisionConfig(corner_refinement=refine, corner_refinement_by_camera={},  # type: ignore[arg-type]
+                            **(reduce or {}))
     (moving, T_cam_moving), (reference, T_cam_ref) = placed
     truth = inverse(T_cam_ref) @ T_cam_moving
     out: dict[str, object] = {}
     for sigma in (0.5, 1.0, 1.5):
         detector = BoardDetector([b for b, _ in placed], CameraCalibration.nominal(cam), settings)
-        rows = []
+        rows, markers = [], []
         for seed in range(frames):
             image = r.expose(light, camera, r.Look(blur_sigma_px=sigma), np.random.default_rng(seed))  # type: ignore[attr-defined]
             found = detector.detect(image).poses
+            markers.append(sum(bp.markers for bp in found.values()))
             rel = inverse(found[reference.name].T_camera_board) @ found[moving.name].T_camera_board
             e = (rel[:3, 3] - truth[:3, 3]) * 1e3
             about_normal = np.degrees(pose.rotation_vector(rel[:3, :3] @ truth[:3, :3].T)[2])
@@ -264,28 +277,160 @@ def pbvs_pair(frames: int, refine: str) -> dict[str, object]:
         out[f"blur {sigma} px"] = {
             name: {"median": round(float(np.median(a[:, i])), 4), "max_abs": round(float(np.abs(a[:, i]).max()), 4)}
             for i, name in enumerate(("in_plane_mm", "about_normal_deg", "depth_mm"))
-        } | {"edge_fallbacks": dict(detector.edge_fallbacks)}
+        } | {"edge_fallbacks": dict(detector.edge_fallbacks), "markers": [min(markers), max(markers)]}
     out["goal"] = {"in_plane_mm": 0.05, "about_normal_deg": 0.02, "depth_mm": 0.1}
     return out
 
 
+REDUCTIONS = {"full": 1, "half": 2, "third": 3, "quarter": 4}  # --times' suffixes: vision.detect_downscale
+
+
+def timed_settings(name: str) -> VisionConfig:
+    """The settings --times names: "<refinement>[+<reduction>]" ("edges", "edges+half"); without one, full resolution."""
+    refinement, _, reduction = name.partition("+")
+    return VisionConfig(corner_refinement=refinement, corner_refinement_by_camera={},  # type: ignore[arg-type]
+                        detect_downscale=REDUCTIONS[reduction or "full"], detect_downscale_by_camera={})
+
+
 def detect_times(frames: int, refinements: list[str]) -> dict[str, object]:
-    """BoardDetector.detect [ms] on the PBVS pair's frame (32 markers, 2448 x 2048), one core, the refinements taken
-    in turn on each frame so that the machine's load falls on all alike: median and minimum."""
+    """BoardDetector.detect [ms] on the PBVS pair's frame (2448 x 2048), one core, the methods (``timed_settings``)
+    taken in turn on each frame so that the machine's load falls on all alike: median and minimum, and the markers
+    each found (summed over the frames)."""
     r, cam, camera, placed, light = _pair_scene()
-    detectors = {name: BoardDetector([b for b, _ in placed], CameraCalibration.nominal(cam), VisionConfig(
-        corner_refinement=name, corner_refinement_by_camera={})) for name in refinements}  # type: ignore[arg-type]
+    detectors = {name: BoardDetector([b for b, _ in placed], CameraCalibration.nominal(cam), timed_settings(name))
+                 for name in refinements}
+    markers: dict[str, int] = dict.fromkeys(refinements, 0)
     times: dict[str, list[float]] = {name: [] for name in refinements}
     cv2.setNumThreads(1)
     for seed in range(frames):
         image = r.expose(light, camera, r.Look(), np.random.default_rng(seed))  # type: ignore[attr-defined]
         for name, detector in detectors.items():
             t0 = time.perf_counter()
-            detector.detect(image)
+            markers[name] += detector.detect(image).markers
             times[name].append(1e3 * (time.perf_counter() - t0))
     cv2.setNumThreads(-1)
-    return {name: {"median_ms": round(float(np.median(t)), 1), "min_ms": round(float(np.min(t)), 1)}
-            for name, t in times.items()}
+    return {name: {"median_ms": round(float(np.median(t)), 1), "min_ms": round(float(np.min(t)), 1),
+                   "markers": markers[name]} for name, t in times.items()}
+
+
+OCCLUDERS = {"grey": {"grey": 128.0}, "black": {"grey": 20.0}, "white": {"grey": 230.0},
+             "checker": {"grey": 128.0, "checker_mm": 4.0, "contrast": 100.0}}  # --occlusion's faces
+
+
+def _occluder(r: Any, where: str, share: float, face: str) -> Any:
+    """tests/renderer.py's Occluder: ``where`` "edge" (from the board's left, its margin too) or "middle" (a band
+    across its middle, along its rows' direction), hiding ``share`` of the board, of ``face`` (OCCLUDERS)."""
+    shape = r.Occluder.edge_on(share) if where == "edge" else r.Occluder.across(share)
+    return r.Occluder(shape.box, **OCCLUDERS[face])
+
+
+def sliver(spec: BoardSpec, mm: float = 1.0) -> float:
+    """The share of the board an occluder at its edge hides when its edge lies ``mm`` into the second column's
+    markers (their contours then follow the occluder's edge, a few pixels off the markers')."""
+    width = spec.cols * spec.marker_length + (spec.cols - 1) * spec.gap
+    return (spec.marker_length + spec.gap + 1e-3 * mm) / width
+
+
+def occlusion(frames: int, shares: tuple[float, ...] = (0.1, 0.3, 0.5)) -> dict[str, object]:
+    """Issue 17: a board partly hidden (tests/renderer.py's Occluder) is measured within 2x the goals or rejected with a
+    reason, never a silently wrong pose. The gripper's PBVS pair (its default settings), either board hidden, and the
+    overhead's 3x8 at 3.2 m alone; per case over ``frames`` seeds: frames measured within 2x, outside it (silently
+    wrong), rejected (and why), the markers used, the worst errors. Goals x2 for the pair: 0.1 mm in plane, 0.04°
+    about the normal, 0.2 mm in depth; for the overhead board, whose single frame tells its range to ~0.4 mm (1 σ,
+    120 ppm) unhidden: per frame the larger of 2x the unhidden board's worst error across and along the line of
+    sight over the same seeds (along it at least 100 ppm of range) and 3 of the σ it reports."""
+    r = _renderer()
+    cfg = config_mod.load(environ={})
+    out: dict[str, object] = {"renderer": "tests/renderer.py, Look() (blur 0.7 px, 15 % vignetting, noise 2)",
+                              "frames": frames, "opencv": cv2.__version__, "faces": OCCLUDERS}
+    pair_goal = np.array([0.1, 0.04, 0.2])
+    cam_name, placed = aspect_scenes(cfg)["gripper, PBVS pair at 0.5 m"]
+    cam = cfg.cell().camera(cam_name)
+    camera = r.Camera(cam.width, cam.height, np.asarray(cam.K(), float), np.asarray(cam.distortion, float))
+    (moving, T_cam_moving), (reference, T_cam_ref) = placed
+    truth = inverse(T_cam_ref) @ T_cam_moving
+    cases: dict[str, object] = {}
+
+    def summary(rows: list[np.ndarray | str], markers: list[int], bound: np.ndarray) -> dict[str, object]:
+        errors = np.array([x for x in rows if not isinstance(x, str)]).reshape(-1, len(bound))
+        within = int(np.sum(np.all(np.abs(errors) <= bound, axis=1)))
+        return {"within_2x": within, "silently_wrong": len(errors) - within,
+                "rejected": dict(Counter(x for x in rows if isinstance(x, str))),
+                "markers": [min(markers), max(markers)] if markers else None,
+                "worst": [round(float(v), 4) for v in np.abs(errors).max(axis=0)] if len(errors) else None}
+
+    for hidden in (moving, reference):
+        for where, share in [(w, x) for w in ("edge", "middle") for x in shares] + [("sliver", sliver(hidden))]:
+            for face in OCCLUDERS:
+                occ = _occluder(r, "edge" if where == "sliver" else where, share, face)
+                drawn = [(r.Board(b.cols, b.rows, b.marker_length, b.gap, b.first_id,
+                                  occluders=(occ,) if b is hidden else ()), T) for b, T in placed]
+                light = r.scene(camera, drawn)
+                detector = BoardDetector([b for b, _ in placed], CameraCalibration.nominal(cam), cfg.vision)
+                rows: list[np.ndarray | str] = []
+                markers = []
+                for seed in range(frames):
+                    det = detector.detect(r.expose(light, camera, r.Look(), np.random.default_rng(seed)))
+                    rel = pbvs.relative(det, moving.name, reference.name)
+                    if isinstance(rel, str):
+                        rows.append(rel)
+                        continue
+                    markers.append(det.poses[hidden.name].markers)
+                    e = (rel[:3, 3] - truth[:3, 3]) * 1e3
+                    about = np.degrees(pose.rotation_vector(rel[:3, :3] @ truth[:3, :3].T)[2])
+                    rows.append(np.array([np.hypot(e[0], e[1]), about, e[2]]))
+                cases[f"gripper pair, {hidden.name} {share:.0%} hidden at its {where}, {face}"] = summary(
+                    rows, markers, pair_goal)
+    out["gripper_pair"] = {"goal_2x": {"in_plane_mm": 0.1, "about_normal_deg": 0.04, "depth_mm": 0.2},
+                           "cases": cases}
+
+    spec = next(b for p in cfg.description.panels for b in p.boards if b.name == "tip_3x8")
+    cam = cfg.cell().camera("overhead")
+    camera = r.Camera(cam.width, cam.height, np.asarray(cam.K(), float), np.asarray(cam.distortion, float))
+    z = 3.2
+    T = PoseSpec(xyz=[0.3, -0.2, z], rpy_deg=[2.0, -1.0, 30.0]).matrix()
+
+    def overhead_rows(occluders: tuple[Any, ...]) -> tuple[list[np.ndarray | str], list[int]]:
+        board = r.Board(spec.cols, spec.rows, spec.marker_length, spec.gap, spec.first_id, occluders=occluders)
+        light = r.scene(camera, [(board, T)])
+        detector = BoardDetector([spec], CameraCalibration.nominal(cam), cfg.vision)
+        rows: list[np.ndarray | str] = []
+        markers = []
+        for seed in range(frames):
+            det = detector.detect(r.expose(light, camera, r.Look(), np.random.default_rng(seed)))
+            bp = det.poses.get(spec.name)
+            if bp is None:
+                rows.append(det.rejected.get(spec.name) or det.rejected.get("frame") or "not seen")
+                continue
+            markers.append(bp.markers)
+            e = (bp.T_camera_board[:3, 3] - T[:3, 3]) * 1e3
+            # its reported σ across (the larger) and along the line of sight [mm]
+            sigma = 1e3 * np.sqrt([max(bp.covariance[0, 0], bp.covariance[1, 1]), bp.covariance[2, 2]])
+            rows.append(np.r_[np.hypot(e[0], e[1]), e[2], sigma])
+        return rows, markers
+
+    def judged(rows: list[np.ndarray | str], markers: list[int], floor: np.ndarray) -> dict[str, object]:
+        """``summary`` with each frame's bound the larger of ``floor`` and 3 of its reported σ."""
+        bounded = [x if isinstance(x, str) else np.abs(x[:2]) / np.maximum(floor, 3 * x[2:]) for x in rows]
+        out = summary(bounded, markers, np.ones(2))
+        errors = [x for x in rows if not isinstance(x, str)]
+        out["worst"] = [round(float(v), 4) for v in np.abs(np.array(errors)[:, :2]).max(axis=0)] if errors else None
+        out["sigma"] = [round(float(v), 4) for v in np.array(errors)[:, 2:].max(axis=0)] if errors else None
+        return out
+
+    clear, clear_markers = overhead_rows(())
+    floor = 2 * np.abs(np.array(clear))[:, :2].max(axis=0)
+    floor[1] = max(floor[1], 100e-6 * z * 1e3)
+    cases = {"unhidden": judged(clear, clear_markers, floor)}
+    for where, share in [(w, x) for w in ("edge", "middle") for x in shares] + [("sliver", sliver(spec))]:
+        for face in OCCLUDERS:
+            cases[f"overhead tip_3x8 at {z} m, {share:.0%} hidden at its {where}, {face}"] = judged(
+                *overhead_rows((_occluder(r, "edge" if where == "sliver" else where, share, face),)), floor)
+    out["overhead_board"] = {
+        "bound": "per frame, across and along the line of sight: the larger of 2x the unhidden board's worst error "
+                 "(along it at least 100 ppm of range) and 3 of its reported σ",
+        "bound_2x_mm": [round(float(v), 4) for v in floor], "cases": cases}
+    return out
 
 
 def _renderer() -> object:
@@ -407,16 +552,21 @@ if __name__ == "__main__":
     parser.add_argument("--aspect", action="store_true", help="the aspect refinement on an exact calibration (issue 17)")
     parser.add_argument("--refine", choices=["subpix", "apriltag", "apriltag_roi", "edges"], default="subpix",
                         help="with --independent: vision.corner_refinement")
+    parser.add_argument("--occlusion", action="store_true", help="boards partly hidden (issue 17): measured or rejected")
     parser.add_argument("--times", type=str, default="",
                         help="comma-separated refinements: detect times on the PBVS pair's frame, in turn")
+    parser.add_argument("--downscale", type=int, default=None,
+                        help="with --independent: vision.detect_downscale for every camera (default: each camera's)")
     parser.add_argument("--decimate", type=float, default=0.0, help="with --refine apriltag: vision.apriltag_quad_decimate")
     args = parser.parse_args()
     if args.times:
         result = detect_times(args.frames, args.times.split(","))
+    elif args.occlusion:
+        result = occlusion(args.frames)
     elif args.aspect:
         result = aspect(args.frames)
     elif args.independent:
-        result = independent(args.frames, args.refine, args.decimate)
+        result = independent(args.frames, args.refine, args.decimate, args.downscale)
     else:
         result = main(args.frames)
     print(json.dumps(result, indent=2))
