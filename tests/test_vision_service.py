@@ -22,6 +22,7 @@ from services.sim_robot.cameras import CameraModel, render
 from services.vision import pose
 from services.vision.backends import CameraBackend, OnFrame, frame_of
 from services.vision.detector import FRAME
+from services.vision.edges import IMAGE_EDGE, TOO_SMALL
 from services.vision.errors import CameraTimeout, VisionError
 from services.vision.service import Vision
 from tests import cellkit
@@ -292,6 +293,25 @@ def test_health_names_a_camera_whose_aspect_is_off(harness: tuple[Harness, Visio
         assert "gripper: fy/fx seen +0.50 % off its calibration (recalibrate)" in str(vision.probe()["detail"])
     finally:
         detector.aspect = kept
+
+
+def test_health_counts_the_markers_that_kept_cornersubpixs_corners(harness: tuple[Harness, Vision]) -> None:
+    """The "edges" refinement's fallbacks are in health per camera, their total and one counter per reason, and so are
+    the reduced searches done again at full resolution."""
+    _h, vision = harness
+    detector = vision.cameras["gripper"].detector
+    kept = detector.edge_fallbacks.copy()
+    detector.edge_fallbacks.update({IMAGE_EDGE: 3, TOO_SMALL: 2})
+    try:
+        counters = vision.probe()["counters"]
+        assert counters["gripper_edge_fallbacks"] == sum(kept.values()) + 5  # type: ignore[index]
+        assert counters["gripper_edge_fallbacks_at_the_image_edge"] == kept[IMAGE_EDGE] + 3  # type: ignore[index]
+        assert counters["gripper_edge_fallbacks_too_small_for_edge_profiles"] == kept[TOO_SMALL] + 2  # type: ignore[index]
+        assert counters["overhead_edge_fallbacks"] == 0.0  # type: ignore[index]
+        assert counters["gripper_full_searches"] == detector.full_searches  # type: ignore[index]
+    finally:
+        detector.edge_fallbacks.clear()
+        detector.edge_fallbacks.update(kept)
 
 
 def test_processed_frames_are_previewed_small_and_throttled(tmp_path: Path) -> None:

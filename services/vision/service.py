@@ -15,6 +15,7 @@ from __future__ import annotations
 import functools
 import logging
 import queue
+import re
 import threading
 import time
 from collections import deque
@@ -468,6 +469,12 @@ class Vision:
             counters[f"{name}_fps"] = cam.rate.rate_hz
             counters[f"{name}_calibration_nominal"] = float(cam.nominal)
             counters |= {f"{name}_{k}": v for k, v in cam.counters.items()}
+            # "edges": markers that kept cornerSubPix's corners (a board with one has cornerSubPix's covariance)
+            fallbacks = cam.detector.edge_fallbacks
+            counters[f"{name}_edge_fallbacks"] = float(sum(fallbacks.values()))
+            counters |= {f"{name}_edge_fallbacks_{slug(reason)}": float(n) for reason, n in fallbacks.items()}
+            # reduced searches done again at full size (no markers, or small ones), each at the full search's cost
+            counters[f"{name}_full_searches"] = float(cam.detector.full_searches)
             aspect = cam.detector.aspect  # fy/fx refined from the boards, relative to the calibration's
             counters[f"{name}_aspect"] = aspect
             if abs(aspect - 1.0) > ASPECT_NOTE:
@@ -475,6 +482,11 @@ class Vision:
             if cam.nominal:
                 notes.append(f"{name}: nominal camera (no calibration file)")
         return {"detail": "; ".join(notes), "counters": counters}
+
+
+def slug(reason: str) -> str:
+    """A counter's name of a reason: "at the image edge" -> "at_the_image_edge"."""
+    return re.sub(r"[^a-z0-9]+", "_", reason.lower()).strip("_")
 
 
 def main(config: CellConfig, stop: threading.Event) -> None:
