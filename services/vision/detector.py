@@ -206,6 +206,7 @@ class BoardDetector:
     def markers(self, image: np.ndarray, dict_name: str) -> tuple[tuple[np.ndarray, ...], np.ndarray | None, set[int]]:
         """The markers of one dictionary: their refined corners ((1, 4, 2) each, pixels), ids (N, 1), and the ids of
         those whose corners are cornerSubPix's though the refinement is not."""
+        corners: Sequence[np.ndarray] = ()
         ids = None
         if self.downscale > 1:
             corners, ids = detect_reduced(image, self.downscale, self.coarse[dict_name], self.bits[dict_name],
