@@ -10,6 +10,7 @@ import dataclasses
 import io
 import json
 import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -536,6 +537,29 @@ def test_a_record_just_after_the_end_state_is_in_the_recording(tmp_path: Path, m
     (path,) = tmp_path.glob("j2_*.mcap")
     panels = [m["panel_index"] for t, _s, m in rec.messages(path) if t == rec.PANELS_TOPIC]
     assert panels == [1]
+
+
+def test_a_recording_is_active_until_its_file_is_finished(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A job's end closes its recording to new messages, but the writer may still be writing it: it is listed as
+    active (downloads refused) until the writer has finished the file, so nobody reads a file without its footer."""
+    from services.api import recorder as rec
+
+    gate = threading.Event()
+    real_finish = rec._File.finish
+    monkeypatch.setattr(rec._File, "finish", lambda self: (gate.wait(5.0), real_finish(self))[1])
+    r = rec.Recorder(tmp_path)
+    try:
+        r.on_state(schemas.ProcessState(stamp=0.0, state="home", packml="Execute", job="j3"))
+        name = r.active
+        r.on_state(schemas.ProcessState(stamp=1.0, state="idle", packml="Idle", job=""))  # the close is queued
+        time.sleep(0.2)
+        assert name is not None and r.active == name  # the writer is still finishing it
+        gate.set()
+        wait_until(lambda: r.active is None, "the recording to be finished")
+        assert [t for t, _s, _m in rec.messages(tmp_path / name)] == ["/process/state"]  # whole, footer and all
+    finally:
+        gate.set()
+        r.close()
 
 
 def test_json_schema_is_self_contained() -> None:

@@ -84,7 +84,8 @@ class Recorder:
         self._pending_lock = threading.Lock()
         self._lock = threading.Lock()
         self._job = ""
-        self.active: str | None = None  # file name of the recording being written
+        self._current: str | None = None  # file name of the job's recording, open for its messages
+        self._closing: set[str] = set()  # closed to new messages, not yet finished by the writer thread
         self._ending: str | None = None  # the recording whose job has ended, closing after POSTROLL_S
         self._last: dict[str, int] = {}
         self._preroll: collections.deque[_Msg] = collections.deque(maxlen=64)
@@ -100,21 +101,20 @@ class Recorder:
         """Open or close the job's recording as the process state says, then record the state."""
         now = self._clock_ns()
         with self._lock:
-            if self.active is not None and (state.job != self._job or state.packml == "Idle"):
-                self._put(_Close())  # another job started (or we missed its end)
-                self.active = self._ending = None
-            if self.active is None and state.job and state.packml not in END_PACKML | {"Idle"}:
+            if self._current is not None and (state.job != self._job or state.packml == "Idle"):
+                self._close_current()  # another job started (or we missed its end)
+            if self._current is None and state.job and state.packml not in END_PACKML | {"Idle"}:
                 stamp = datetime.datetime.now(datetime.UTC).strftime("%Y%m%dT%H%M%S%fZ")
-                self._job, self.active = state.job, f"{_SAFE.sub('_', state.job)}_{stamp}.mcap"
-                self._put(_Open(state.job, self.active))
+                self._job, self._current = state.job, f"{_SAFE.sub('_', state.job)}_{stamp}.mcap"
+                self._put(_Open(state.job, self._current))
                 horizon = now - int(PREROLL_S * 1e9)
                 for m in self._preroll:
                     if m.log_time_ns >= horizon:
                         self._put(m)
                 self._preroll.clear()
             self._record("/process/state", state, now, decimate=False)
-            if self.active is not None and state.packml in END_PACKML and self._ending is None:
-                ending = self._ending = self.active
+            if self._current is not None and state.packml in END_PACKML and self._ending is None:
+                ending = self._ending = self._current
                 timer = threading.Timer(POSTROLL_S, self._end, args=(ending,))
                 timer.daemon = True
                 timer.start()
@@ -123,9 +123,27 @@ class Recorder:
 
     def _end(self, name: str) -> None:
         with self._lock:
-            if self.active == name and self._ending == name:
-                self._put(_Close())
-                self.active = self._ending = None
+            if self._current == name and self._ending == name:
+                self._close_current()
+
+    def _close_current(self) -> None:
+        """Queue the current file's close (``_lock`` held): it stays active until the writer has finished it."""
+        assert self._current is not None
+        self._closing.add(self._current)
+        self._put(_Close())
+        self._current = self._ending = None
+
+    @property
+    def active(self) -> str | None:
+        """The recording still being written: the job's, else one whose close the writer has not finished (a reader
+        of it before then would find no footer)."""
+        with self._lock:
+            return self._current or next(iter(sorted(self._closing)), None)
+
+    def _finished(self, writer: _File) -> None:
+        writer.finish()
+        with self._lock:
+            self._closing.discard(writer.path.name)
 
     def offer(self, topic: str, msg: Any) -> None:
         """Record ``msg`` on ``topic`` if a job is being recorded (decimated per ``periods``)."""
@@ -135,7 +153,7 @@ class Recorder:
 
     def _record(self, topic: str, msg: Any, now: int, *, decimate: bool) -> None:
         item = _Msg(topic, msg, now)
-        if self.active is None:
+        if self._current is None:
             if topic.startswith("/process/"):
                 self._preroll.append(item)
             return
@@ -159,9 +177,8 @@ class Recorder:
     def close(self, timeout: float = 5.0) -> None:
         """Finish the open recording and stop the writer."""
         with self._lock:
-            if self.active is not None:
-                self._put(_Close())
-                self.active = self._ending = None
+            if self._current is not None:
+                self._close_current()
         self._queue.put(None)
         self._thread.join(timeout)
 
@@ -183,16 +200,16 @@ class Recorder:
             try:
                 if item is None:
                     if writer is not None:
-                        writer.finish()
+                        self._finished(writer)
                     return
                 if isinstance(item, _Open):
                     if writer is not None:
-                        writer.finish()
+                        self._finished(writer)
                     writer = _File(self.directory, item.name, item.job, self.foxglove)
                 elif isinstance(item, _Close):
                     if writer is not None:
-                        writer.finish()
-                        writer = None
+                        closing, writer = writer, None
+                        self._finished(closing)
                 else:
                     with self._pending_lock:
                         self._pending -= 1
