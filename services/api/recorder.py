@@ -141,9 +141,11 @@ class Recorder:
             return self._current or next(iter(sorted(self._closing)), None)
 
     def _finished(self, writer: _File) -> None:
-        writer.finish()
-        with self._lock:
-            self._closing.discard(writer.path.name)
+        try:
+            writer.finish()
+        finally:  # a file that failed to finish is not written any more either: never listed active for good
+            with self._lock:
+                self._closing.discard(writer.path.name)
 
     def offer(self, topic: str, msg: Any) -> None:
         """Record ``msg`` on ``topic`` if a job is being recorded (decimated per ``periods``)."""
