@@ -122,3 +122,9 @@ def clamp_norm(v: FloatArray, limit: float) -> FloatArray:
     """``v`` scaled down to Euclidean norm ``limit`` if it is longer (a speed saturated, its direction kept)."""
     n = float(np.linalg.norm(v))
     return v * (limit / n) if n > limit else v
+
+
+def skew(v: NDArray[np.float64] | Sequence[float]) -> NDArray[np.float64]:
+    """[v]×, so that skew(a) @ b == a × b (built from floats: numpy's own ops cost more than the product)."""
+    x, y, z = np.asarray(v, dtype=float).tolist()
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])

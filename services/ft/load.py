@@ -27,6 +27,7 @@ import numpy as np
 
 import schemas
 from services.common.files import write_atomic
+from services.common.frames import skew
 from services.ft.backend import FtError
 
 G_WORLD = np.array([0.0, 0.0, -9.81])  # [m/s^2]
@@ -42,11 +43,6 @@ class PayloadNotFound(FtError):
     def __init__(self, payload: str, known: list[str]) -> None:
         self.payload, self.known = payload, known
         super().__init__(f"no identified load {payload!r}; saved: {', '.join(known) or 'none'}")
-
-
-def skew(v: np.ndarray) -> np.ndarray:
-    """[v]×, so that skew(a) @ b == a × b."""
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 @dataclass(frozen=True)

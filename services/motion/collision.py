@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from services.common.cell import Cell
+from services.common.frames import skew
 
 STATIC_LINKS = ("base_link", "link_1")  # never move relative to the floor they stand on
 
@@ -74,12 +75,6 @@ def _box(size: list[float] | np.ndarray) -> tuple[coal.Box, float]:
 def _corners(size: list[float] | np.ndarray) -> np.ndarray:
     half = np.asarray(size, dtype=float) / 2
     return np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
-
-
-def _skew(r: np.ndarray) -> np.ndarray:
-    """[r]×, so that [r]× w = r × w (built from floats: numpy's own ops cost more than the product on a 3-vector)."""
-    x, y, z = r.tolist()
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -300,7 +295,7 @@ class CollisionModel:
                                                                  pin.LOCAL_WORLD_ALIGNED)
         o = self.data.oMi[body.joint].translation
         # ḋ = −nᵀ (v_o + ω × r) = −nᵀ (J_v − [r]× J_ω) q̇: the witness point's own Jacobian
-        gradient = -(n @ (J[:3] - _skew(p1 - o) @ J[3:])) / nn
+        gradient = -(n @ (J[:3] - skew(p1 - o) @ J[3:])) / nn
         out = [Proximity(body.name, obs.name, float(d), gradient, p1.copy(), self.result.getNearestPoint2().copy())]
         if body.corners is not None:
             # a big flat box facing a flat obstacle has its nearest point jump from corner to corner: a row

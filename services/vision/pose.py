@@ -13,11 +13,7 @@ import cv2
 import numpy as np
 
 import schemas
-from services.common.frames import matrix_to_pose, pose_to_matrix
-
-
-def skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+from services.common.frames import matrix_to_pose, pose_to_matrix, skew
 
 
 def matrix(rvec: np.ndarray, tvec: np.ndarray) -> np.ndarray:
