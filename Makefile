@@ -27,7 +27,7 @@ run-lockstep: $(STAMP)
 run-realtime: run
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder
 
 lint: $(STAMP)
 	$(BIN)/ruff check schemas services tests bench

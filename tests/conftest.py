@@ -22,6 +22,12 @@ def _left_behind() -> list[threading.Thread]:
             if t is not threading.main_thread() and not t.daemon and t.is_alive()]
 
 
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """The tests of minutes (marked ``long``) first: ``make test`` runs the files on two workers, each file whole on
+    one, in this order, so each long one starts at once on a worker of its own instead of ending the run alone."""
+    items.sort(key=lambda item: item.get_closest_marker("long") is None)
+
+
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     left = _left_behind()
     for t in left:
