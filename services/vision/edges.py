@@ -17,7 +17,7 @@ the points are undistorted first (the edges are straight there) and the corners 
 
 The coarse corners sit inside the marker (0.5 px at blur σ 1.5 on the overhead's 39 px markers), and a profile shorter
 than the blur finds only part of that distance: the profiles are sampled again centred on the edge found, each edge's
-step scaled by the share found on the pass before (a secant), until the edge moves less than ``CONVERGED_PX``; centred
+step scaled by the share found on the pass before (a secant), until its mean step is under ``CONVERGED_PX``; centred
 on the edge, eq. 1 holds whether or not the profile reaches the plateaus. It does not where a white bit's blur reaches
 the profile's inner end: a 5.5 px border at blur σ 1.5 (the overhead's 3x8 at 3.2 m) reads ~0.03 px large.
 
@@ -41,8 +41,8 @@ MIN_HALF_WIDTH_PX = 2.0
 BORDER_SHARE = 0.45  # R at most this share of the black border (the marker's side / (bits + 2)): the bits are inside
 END_SHARE = 0.12  # each edge's share at either end left out
 PLATEAU_PX = 1.0  # a profile's levels b and w: the mean of its samples this close to its ends [px]
-# passes at most, until the edge moves less than CONVERGED_PX [px]: a profile shorter than the blur pulls eq. 1 towards
-# its middle (0.16 px of 0.3 at R 2.5 px, blur σ 1.5), one centred on the edge has b and w alike either side
+# passes at most, an edge's until its mean step is under CONVERGED_PX [px]: a profile shorter than the blur pulls eq. 1
+# towards its middle (0.16 px of 0.3 at R 2.5 px, blur σ 1.5), one centred on the edge has b and w alike either side
 PASSES = 8
 CONVERGED_PX = 0.002
 MIN_GAIN = 0.1  # a profile much shorter than the blur finds a tenth of the distance at least (the secant's gain)
@@ -101,35 +101,39 @@ def refine_edges(image: np.ndarray, corners: Sequence[np.ndarray], bits: int, K:
     t = np.linspace(END_SHARE, 1 - END_SHARE, NORMALS)
     u = np.linspace(-1.0, 1.0, SAMPLES)
     base = start[:, :, None, :] + t[None, None, :, None] * along[:, :, None, :]  # (M, 4, N, 2)
-    s = R[:, None, None, None] * u  # (M, 1, 1, S)
-    plateau = np.abs(u) >= 1.0 - PLATEAU_PX / np.maximum(R, 1e-9)[:, None]  # (M, S)
+    # per edge (E = 4M): its profiles' bases (E, N, 2), outward normal (E, 2), half-width R and plateau samples
+    base_e, normal_e, R_e = base.reshape(4 * m, NORMALS, 2), normal.reshape(4 * m, 2), np.repeat(R, 4)
+    plateau = np.abs(u) >= 1.0 - PLATEAU_PX / np.maximum(R_e, 1e-9)[:, None]  # (E, S)
     inner, outer = plateau & (u < 0), plateau & (u > 0)
-    centre = np.zeros(base.shape[:3])  # each profile's middle along the normal from the coarse edge [px]
-    inside = np.ones(m, dtype=bool)
-    step: np.ndarray | None = None
-    last = np.zeros(base.shape[:3])
-    for _ in range(PASSES):
-        px = base[..., 0:1] + (centre[..., None] + s) * normal[:, :, None, 0:1]  # (M, 4, N, S)
-        py = base[..., 1:2] + (centre[..., None] + s) * normal[:, :, None, 1:2]
-        inside &= ((px >= 0) & (px <= w - 1) & (py >= 0) & (py <= h - 1)).reshape(m, -1).all(axis=1)
+    centre = np.zeros((4 * m, NORMALS))  # each profile's middle along the normal from the coarse edge [px]
+    e, keep, step, last = np.zeros_like(centre), np.zeros(centre.shape, bool), np.zeros_like(centre), centre.copy()
+    inside_e, active, first = np.ones(4 * m, bool), np.ones(4 * m, bool), np.ones(4 * m, bool)
+    for _ in range(PASSES):  # only the edges that still move
+        a = np.flatnonzero(active)
+        s = (centre[a][..., None] + R_e[a, None, None] * u)  # (A, N, S) along the normal [px]
+        px = base_e[a, :, None, 0] + s * normal_e[a, None, None, 0]
+        py = base_e[a, :, None, 1] + s * normal_e[a, None, None, 1]
+        inside_e[a] &= ((px >= 0) & (px <= w - 1) & (py >= 0) & (py <= h - 1)).all(axis=(1, 2))
         profile = _bilinear(image, px, py)
-        b = (profile * inner[:, None, None, :]).sum(axis=-1) / inner.sum(axis=1)[:, None, None]
-        bright = (profile * outer[:, None, None, :]).sum(axis=-1) / outer.sum(axis=1)[:, None, None]
+        b = (profile * inner[a, None, :]).sum(axis=-1) / inner[a].sum(axis=1)[:, None]
+        bright = (profile * outer[a, None, :]).sum(axis=-1) / outer[a].sum(axis=1)[:, None]
         contrast = bright - b
         share = (profile - b[..., None]) / np.where(contrast > 0, contrast, 1.0)[..., None]
-        area = R[:, None, None] * np.trapezoid(share, u, axis=-1)  # (M, 4, N) [px]
-        offset = R[:, None, None] - area  # eq. 1, from the profile's middle
-        keep = (contrast >= MIN_CONTRAST) & (np.abs(offset) < R[:, None, None])
-        raw = np.where(keep, offset, 0.0)
-        gain = np.ones(raw.shape[:2])  # eq. 1 finds this share of the edge's distance from the profiles' middle
-        if step is not None:  # the secant along each edge: its raw offset fell by gain x the step taken
-            gain = np.clip(((last - raw) * step).sum(axis=2) / np.maximum((step * step).sum(axis=2), 1e-12),
-                           MIN_GAIN, 1.0)
-        step, last = raw / gain[..., None], raw
-        e = centre + step
-        if np.all(np.abs(step) < CONVERGED_PX):
+        offset = R_e[a, None] * (1.0 - np.trapezoid(share, u, axis=-1))  # eq. 1, from the profile's middle (A, N)
+        keep[a] = (contrast >= MIN_CONTRAST) & (np.abs(offset) < R_e[a, None])
+        raw = np.where(keep[a], offset, 0.0)
+        # eq. 1 finds this share of the edge's distance from the profiles' middle: the secant along each edge, its
+        # raw offset fell by gain x the step taken
+        gain = np.where(first[a], 1.0, np.clip(((last[a] - raw) * step[a]).sum(axis=1)
+                                               / np.maximum((step[a] * step[a]).sum(axis=1), 1e-12), MIN_GAIN, 1.0))
+        step[a], last[a], first[a] = raw / gain[:, None], raw, False
+        e[a] = centre[a] + step[a]
+        active[a] = np.abs(step[a]).mean(axis=1) >= CONVERGED_PX  # the line moves about its mean step
+        if not active.any():
             break
-        centre = np.clip(e, -MAX_MOVE_PX, MAX_MOVE_PX)
+        centre[a] = np.clip(e[a], -MAX_MOVE_PX, MAX_MOVE_PX)
+    inside = inside_e.reshape(m, 4).all(axis=1)
+    e, keep = e.reshape(m, 4, NORMALS), keep.reshape(m, 4, NORMALS)
     points = base + e[..., None] * normal[:, :, None, :]
 
     if np.any(dist):
