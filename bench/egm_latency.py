@@ -28,6 +28,13 @@ Phases (each can be skipped with ``--skip``):
   packet) and watchdog trips are differences over the phase. ``cpu_cores``: each process' utime + stime
   over the phase / wall time.
 
+- ``containers`` (``--containers``, not by default): the same figures in real time on a compose cell already up
+  (sim_robot, egm_gateway and motion in their containers, cameras off, as docs/containers.md's "Real time in
+  containers" starts it), the bench a client of its router (``--router``, ``--cell-id``). Each service's CPU is its
+  container's processes' (found by compose's service label); ``fifo_threads`` counts, in every phase, the threads
+  of each service under SCHED_FIFO (/proc); ``containers`` says what each container was given (user,
+  capabilities, rlimits, real-time budget, network).
+
 - ``gateway_alone``: in the bench's process, a Gateway (its publish_state a real express Zenoh publisher
   on the bench's router, nobody subscribed) is armed and fed ``--packets`` EgmRobot datagrams
   (``build_robot_message``; the joints on a slow cosine), with the JointCommand answering each packet
@@ -53,9 +60,12 @@ import os
 import queue
 import select
 import socket
+import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -71,7 +81,7 @@ from _cell import (
     services,
     wait_until,
 )
-from loop_latency import Mover, sample
+from loop_latency import Mover, groups, sample
 
 import schemas
 from schemas import keys
@@ -118,23 +128,92 @@ def loop_phase(mode: str, seconds: float) -> dict[str, Any]:
         with services(LOOP_SERVICES, env) as procs:
             wait_until(lambda: set(LOOP_SERVICES) <= bus.alive_services(timeout=0.3), STARTUP_TIMEOUT_S,
                        "all three services alive", procs)
-            wait_until(lambda: all((h := book.latest(s)) is not None and h.ok for s in LOOP_SERVICES),
-                       STARTUP_TIMEOUT_S,
-                       "EGM session up and motion armed", procs)
-            cell = cfg.cell()
-            mover = GoalMover(bus, [cell.joint_pose("home"), cell.joint_pose("above_pickup")])
-            roots = {name: p.pid for name, p in procs.items()}
-            sim0, gw0 = book.next("sim_robot"), book.next_stats()
-            t0, cpu0 = time.monotonic(), sample(roots)
-            log.info("%s: moving for %.0f s", mode, seconds)
-            mover.start()
-            while (left := t0 + seconds - time.monotonic()) > 0:
-                time.sleep(min(1.0, left))
-                check_running(procs)
-            sim1, gw1 = book.next("sim_robot"), book.next_stats()
-            t1, cpu1 = time.monotonic(), sample(roots)
-            mover.stop.set()
-            mover.join(timeout=15.0)
+            return measure_loop(cfg, bus, book, {name: p.pid for name, p in procs.items()},
+                                lambda: check_running(procs), mode, seconds)
+
+
+def containers_phase(seconds: float, endpoint: str, cell_id: str) -> dict[str, Any]:
+    """The same loop on a compose cell already up (docs/containers.md, "Real time in containers"): the bench is a
+    client of its router at ``endpoint``; each service's processes are its container's, found by compose's label."""
+    env = {"CELL__CELL_ID": cell_id, "CELL__BUS__CONNECT": json.dumps([endpoint]), "CELL__BUS__LISTEN": "[]"}
+    cfg = load(env)
+    roots = {name: _container_pid(name) for name in LOOP_SERVICES}
+    log.info("containers: %s on the router at %s (cell %s)", roots, endpoint, cell_id)
+    with Bus(cfg, "bench") as bus:
+        book = HealthLog(bus, LOOP_SERVICES)
+        wait_until(lambda: set(LOOP_SERVICES) <= bus.alive_services(timeout=0.3), STARTUP_TIMEOUT_S,
+                   "all three services alive")
+
+        def check() -> None:
+            if (gone := [n for n, pid in roots.items() if not os.path.exists(f"/proc/{pid}")]):
+                raise BenchError(f"container(s) stopped: {gone}")
+
+        out = measure_loop(cfg, bus, book, roots, check, "containers", seconds)
+    return {**out, "containers": {n: _container_facts(n) for n in LOOP_SERVICES}}
+
+
+def _container(service: str) -> str:
+    ids = subprocess.run(["docker", "ps", "-q", "--filter", f"label=com.docker.compose.service={service}"],
+                         capture_output=True, text=True, check=True).stdout.split()
+    if len(ids) != 1:
+        raise BenchError(f"{len(ids)} running containers of compose service {service!r} (one expected)")
+    return ids[0]
+
+
+def _container_pid(service: str) -> int:
+    out = subprocess.run(["docker", "inspect", "-f", "{{.State.Pid}}", _container(service)], capture_output=True,
+                         text=True, check=True).stdout
+    return int(out)
+
+
+def _container_facts(service: str) -> dict[str, Any]:
+    """What the container was given for real time: user, capabilities, rlimits, RT budget, network mode."""
+    fmt = ("{{json .Config.User}} {{json .HostConfig.CapAdd}} {{json .HostConfig.Ulimits}} "
+           "{{json .HostConfig.CpuRealtimeRuntime}} {{json .HostConfig.NetworkMode}}")
+    out = subprocess.run(["docker", "inspect", "-f", fmt, _container(service)], capture_output=True, text=True,
+                         check=True).stdout.split(" ")
+    user, caps, ulimits, rt_runtime, network = (json.loads(x) for x in out)
+    return {"user": user or "root", "cap_add": caps, "ulimits": ulimits, "cpu_rt_runtime_us": rt_runtime,
+            "network": network}
+
+
+def fifo_threads(roots: dict[str, int]) -> dict[str, str]:
+    """Per service, how many of its threads run under SCHED_FIFO, of all its processes' threads (/proc)."""
+    out = {}
+    for name, pids in groups(roots).items():
+        fifo = total = 0
+        for pid in pids:
+            for task in Path(f"/proc/{pid}/task").glob("*"):
+                try:
+                    policy = int((task / "stat").read_text().rsplit(")", 1)[1].split()[38])
+                except (OSError, ValueError, IndexError):
+                    continue
+                total += 1
+                fifo += policy == os.SCHED_FIFO
+        out[name] = f"{fifo} of {total}"
+    return out
+
+
+def measure_loop(cfg: CellConfig, bus: Bus, book: HealthLog, roots: dict[str, int], check: Callable[[], None],
+                 mode: str, seconds: float) -> dict[str, Any]:
+    """MoveJoints goals back and forth for ``seconds`` once the EGM session is up and motion armed; the figures."""
+    wait_until(lambda: all((h := book.latest(s)) is not None and h.ok for s in LOOP_SERVICES), STARTUP_TIMEOUT_S,
+               "EGM session up and motion armed")
+    cell = cfg.cell()
+    mover = GoalMover(bus, [cell.joint_pose("home"), cell.joint_pose("above_pickup")])
+    sim0, gw0 = book.next("sim_robot"), book.next_stats()
+    t0, cpu0 = time.monotonic(), sample(roots)
+    log.info("%s: moving for %.0f s", mode, seconds)
+    mover.start()
+    try:
+        while (left := t0 + seconds - time.monotonic()) > 0:
+            time.sleep(min(1.0, left))
+            check()
+        sim1, gw1 = book.next("sim_robot"), book.next_stats()
+        t1, cpu1 = time.monotonic(), sample(roots)
+    finally:
+        mover.stop.set()
+        mover.join(timeout=15.0)
     wall = t1 - t0
     sims = book.health_between("sim_robot", t0, t1)
     stats = book.stats_between(t0, t1)
@@ -155,6 +234,7 @@ def loop_phase(mode: str, seconds: float) -> dict[str, Any]:
             "watchdog_trips": gw1.watchdog_trips - gw0.watchdog_trips, "refused": gw1.refused - gw0.refused,
             "armed_at_end": gw1.armed,
         },
+        "fifo_threads": fifo_threads(roots),
         "cpu_cores": {name: round((cpu1[name][0] - cpu0[name][0]) / wall, 3) for name in roots},
         "motion_goals": {**mover.results, "failures_by_state": mover.by_state,
                          "failure_reasons": sorted(mover.reasons)},
@@ -284,7 +364,7 @@ def checks(report: dict[str, Any]) -> dict[str, dict[str, Any]]:
     def check(name: str, value: float | None, goal: float) -> None:
         out[name] = {"value": value, "goal": goal, "met": value is not None and value <= goal}
 
-    for mode in ("realtime", "lockstep"):
+    for mode in ("realtime", "lockstep", "containers"):
         if mode in report:
             check(f"{mode}.egm_loop.median_ms", report[mode]["egm_loop"]["median_ms"], GOALS["median_ms"])
             check(f"{mode}.egm_loop.p99_ms", report[mode]["egm_loop"]["p99_ms"], GOALS["p99_ms"])
@@ -307,6 +387,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="packets over UDP loopback, one per 4 ms (0: none)")
     parser.add_argument("--skip", action="append", default=[], choices=["realtime", "lockstep", "gateway_alone"],
                         help="leave a phase out (repeatable)")
+    parser.add_argument("--containers", action="store_true",
+                        help="also measure the loop of a compose cell already up (docs/containers.md)")
+    parser.add_argument("--router", default="tcp/127.0.0.1:7447", help="--containers: the compose router")
+    parser.add_argument("--cell-id", default="cell1", help="--containers: the compose cell's id")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, stream=sys.stderr, format="%(asctime)s bench: %(message)s")
 
@@ -319,7 +403,9 @@ def main(argv: list[str] | None = None) -> int:
             report["lockstep"] = loop_phase("lockstep", args.lockstep_seconds)
         if "gateway_alone" not in args.skip:
             report["gateway_alone"] = gateway_phase(args.packets, args.udp_packets)
-    except (BenchError, BusError) as exc:
+        if args.containers:
+            report["containers"] = containers_phase(args.seconds, args.router, args.cell_id)
+    except (BenchError, BusError, subprocess.CalledProcessError) as exc:
         log.error("%s", exc)
         return 1
     report["goals"] = {**GOALS, "checks": (c := checks(report)), "met": all(v["met"] for v in c.values())}
