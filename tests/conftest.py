@@ -24,7 +24,9 @@ def _left_behind() -> list[threading.Thread]:
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """The tests of minutes (marked ``long``) first: ``make test`` runs the files on two workers, each file whole on
-    one, in this order, so each long one starts at once on a worker of its own instead of ending the run alone."""
+    one, in this order, so a long one starts at once instead of ending the run alone. The fault campaign (marked
+    ``alone``) runs after them, by itself: its faults are timed on the wall clock, and a second worker's load made
+    a re-run localize miss its deadline."""
     items.sort(key=lambda item: item.get_closest_marker("long") is None)
 
 
