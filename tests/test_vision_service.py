@@ -395,3 +395,55 @@ def test_a_panel_not_lying_flat_is_refused(harness: tuple[Harness, Vision]) -> N
     _overhead(h, "tip", _on_pickup(h, (20.0, 0.0, 3.0)))
     reply = vision.localise(schemas.LocaliseRequest(target="panel", name="tip", frames=1))
     assert not reply.found and "degrees from top face up" in reply.reason, reply.reason
+
+
+def _slow_detections(vision: Vision, monkeypatch: pytest.MonkeyPatch, seconds: float) -> None:
+    """Each frame's decode and detection takes ``seconds`` more (a loaded host)."""
+    process = vision.process
+
+    def slow(cam, raw):  # noqa: ANN001, ANN202 - the method's own signature
+        time.sleep(seconds)
+        return process(cam, raw)
+
+    monkeypatch.setattr(vision, "process", slow)
+
+
+def test_a_localise_answers_within_its_deadline_when_frames_are_slow(harness: tuple[Harness, Vision],
+                                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    """A frame is asked for only with the time left to detect it: at 1 s a frame, a 2.5 s localise takes two frames
+    and answers before its deadline, where taking a third would answer 0.5 s after it."""
+    h, vision = harness
+    h.cameras["overhead"].scene = lambda seed: np.full((8, 8), 128, np.uint8)  # refused at once: the sleep is the cost
+    _slow_detections(vision, monkeypatch, 1.0)
+    reply = vision.localise(schemas.LocaliseRequest(target="panel", frames=5, timeout_s=2.5))
+    assert not reply.found and "deadline reached after 2 frames" in reply.reason, reply.reason
+
+
+def test_a_repeated_localise_supersedes_the_one_before(harness: tuple[Harness, Vision],
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same request again (a process restarted mid-localize asks anew) ends the one before at its next frame,
+    with the reason, instead of both sharing the camera's detections to the end; another target's does not."""
+    h, vision = harness
+    h.cameras["overhead"].scene = lambda seed: np.full((8, 8), 128, np.uint8)  # refused at once: the sleep is the cost
+    _slow_detections(vision, monkeypatch, 0.2)
+    replies: dict[str, schemas.LocaliseReply] = {}
+
+    def ask(name: str, req: schemas.LocaliseRequest) -> None:
+        replies[name] = vision.localise(req)
+
+    first = threading.Thread(target=ask, args=("first", schemas.LocaliseRequest(target="panel", frames=20,
+                                                                                timeout_s=30.0)))
+    nest = threading.Thread(target=ask, args=("nest", schemas.LocaliseRequest(target="nest", name="assembly_a",
+                                                                              frames=6, timeout_s=30.0)))
+    first.start()
+    nest.start()
+    time.sleep(0.5)
+    ask("again", schemas.LocaliseRequest(target="panel", frames=2, timeout_s=30.0))
+    first.join(10.0)
+    nest.join(10.0)
+    reply = replies["first"]
+    assert "a newer localise request for the same target and camera took its place" in reply.reason, reply.reason
+    assert "not found in" in reply.reason and "of 20 frames" in reply.reason
+    assert int(reply.reason.split(" not found in ")[1].split(" ")[0]) < 20, reply.reason  # frames it took
+    assert "took its place" not in replies["again"].reason and "not found in 2 of 2 frames" in replies["again"].reason
+    assert "took its place" not in replies["nest"].reason and "not found in 6 of 6 frames" in replies["nest"].reason

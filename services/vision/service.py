@@ -19,6 +19,7 @@ import re
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -61,6 +62,7 @@ class Camera:
                                                "outlier_markers"], 0.0)
     )
     last_streamed: float = -1e9  # monotonic time the last idle-rate frame was taken [s]
+    frame_cost_s: float = 0.0  # how long the last fresh frame took to decode and detect [s]
 
 
 @dataclass(frozen=True)
@@ -107,6 +109,8 @@ class Vision:
             ["localise", "localise_found", "teach", "pbvs_published", "pbvs_valid", "pbvs_twists",
              "pbvs_twist_unplaced"], 0.0
         )
+        self._localise_lock = threading.Lock()
+        self._localise_generation: dict[tuple[str, str, str], int] = {}  # the newest request of each kind
         self._stop = threading.Event()
         self._threads = [
             threading.Thread(target=self._work, args=(c,), name=f"vision-{n}",
@@ -298,13 +302,19 @@ class Vision:
             raise VisionError(f"no camera {name!r}; known: {sorted(self.cameras)}")
         return self.cameras[name]
 
-    def fresh(self, cam: Camera, count: int,
-              deadline: float) -> tuple[list[tuple[schemas.CameraFrame, Detections]], list[str]]:
-        """Detections of up to ``count`` fresh frames (camera trigger) before ``deadline``, and what went wrong."""
+    def fresh(self, cam: Camera, count: int, deadline: float, superseded: Callable[[], bool] = lambda: False
+              ) -> tuple[list[tuple[schemas.CameraFrame, Detections]], list[str]]:
+        """Detections of up to ``count`` fresh frames (camera trigger) before ``deadline``, and what went wrong.
+
+        A frame is asked for only with the time left to detect it (the last frame's cost), so the answer keeps the
+        deadline on a loaded host; ``superseded``: stop taking frames (a newer identical request took over)."""
         out: list[tuple[schemas.CameraFrame, Detections]] = []
         problems: list[str] = []
         for _ in range(count):
-            remaining = deadline - time.monotonic()
+            if superseded():
+                problems.append("a newer localise request for the same target and camera took its place")
+                break
+            remaining = deadline - time.monotonic() - cam.frame_cost_s
             if remaining <= 0:
                 problems.append(f"deadline reached after {len(out)} frames")
                 break
@@ -313,7 +323,9 @@ class Vision:
             except VisionError as exc:
                 problems.append(str(exc))
                 continue
+            t0 = time.monotonic()
             frame_or_none, det = self.process(cam, frame)
+            cam.frame_cost_s = time.monotonic() - t0
             if FRAME in det.rejected and not det.poses:
                 problems.append(det.rejected[FRAME])
             out.append((frame, det))
@@ -328,7 +340,13 @@ class Vision:
             target = localise.find_target(d, req.target, req.name) if req.name else None
         except (VisionError, CellError) as exc:
             return schemas.LocaliseReply(found=False, reason=str(exc))
-        views, problems = self.fresh(cam, req.frames, deadline)
+        # a request repeated (a restarted process asking again) supersedes the one before: that asker is gone, and
+        # its frames would delay this one's (one detection at a time per camera)
+        key = (req.camera, req.target, req.name)
+        with self._localise_lock:
+            generation = self._localise_generation[key] = self._localise_generation.get(key, 0) + 1
+        views, problems = self.fresh(cam, req.frames, deadline,
+                                     lambda: self._localise_generation.get(key) != generation)
         if target is None:
             target = localise.best_target(d, req.target, [det for _, det in views])
         what = f"{req.target} {target.name!r}" if target else f"no {req.target}"
