@@ -22,14 +22,6 @@ def _left_behind() -> list[threading.Thread]:
             if t is not threading.main_thread() and not t.daemon and t.is_alive()]
 
 
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """The tests of minutes (marked ``long``) first: ``make test`` runs the files on two workers, each file whole on
-    one, in this order, so a long one starts at once instead of ending the run alone. The fault campaign (marked
-    ``alone``) runs after them, by itself: its faults are timed on the wall clock, and a second worker's load made
-    a re-run localize miss its deadline."""
-    items.sort(key=lambda item: item.get_closest_marker("long") is None)
-
-
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     left = _left_behind()
     for t in left:

@@ -13,7 +13,7 @@ from services.process import machine
 from services.process.store import Store
 
 # the whole two-panel job in lock-step: about 2.5 min on 2 cores, longer on a machine that loses time to its host
-pytestmark = [pytest.mark.slow, pytest.mark.long, pytest.mark.timeout(600)]
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(600)]
 
 
 def test_two_panel_job_on_the_simulator(tmp_path) -> None:

@@ -19,7 +19,7 @@ import pytest
 import schemas
 from bench import faultkit
 
-pytestmark = [pytest.mark.slow, pytest.mark.alone, pytest.mark.timeout(1200)]
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(1200)]
 SEED = int(os.environ.get("FAULT_SEED", "10"))
 # Kills in every step, grip and release included: a re-run step is safe there (docs/design.md, Process, "Re-running
 # a step after a crash")
