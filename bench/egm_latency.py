@@ -197,8 +197,11 @@ def fifo_threads(roots: dict[str, int]) -> dict[str, str]:
 def measure_loop(cfg: CellConfig, bus: Bus, book: HealthLog, roots: dict[str, int], check: Callable[[], None],
                  mode: str, seconds: float) -> dict[str, Any]:
     """MoveJoints goals back and forth for ``seconds`` once the EGM session is up and motion armed; the figures."""
-    wait_until(lambda: all((h := book.latest(s)) is not None and h.ok for s in LOOP_SERVICES), STARTUP_TIMEOUT_S,
-               "EGM session up and motion armed")
+    def up() -> bool:
+        check()  # a service that died meanwhile ends the wait at once
+        return all((h := book.latest(s)) is not None and h.ok for s in LOOP_SERVICES)
+
+    wait_until(up, STARTUP_TIMEOUT_S, "EGM session up and motion armed")
     cell = cfg.cell()
     mover = GoalMover(bus, [cell.joint_pose("home"), cell.joint_pose("above_pickup")])
     sim0, gw0 = book.next("sim_robot"), book.next_stats()

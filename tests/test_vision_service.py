@@ -447,3 +447,13 @@ def test_a_repeated_localise_supersedes_the_one_before(harness: tuple[Harness, V
     assert int(reply.reason.split(" not found in ")[1].split(" ")[0]) < 20, reply.reason  # frames it took
     assert "took its place" not in replies["again"].reason and "not found in 2 of 2 frames" in replies["again"].reason
     assert "took its place" not in replies["nest"].reason and "not found in 6 of 6 frames" in replies["nest"].reason
+
+
+def test_one_slow_frame_before_leaves_a_localise_a_frame(harness: tuple[Harness, Vision]) -> None:
+    """A frame that once took longer than a whole request's deadline (a stall) still leaves the next request its
+    frames: the cost kept from the last frame counts for at most half the deadline."""
+    h, vision = harness
+    h.cameras["overhead"].scene = lambda seed: np.full((8, 8), 128, np.uint8)
+    vision.cameras["overhead"].frame_cost_s = 100.0
+    reply = vision.localise(schemas.LocaliseRequest(target="panel", frames=1, timeout_s=2.0))
+    assert "not found in 1 of 1 frames" in reply.reason, reply.reason

@@ -310,11 +310,12 @@ class Vision:
         deadline on a loaded host; ``superseded``: stop taking frames (a newer identical request took over)."""
         out: list[tuple[schemas.CameraFrame, Detections]] = []
         problems: list[str] = []
+        cost_cap = 0.5 * (deadline - time.monotonic())  # one slow frame before never leaves a request no frame at all
         for _ in range(count):
             if superseded():
                 problems.append("a newer localise request for the same target and camera took its place")
                 break
-            remaining = deadline - time.monotonic() - cam.frame_cost_s
+            remaining = deadline - time.monotonic() - min(cam.frame_cost_s, cost_cap)
             if remaining <= 0:
                 problems.append(f"deadline reached after {len(out)} frames")
                 break
