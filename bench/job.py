@@ -35,6 +35,10 @@ SERVICES = ["egm_gateway", "motion", "sim_robot", "ft", "vision", "process"]
 SETTLED_TAIL_S = 0.2  # a step's settled force: the mean over its last this long [s]
 
 
+# the api's answers after a job read its records and recording: seconds on a loaded 2-core host
+READ_TIMEOUT_S = 60.0
+
+
 def lockstep_env(work: Path, realtime: bool = False, **extra: str) -> dict[str, str]:
     """A private cell's environment, its ft load and data in ``work``: lock-step, or with ``realtime`` the
     simulated controller against the wall clock, never waiting (the cell's own deadlines)."""
@@ -312,9 +316,9 @@ def _api_view(base: str, recordings: Path, job_id: str) -> dict[str, Any]:
     end = time.monotonic() + 30
     job: dict[str, Any] = {}
     while time.monotonic() < end:  # the recorder closes the file on the Complete state it hears after the job's end
-        job = httpx.get(f"{base}/jobs/{job_id}", timeout=10.0).json()
+        job = httpx.get(f"{base}/jobs/{job_id}", timeout=READ_TIMEOUT_S).json()
         names = set(job.get("recordings", []))
-        listed = httpx.get(f"{base}/recordings", timeout=10.0).json()["data"]
+        listed = httpx.get(f"{base}/recordings", timeout=READ_TIMEOUT_S).json()["data"]
         if names and not any(r["active"] for r in listed if r["name"] in names):
             break
         time.sleep(0.5)
@@ -324,10 +328,10 @@ def _api_view(base: str, recordings: Path, job_id: str) -> dict[str, Any]:
             if topic == PANELS_TOPIC and msg["job"] == job_id:
                 mcap[int(msg["panel_index"])] = msg
     per_step = {name: httpx.get(f"{base}/recordings/{name}/panels.csv",
-                                timeout=10.0) for name in job.get("recordings", [])}
-    return {"job": job, "records": httpx.get(f"{base}/jobs/{job_id}/records", timeout=10.0).json(),
+                                timeout=READ_TIMEOUT_S) for name in job.get("recordings", [])}
+    return {"job": job, "records": httpx.get(f"{base}/jobs/{job_id}/records", timeout=READ_TIMEOUT_S).json(),
             "recording_csv": {name: (r.status_code, r.text) for name, r in per_step.items()},
-            "csv": httpx.get(f"{base}/jobs/{job_id}/records", params={"format": "csv"}, timeout=10.0).text,
+            "csv": httpx.get(f"{base}/jobs/{job_id}/records", params={"format": "csv"}, timeout=READ_TIMEOUT_S).text,
             "mcap_last": [mcap[i] for i in sorted(mcap)]}
 
 
