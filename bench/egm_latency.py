@@ -137,7 +137,8 @@ def containers_phase(seconds: float, endpoint: str, cell_id: str) -> dict[str, A
     client of its router at ``endpoint``; each service's processes are its container's, found by compose's label."""
     env = {"CELL__CELL_ID": cell_id, "CELL__BUS__CONNECT": json.dumps([endpoint]), "CELL__BUS__LISTEN": "[]"}
     cfg = load(env)
-    roots = {name: _container_pid(name) for name in LOOP_SERVICES}
+    ids = {name: _container(name) for name in LOOP_SERVICES}
+    roots = {name: _container_pid(cid) for name, cid in ids.items()}
     log.info("containers: %s on the router at %s (cell %s)", roots, endpoint, cell_id)
     with Bus(cfg, "bench") as bus:
         book = HealthLog(bus, LOOP_SERVICES)
@@ -149,7 +150,7 @@ def containers_phase(seconds: float, endpoint: str, cell_id: str) -> dict[str, A
                 raise BenchError(f"container(s) stopped: {gone}")
 
         out = measure_loop(cfg, bus, book, roots, check, "containers", seconds)
-    return {**out, "containers": {n: _container_facts(n) for n in LOOP_SERVICES}}
+    return {**out, "containers": {n: _container_facts(cid) for n, cid in ids.items()}}
 
 
 def _container(service: str) -> str:
@@ -160,17 +161,17 @@ def _container(service: str) -> str:
     return ids[0]
 
 
-def _container_pid(service: str) -> int:
-    out = subprocess.run(["docker", "inspect", "-f", "{{.State.Pid}}", _container(service)], capture_output=True,
+def _container_pid(container: str) -> int:
+    out = subprocess.run(["docker", "inspect", "-f", "{{.State.Pid}}", container], capture_output=True,
                          text=True, check=True).stdout
     return int(out)
 
 
-def _container_facts(service: str) -> dict[str, Any]:
+def _container_facts(container: str) -> dict[str, Any]:
     """What the container was given for real time: user, capabilities, rlimits, RT budget, network mode."""
     fmt = ("{{json .Config.User}} {{json .HostConfig.CapAdd}} {{json .HostConfig.Ulimits}} "
            "{{json .HostConfig.CpuRealtimeRuntime}} {{json .HostConfig.NetworkMode}}")
-    out = subprocess.run(["docker", "inspect", "-f", fmt, _container(service)], capture_output=True, text=True,
+    out = subprocess.run(["docker", "inspect", "-f", fmt, container], capture_output=True, text=True,
                          check=True).stdout.split(" ")
     user, caps, ulimits, rt_runtime, network = (json.loads(x) for x in out)
     return {"user": user or "root", "cap_add": caps, "ulimits": ulimits, "cpu_rt_runtime_us": rt_runtime,

@@ -35,8 +35,8 @@ STOP_TIMEOUT_S = 10.0
 # lost robot state. Robot time then runs as fast as the slowest service, and the figures do not depend on the load.
 # The F/T guard's staleness is wall clock: the simulated sensor streams a sample per simulator tick, so its stream
 # pauses whenever robot time does (the robot with it); 1 s is the most GuardSet takes (the cell: 20 ms).
-# lock-step robot time runs as fast as the slowest service: on a loaded host several times slower than the wall, so
-# a transport's wall-clock margin beyond its path's duration is minutes, not the real cell's 30 s
+# A transport's wall-clock margin beyond its path's duration is minutes here, not the real cell's 30 s: on a
+# loaded host robot time runs several times slower than the wall.
 LOCKSTEP = {"CELL__SIM__MODE": "lockstep", "CELL__EGM__ANSWER_DEADLINE_S": "1.0", "CELL__EGM__PIPELINE": "0",
             "CELL__SIM__LOCKSTEP_TIMEOUT_S": "1.5",
             "CELL__MOTION__STATE_TIMEOUT_S": "3.0", "CELL__PROCESS__GUARD_STALE_S": "1.0",
