@@ -759,3 +759,43 @@ def test_a_ticket_expires() -> None:
     now[0] = 30.5
     with pytest.raises(Problem, match="expired"):
         tickets.take(t)
+
+
+def test_a_recordings_panels_are_read_from_their_channel_once_per_file_version(tmp_path: Path,
+                                                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    """``GET /jobs/{id}`` names each record's recording: the panels are read from the panels channel alone (the
+    wrenches around them are never decoded), once per version of the file; a file that changed is read again."""
+    from services.api import recorder as rec
+    from services.api import records
+
+    def record(job: str, panels: list[int], wrenches: int) -> Path:
+        r = rec.Recorder(tmp_path)
+        try:
+            r.on_state(schemas.ProcessState(stamp=0.0, state="home", packml="Execute", job=job))
+            for i in range(wrenches):
+                r.offer("/ft/wrench", schemas.Wrench(stamp=float(i), frame="tool", force=[0.0] * 3,
+                                                     torque=[0.0] * 3))
+                if i % 50 == 0 and panels:
+                    r.offer(rec.PANELS_TOPIC, schemas.PanelRecord(stamp=float(i), job=job, panel_index=panels.pop(0),
+                                                                  panel="tip", nest="assembly_a", status="placed"))
+            r.on_state(schemas.ProcessState(stamp=9.0, state="stopped", packml="Stopped", job=job))
+            assert r.flush()
+        finally:
+            r.close()
+        (path,) = tmp_path.glob(f"{job}_*.mcap")
+        return path
+
+    path = record("j4", [0, 1], 400)
+    decoded: list[str] = []
+    real_loads = rec.json.loads
+    monkeypatch.setattr(rec.json, "loads", lambda data: (decoded.append(data), real_loads(data))[1])
+    assert [t for t, _s, _m in rec.messages(path, [rec.PANELS_TOPIC])] == [rec.PANELS_TOPIC] * 2
+    assert len(decoded) == 2  # the 400 wrenches were skipped undecoded
+    decoded.clear()
+    assert records.panels_recorded(path) == {0, 1} and len(decoded) == 2
+    assert records.panels_recorded(path) == {0, 1} and len(decoded) == 2  # the same file: not read again
+    monkeypatch.setattr(rec.json, "loads", real_loads)
+    path.rename(tmp_path / "first.mcap")
+    record("j4", [3], 60).rename(path)  # the same name, another file
+    assert records.panels_recorded(path) == {3}
+    assert records.panels_recorded(tmp_path / "j4_missing.mcap") == frozenset()

@@ -22,7 +22,7 @@ import queue
 import re
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -284,10 +284,11 @@ class _File:
 # ---- reading back ---------------------------------------------------------------------------
 
 
-def messages(path: Path) -> Iterator[tuple[str, str, dict[str, Any]]]:
-    """``(topic, schema name, message)`` of every JSON message of a recording, in log-time order."""
+def messages(path: Path, topics: Iterable[str] | None = None) -> Iterator[tuple[str, str, dict[str, Any]]]:
+    """``(topic, schema name, message)`` of every JSON message of a recording (of ``topics`` only, if given), in
+    log-time order. A finished file's chunk index lets the reader skip the chunks that hold none of ``topics``."""
     with path.open("rb") as f:
-        for schema, channel, message in make_reader(f).iter_messages():
+        for schema, channel, message in make_reader(f).iter_messages(topics=topics):
             if channel.message_encoding == "json":
                 yield channel.topic, schema.name if schema else "", json.loads(message.data)
 

@@ -9,6 +9,7 @@ recording being written when none is closed yet.
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import math
 from collections.abc import Iterable
@@ -50,12 +51,24 @@ def recordings_of(directory: Path, job_id: str) -> list[Path]:
     return sorted(directory.glob(f"{job_id}_*.mcap")) if directory.is_dir() else []
 
 
-def panels_recorded(path: Path) -> set[int]:
-    """Indices of the panels with a record in a recording ({} when it cannot be read, as while being written)."""
+def panels_recorded(path: Path) -> frozenset[int]:
+    """Indices of the panels with a record in a recording ({} when it cannot be read, as while being written).
+
+    Read once per version of the file (its size and mtime): a closed recording never changes, and a whole job's
+    recording takes seconds to read on a loaded machine, too long for every ``GET /jobs/{id}``."""
     try:
-        return {int(msg["panel_index"]) for topic, _s, msg in messages(path) if topic == PANELS_TOPIC}
+        st = path.stat()
+    except OSError:
+        return frozenset()
+    return _panels_recorded(path, st.st_size, st.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=512)
+def _panels_recorded(path: Path, _size: int, _mtime_ns: int) -> frozenset[int]:
+    try:
+        return frozenset(int(msg["panel_index"]) for _t, _s, msg in messages(path, [PANELS_TOPIC]))
     except Exception:  # noqa: BLE001 - a file still being written, or cut short by a kill
-        return set()
+        return frozenset()
 
 
 def job_out(info: schemas.JobInfo, directory: Path, active: str | None, tolerance_m: float = 0.0) -> JobOut:
@@ -97,7 +110,7 @@ def to_csv(records: Iterable[Any]) -> str:
 
 def panels_csv(path: Path) -> str | None:
     """The per-panel records of a recording as CSV (one row per record message); None if it has none."""
-    found = [msg for topic, _schema, msg in messages(path) if topic == PANELS_TOPIC]
+    found = [msg for _topic, _schema, msg in messages(path, [PANELS_TOPIC])]
     return to_csv(found) if found else None
 
 
