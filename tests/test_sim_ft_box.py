@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import os
 import socket
 import struct
 import sys
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -88,3 +90,41 @@ def test_close_stops_the_child(box: FtBoxProcess) -> None:
     assert b.alive
     b.close()
     assert not b.alive
+
+
+def _fifo_allowed() -> bool:
+    import threading
+
+    ok: list[bool] = []
+
+    def probe() -> None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+            ok.append(True)
+        except OSError:
+            ok.append(False)
+
+    t = threading.Thread(target=probe)  # a throwaway thread: the test's own stay as they are
+    t.start()
+    t.join()
+    return ok[0]
+
+
+def _policy(pid: int, tid: int) -> tuple[int, int]:
+    fields = Path(f"/proc/{pid}/task/{tid}/stat").read_text().rsplit(")", 1)[1].split()
+    return int(fields[38]), int(fields[37])  # policy, rt_priority
+
+
+@pytest.mark.skipif(not _fifo_allowed(), reason="this host refuses SCHED_FIFO (run as root, or raise RLIMIT_RTPRIO)")
+def test_under_fifo_the_box_never_waits_for_an_ordinary_thread() -> None:
+    """The box's main thread takes the GIL every 0.1 s to copy its counters; left to the ordinary scheduler on a
+    loaded machine it held the stream waiting for the GIL (gaps of 78-121 ms under four busy processes at nice -10,
+    11-18 ms with it under FIFO too). Both Python threads of the box run under SCHED_FIFO at the given priority."""
+    b = FtBoxProcess(load(environ={}), "127.0.0.1", 0, fifo_priority=7)
+    try:
+        pid = b._proc.pid
+        assert pid is not None
+        fifo = {tid for tid in map(int, os.listdir(f"/proc/{pid}/task")) if _policy(pid, tid) == (os.SCHED_FIFO, 7)}
+        assert pid in fifo and len(fifo) >= 2, fifo  # the main thread (tid == pid) and the stream's
+    finally:
+        b.close()

@@ -18,6 +18,7 @@ import numpy as np
 
 from services.common import logs
 from services.common.config import CellConfig
+from services.common.realtime import fifo_this_thread
 from services.common.service import name_process
 from services.sim_robot.camera_process import stop_child
 
@@ -107,6 +108,10 @@ def _run(config: CellConfig, host: str, port: int, fifo_priority: int, truth: An
         ready.send(str(exc))
         return
     server.fifo_priority = fifo_priority
+    if fifo_priority:
+        # this thread takes the GIL every 0.1 s: left to the ordinary scheduler on a loaded machine, it could hold the
+        # stream's thread waiting for the GIL for tens of ms (a priority inversion), so it runs under FIFO as well
+        fifo_this_thread(fifo_priority)
     parent = mp.parent_process()
     try:
         with server:
