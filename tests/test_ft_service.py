@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
 import threading
 
 import numpy as np
@@ -52,7 +54,7 @@ class FtCell:
         self.bus.subscribe(keys.protective_stop(cid, "ft"), schemas.ProtectiveStop, self.stops.append)
         self.bus.subscribe(keys.health_all(cid), schemas.ServiceHealth, lambda h: self.health.__setitem__(h.service, h))
         self._svc_cm = cellkit.services(SERVICES, self.env, self.tmp_path)
-        self._svc_cm.__enter__()
+        self.procs = self._svc_cm.__enter__()
         try:
             cellkit.wait_until(lambda: set(SERVICES) <= self.bus.alive_services(), 30, 0.2, "all services alive")
             cellkit.wait_until(lambda: "motion" in self.health and self.health["motion"].ok, 20, what="motion armed")
@@ -120,5 +122,19 @@ def test_identify_compensate_guard_and_tare(tmp_path) -> None:
         health = cell.health["ft"]
         assert health.ok and health.counters["rdt_malformed"] == 0 and "payload gripper" in health.detail
         assert 0 < health.counters["batches"] <= health.counters["samples"]
+        # every Python thread of ft under SCHED_FIFO where the host allows it, the ones that came after the start
+        # too (the query worker that ran the identification): an ordinary one holding the GIL would hold the loop
+        # (Zenoh's runtime may start a thread between two health periods: at some moment all of them are)
+        if health.counters["realtime_fifo"] == 1.0:
+            pid = cell.procs["ft"].pid
+
+            def policies() -> set[int]:
+                out = set()
+                for t in os.listdir(f"/proc/{pid}/task"):
+                    with contextlib.suppress(OSError):  # a thread that ended meanwhile
+                        out.add(os.sched_getscheduler(int(t)))
+                return out
+
+            cellkit.wait_until(lambda: policies() == {os.SCHED_FIFO}, 10, 0.2, "every thread of ft under FIFO")
         # the diagnostics go out too, at their lower rate (ft.diagnostic_rate_hz)
         assert all(0 < n < cell.tool_count for n in cell.diagnostics.values()), (cell.diagnostics, cell.tool_count)

@@ -640,16 +640,22 @@ def main(config: CellConfig, stop: threading.Event, backend: FtBackend | None = 
                       lambda req: identify(core, motion.move, req, poses, config.ft.identify_speed_scale), worker)
         bus.queryable(keys.ft_payload(cid), schemas.PayloadSelect, lambda req: select_payload(core, req), worker)
 
+        # the guard's 20 ms staleness and the compliance twist per robot state: real-time like the loop's
+        # services (below them), or a vision frame or an API burst starves the sample loop into a stale stop.
+        # Every thread, the ones that come later too (the health thread, the query worker, Zenoh's as links come
+        # up): an ordinary thread preempted while it holds the GIL would hold the sample loop with it
+        realtime = RealtimeThreads(config.ft.realtime, "ft")
+
         def probe() -> dict[str, object]:
+            policy = realtime.apply()
             fields = core.probe()
-            fields["counters"] = fields["counters"] | backend.counters()  # type: ignore[operator]
+            fields["counters"] = (fields["counters"] | backend.counters()  # type: ignore[operator]
+                                  | {"realtime_fifo": float(policy == "fifo")})
             return fields
 
         loop = threading.Thread(target=run_samples, args=(core, backend, publish, stop), name="ft-samples", daemon=True)
         loop.start()
-        # the guard's 20 ms staleness and the compliance twist per robot state: real-time like the loop's
-        # services (below them), or a vision frame or an API burst starves the sample loop into a stale stop
-        RealtimeThreads(config.ft.realtime, "ft").apply()
+        realtime.apply()
         with Health(bus, probe):
             log.info("F/T on %s (%s), payload %s", config.ft.rdt_address, backend.name, core.payload)
             stop.wait()
