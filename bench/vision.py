@@ -25,6 +25,9 @@ calibration error, default blur and noise), detected with the *nominal* camera v
 - ``--occlusion``: boards partly hidden by a flat occluder (tests/renderer.py's Occluder, 10-50 % of the board, at
   its edge or across its middle, grey, black, white or a checker): the gripper's PBVS pair and an overhead board,
   measured within 2x the goals, rejected with a reason, or silently wrong (``occlusion``).
+- ``--blur edges,apriltag_roi``: each board case of ``--independent`` (the gripper's 4x4 at 0.3-0.6 m, the overhead's
+  4x4 and 3x8 at 2.5 and 3.2 m) at blur σ 0.5, 0.7, 1.0 and 1.5 px, each refinement given as the camera's own (its
+  per-camera covariance settings too): range bias [ppm], lateral error, Mahalanobis² of the position, fallbacks.
 - ``--aspect``: the aspect refinement (issue 17, item 3) on the same renderer, per camera (the gripper's PBVS pair, the
   overhead's panel on the pick-up nest) and its default corner refinement, exact and 0.1 %-off fy/fx: the estimate,
   the pose errors with and without it, and the Mahalanobis² of the true error against the reported covariance.
@@ -34,6 +37,7 @@ calibration error, default blur and noise), detected with the *nominal* camera v
     .venv/bin/python bench/vision.py --aspect [--frames 16]
     .venv/bin/python bench/vision.py --times subpix,edges,edges+half [--frames 20]
     .venv/bin/python bench/vision.py --occlusion [--frames 3]
+    .venv/bin/python bench/vision.py --blur edges,apriltag_roi [--frames 5]
 """
 
 from __future__ import annotations
@@ -240,6 +244,55 @@ def independent(frames: int, refine: str = "subpix", decimate: float = 0.0,
     out["cases"] = table
     out["goal_depth_bias_ppm"] = 50
     out["pbvs_pair"] = pbvs_pair(frames, refine, reduce)
+    return out
+
+
+def blur_sweep(frames: int, refinements: list[str]) -> dict[str, object]:
+    """The board cases over blur σ 0.5-1.5 px per refinement (see the module docstring), ``frames`` seeds each."""
+    r = _renderer()
+    cfg = config_mod.load(environ={})
+    boards = {b.name: b for p in cfg.description.panels for b in p.boards}
+    cases = [("gripper", "tip_4x4", z) for z in (0.3, 0.45, 0.6)]
+    cases += [("overhead", name, z) for name in ("tip_4x4", "tip_3x8") for z in (2.5, 3.2)]
+    out: dict[str, object] = {"renderer": "tests/renderer.py, Look(blur_sigma_px=...) (15 % vignetting, noise 2)",
+                              "frames": frames, "opencv": cv2.__version__, "refinements": refinements}
+    table: dict[str, object] = {}
+    cv2.setNumThreads(1)
+    for cam_name, board_name, z in cases:
+        spec, cam = boards[board_name], cfg.cell().camera(cam_name)
+        camera = r.Camera(cam.width, cam.height,  # type: ignore[attr-defined]
+                          np.asarray(cam.K(), float), np.asarray(cam.distortion, float))
+        board = r.Board(spec.cols, spec.rows, spec.marker_length, spec.gap, spec.first_id)  # type: ignore[attr-defined]
+        T = PoseSpec(xyz=[-0.05, -0.04, z] if cam_name == "gripper" else [0.3, -0.2, z],
+                     rpy_deg=[4.0, -3.0, 12.0] if cam_name == "gripper" else [2.0, -1.0, 30.0]).matrix()
+        light = r.scene(camera, [(board, T)])  # type: ignore[attr-defined]
+        for sigma in (0.5, 0.7, 1.0, 1.5):
+            images = [r.expose(light, camera, r.Look(blur_sigma_px=sigma),  # type: ignore[attr-defined]
+                               np.random.default_rng(seed)) for seed in range(frames)]
+            for refine in refinements:
+                settings = msgspec.structs.replace(cfg.vision, corner_refinement_by_camera={cam_name: refine})
+                detector = BoardDetector([spec], CameraCalibration.nominal(cam), settings)
+                errors, m2, walls = [], [], []
+                for image in images:
+                    t0 = time.perf_counter()
+                    found = detector.detect(image).poses.get(board_name)
+                    walls.append(time.perf_counter() - t0)
+                    if found is not None:
+                        xi = _xi(found.T_camera_board, T)
+                        errors.append(xi[:3] * 1e3)
+                        m2.append(float(xi[:3] @ np.linalg.solve(found.covariance[:3, :3], xi[:3])))
+                e = np.asarray(errors).reshape(-1, 3)
+                table[f"{cam_name} {board_name} at {z} m, blur {sigma} px, {refine}"] = {
+                    "found": len(e),
+                    "depth_bias_ppm": round(1e3 * float(np.median(e[:, 2])) / z) if len(e) else None,
+                    "lateral_mm_median": round(float(np.median(np.hypot(e[:, 0], e[:, 1]))), 4) if len(e) else None,
+                    "mahalanobis2_position": round(float(np.mean(m2)), 2) if m2 else None,
+                    "edge_fallbacks": dict(detector.edge_fallbacks),
+                    "detect_ms_median": round(1e3 * float(np.median(walls)), 1),  # one core; indicative only
+                }
+    cv2.setNumThreads(-1)
+    out["cases"] = table
+    out["goals"] = {"depth_bias_ppm": 50, "mahalanobis2_position_mean": [2, 5]}
     return out
 
 
@@ -565,12 +618,16 @@ if __name__ == "__main__":
                         help="boards partly hidden (issue 17): measured or rejected")
     parser.add_argument("--times", type=str, default="",
                         help="comma-separated refinements: detect times on the PBVS pair's frame, in turn")
+    parser.add_argument("--blur", type=str, default="",
+                        help="comma-separated refinements: the board cases over blur 0.5-1.5 px, each")
     parser.add_argument("--downscale", type=int, default=None,
                         help="with --independent: vision.detect_downscale for every camera (default: each camera's)")
     parser.add_argument("--decimate", type=float, default=0.0, help="with --refine apriltag: "
                                                                     "vision.apriltag_quad_decimate")
     args = parser.parse_args()
-    if args.times:
+    if args.blur:
+        result = blur_sweep(args.frames, args.blur.split(","))
+    elif args.times:
         result = detect_times(args.frames, args.times.split(","))
     elif args.occlusion:
         result = occlusion(args.frames)

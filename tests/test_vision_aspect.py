@@ -146,19 +146,19 @@ def test_the_gripper_covariance_covers_its_error() -> None:
 
 
 def test_the_overhead_covariance_covers_its_error() -> None:
-    """The overhead camera's tip panel on tests/renderer.py at 3.2 m, one frame, its default refinement (AprilTag's
-    edges per marker, no aspect): the mean Mahalanobis² of the two boards' true error against their reported
-    covariance is within 0.5-6 for the position (3 if honest) and 2-12 for the whole pose (6). The position's was 30
-    with the aspect refined (+250 ppm off after one frame); over 16 frames without it 0.6 and 10, and 2.6 and 66 with
-    the residual per marker but no board-wide shift: the far boards' tilt and position err together as one shift of
-    their corners."""
+    """The overhead camera's tip panel on tests/renderer.py at 3.2 m, 6 frames, its default refinement (the fitted
+    edges, no aspect): the mean Mahalanobis² of the two boards' true error against their reported covariance is within
+    1.5-5 for the position (3 if honest, the goal 2-5; 2.2 over 8 frames) and 2-12 for the whole pose (6). It was 1.0
+    with AprilTag's edges per marker and 0.7-1.0 with the gripper's floor and shift for the fitted edges (0.006, 0.005
+    px; a board with one marker that kept cornerSubPix's corners took cornerSubPix's, ten times those)."""
     placed = _placed("overhead")
     detector = BoardDetector([b for b, _ in placed], CameraCalibration.nominal(CFG.cell().camera("overhead")),
                              CFG.vision)
-    found = detector.detect(_frames("overhead", placed, 1)[0]).poses
     position, whole = [], []
-    for b, T in placed:
-        xi = _xi(found[b.name].T_camera_board, T)
-        position.append(float(xi[:3] @ np.linalg.solve(found[b.name].covariance[:3, :3], xi[:3])))
-        whole.append(float(xi @ np.linalg.solve(found[b.name].covariance, xi)))
-    assert 0.5 <= np.mean(position) <= 6.0 and 2.0 <= np.mean(whole) <= 12.0, (position, whole)
+    for image in _frames("overhead", placed, 6):
+        found = detector.detect(image).poses
+        for b, T in placed:
+            xi = _xi(found[b.name].T_camera_board, T)
+            position.append(float(xi[:3] @ np.linalg.solve(found[b.name].covariance[:3, :3], xi[:3])))
+            whole.append(float(xi @ np.linalg.solve(found[b.name].covariance, xi)))
+    assert 1.5 <= np.mean(position) <= 5.0 and 2.0 <= np.mean(whole) <= 12.0, (position, whole)

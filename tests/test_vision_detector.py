@@ -103,10 +103,11 @@ def test_overhead_distorted_poses(gripper: CameraCalibration) -> None:
 
 def test_flipped_solution_is_not_chosen(gripper: CameraCalibration) -> None:
     """A small board (one 30 mm marker) 2 m away, facing the camera: IPPE's two solutions fit its corners within the
-    noise and the *wrong* one (tilted ~19°) fits best; the prior normal picks the right one (within 4°)."""
+    noise and the *wrong* one (tilted ~19°) fits best; the prior normal picks the right one (within 4°). With
+    cornerSubPix's corners: the fitted edges' are close enough that the wrong one no longer fits best."""
     spec = BoardSpec(name="small", cols=1, rows=1, marker_length=0.03, first_id=300)
     T = centred(spec, (0.25, 0.2, 2.0))
-    settings = VisionConfig(min_markers=1)
+    settings = VisionConfig(min_markers=1, corner_refinement="subpix", corner_refinement_by_camera={})
     detector = BoardDetector([spec], gripper, settings)
     wrong_fits_best = 0
     for seed in range(4):

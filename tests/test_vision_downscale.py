@@ -70,7 +70,7 @@ def test_the_pbvs_pair_gives_the_same_markers_and_corners(refinement: str) -> No
 
 def test_the_pbvs_pair_keeps_its_accuracy() -> None:
     """The relative pose PBVS uses, from the half frame's markers with the gripper's fitted edges, is the full frame's
-    within 2 µm in position and 0.0005° (a twentieth of the issue's goals, 0.05 mm and 0.02°)."""
+    within 2 µm in position and 0.001° (a twentieth of the issue's goals, 0.05 mm and 0.02°; 0.0001-0.0007° today)."""
     placed = _placed("gripper")
     (moving, _), (reference, _) = placed
     detectors = [BoardDetector([b for b, _ in placed], GRIPPER, _settings("edges", s)) for s in (1, 2)]
@@ -80,7 +80,7 @@ def test_the_pbvs_pair_keeps_its_accuracy() -> None:
             poses = detector.detect(image).poses
             rel.append(np.linalg.inv(poses[reference.name].T_camera_board) @ poses[moving.name].T_camera_board)
         assert np.abs(rel[0][:3, 3] - rel[1][:3, 3]).max() < 2e-6
-        assert np.degrees(np.abs(rel[0][:3, :3] - rel[1][:3, :3]).max()) < 5e-4
+        assert np.degrees(np.abs(rel[0][:3, :3] - rel[1][:3, :3]).max()) < 1e-3
 
 
 @pytest.mark.parametrize(("board", "z"), [("tip_4x4", 0.3), ("tip_4x4", 0.6), ("tip_3x8", 0.6), ("tip_3x8", 1.5),

@@ -98,3 +98,19 @@ def test_a_board_with_coarse_corners_keeps_cornersubpixs_covariance(monkeypatch:
     coarse = BoardDetector([spec], calib, settings)  # type: ignore[list-item]
     assert coarse.detect(image).poses["tip_4x4"].sigma_px == (0.07, 0.03)
     assert coarse.edge_fallbacks == {edges.TOO_SMALL: 16}
+
+
+@pytest.mark.parametrize("blur", [0.7, 1.0])
+def test_the_overhead_3x8_at_3_2_m_is_fitted_without_range_bias(blur: float) -> None:
+    """The overhead camera's 3x8 at 3.2 m (39 px markers, a 5.5 px border: profiles of R 2.5 px, shorter than the blur
+    reaches), its default refinement: every marker's edges are fitted and the range error is within 60 ppm (today -8 and
+    -25 ppm over 5 seeds). Profiles of under 3 px were refused (cornerSubPix's corners: +1400-2000 ppm), and uncentred
+    they found only part of the coarse corners' 0.3-0.5 px error (+660 ppm at blur 1)."""
+    board, spec = _board("tip_3x8")
+    T = PoseSpec(xyz=[0.3, -0.2, 3.2], rpy_deg=[2.0, -1.0, 30.0]).matrix()
+    image = render(_camera("overhead"), [(board, T)], Look(blur_sigma_px=blur), np.random.default_rng(0))
+    calib = CameraCalibration.nominal(CFG.cell().camera("overhead"))
+    detector = BoardDetector([spec], calib, CFG.vision)  # type: ignore[list-item]
+    bp = detector.detect(image).poses["tip_3x8"]
+    assert detector.refinement == "edges" and not detector.edge_fallbacks and bp.markers == 24
+    assert abs(bp.T_camera_board[2, 3] - T[2, 3]) < 60e-6 * 3.2, 1e3 * (bp.T_camera_board[:3, 3] - T[:3, 3])

@@ -178,8 +178,10 @@ class BoardDetector:
         self.prior = prior_normal(calib) if prior is None else np.asarray(prior, dtype=float)
         self.boards = {spec.name: (spec, board_object(spec)) for spec in boards}
         self.refinement = settings.corner_refinement_by_camera.get(calib.camera, settings.corner_refinement)
-        self.sigma_floor_px = settings.sigma_floor_px_by_refinement.get(self.refinement, settings.sigma_floor_px)
-        self.sigma_shift_px = settings.sigma_shift_px_by_refinement.get(self.refinement, settings.sigma_shift_px)
+        self.sigma_floor_px = settings.sigma_floor_px_by_camera.get(calib.camera, {}).get(
+            self.refinement, settings.sigma_floor_px_by_refinement.get(self.refinement, settings.sigma_floor_px))
+        self.sigma_shift_px = settings.sigma_shift_px_by_camera.get(calib.camera, {}).get(
+            self.refinement, settings.sigma_shift_px_by_refinement.get(self.refinement, settings.sigma_shift_px))
         # "edges": a board with markers that kept cornerSubPix's corners has cornerSubPix's σ
         self.coarse_sigma_px = (settings.sigma_floor_px_by_refinement.get("subpix", settings.sigma_floor_px),
                                 settings.sigma_shift_px_by_refinement.get("subpix", settings.sigma_shift_px))
@@ -244,10 +246,18 @@ class BoardDetector:
             for name, (spec, board) in self.boards.items():
                 if spec.dictionary != dict_name:
                     continue
-                obj, img = board.matchImagePoints(corners, ids)
+                own = set(range(spec.first_id, spec.first_id + spec.cols * spec.rows))
+                fitted = [i for i, marker in enumerate(ids.ravel()) if int(marker) not in coarse]
+                mixed = bool(coarse & own)
+                if mixed and len(own & {int(ids[i, 0]) for i in fitted}) >= self.settings.min_markers:
+                    # enough markers with fitted edges: the others' corners (cornerSubPix's, 0.2-0.5 px inside their
+                    # markers) are left out rather than widen the whole board's covariance to cornerSubPix's
+                    obj, img = board.matchImagePoints([corners[i] for i in fitted], ids[fitted])
+                    mixed = False
+                else:
+                    obj, img = board.matchImagePoints(corners, ids)
                 if obj is None or len(obj) == 0:
                     continue
-                mixed = bool(coarse & set(range(spec.first_id, spec.first_id + spec.cols * spec.rows)))
                 result = self.board_pose(name, obj.reshape(-1, 3).astype(float), img.reshape(-1, 2).astype(float),
                                          self.coarse_sigma_px if mixed else None)
                 if isinstance(result, str):

@@ -15,6 +15,12 @@ b and w are the profile's own ends (lighting varies along an edge). Each edge's 
 fitted again without the points more than 3 MADs off it; neighbouring lines meet at the corners. With lens distortion
 the points are undistorted first (the edges are straight there) and the corners distorted back.
 
+The coarse corners sit inside the marker (0.5 px at blur σ 1.5 on the overhead's 39 px markers), and a profile shorter
+than the blur finds only part of that distance: the profiles are sampled again centred on the edge found, each edge's
+step scaled by the share found on the pass before (a secant), until its mean step is under ``CONVERGED_PX``; centred
+on the edge, eq. 1 holds whether or not the profile reaches the plateaus. It does not where a white bit's blur reaches
+the profile's inner end: a 5.5 px border at blur σ 1.5 (the overhead's 3x8 at 3.2 m) reads ~0.03 px large.
+
 A marker keeps its coarse corners, with the reason, when a profile leaves the image, its edges are too short for the
 profiles (far small markers: their black border narrower than a profile), or the fit is poor.
 """
@@ -29,10 +35,17 @@ import numpy as np
 NORMALS = 32  # profiles per edge
 SAMPLES = 25  # samples per profile, over [-R, R]
 HALF_WIDTH_PX = 6.0  # R at most [px]: 3σ of a 1.5 px blur (and the pixel) plus the coarse corners' error
-MIN_HALF_WIDTH_PX = 3.0  # R at least [px]: shorter profiles do not reach the plateaus
+# R at least [px]: the profiles, centred on the edge (PASSES), need not reach the plateaus; at 2 px the overhead's 3x8
+# at 3.2 m (R 2.5) is fitted: +1630 -> 0..-25 ppm of range over blur 0.5-1 px, -280 at 1.5 (bench/vision.py --blur)
+MIN_HALF_WIDTH_PX = 2.0
 BORDER_SHARE = 0.45  # R at most this share of the black border (the marker's side / (bits + 2)): the bits are inside
 END_SHARE = 0.12  # each edge's share at either end left out
 PLATEAU_PX = 1.0  # a profile's levels b and w: the mean of its samples this close to its ends [px]
+# passes at most, an edge's until its mean step is under CONVERGED_PX [px]: a profile shorter than the blur pulls eq. 1
+# towards its middle (0.16 px of 0.3 at R 2.5 px, blur σ 1.5), one centred on the edge has b and w alike either side
+PASSES = 8
+CONVERGED_PX = 0.002
+MIN_GAIN = 0.1  # a profile much shorter than the blur finds a tenth of the distance at least (the secant's gain)
 MIN_CONTRAST = 25.0  # w - b below this [grey levels]: the profile is not across the edge
 MAX_RMS_PX = 0.25  # an edge's points further from their line than this (RMS) [px]: a poor fit
 MAX_MOVE_PX = 2.0  # a corner moved further than this from the coarse one [px]: a poor fit
@@ -88,22 +101,40 @@ def refine_edges(image: np.ndarray, corners: Sequence[np.ndarray], bits: int, K:
     t = np.linspace(END_SHARE, 1 - END_SHARE, NORMALS)
     u = np.linspace(-1.0, 1.0, SAMPLES)
     base = start[:, :, None, :] + t[None, None, :, None] * along[:, :, None, :]  # (M, 4, N, 2)
-    s = R[:, None, None, None] * u  # (M, 1, 1, S)
-    px = base[..., 0:1] + s * normal[:, :, None, 0:1]  # (M, 4, N, S)
-    py = base[..., 1:2] + s * normal[:, :, None, 1:2]
-    inside = ((px >= 0) & (px <= w - 1) & (py >= 0) & (py <= h - 1)).reshape(m, -1).all(axis=1)
-    profile = _bilinear(image, px, py)
-
-    plateau = np.abs(u) >= 1.0 - PLATEAU_PX / np.maximum(R, 1e-9)[:, None]  # (M, S)
+    # per edge (E = 4M): its profiles' bases (E, N, 2), outward normal (E, 2), half-width R and plateau samples
+    base_e, normal_e, R_e = base.reshape(4 * m, NORMALS, 2), normal.reshape(4 * m, 2), np.repeat(R, 4)
+    plateau = np.abs(u) >= 1.0 - PLATEAU_PX / np.maximum(R_e, 1e-9)[:, None]  # (E, S)
     inner, outer = plateau & (u < 0), plateau & (u > 0)
-    b = (profile * inner[:, None, None, :]).sum(axis=-1) / inner.sum(axis=1)[:, None, None]
-    white = (profile * outer[:, None, None, :]).sum(axis=-1) / outer.sum(axis=1)[:, None, None]
-    contrast = white - b
-    share = (profile - b[..., None]) / np.where(contrast > 0, contrast, 1.0)[..., None]
-    area = R[:, None, None] * np.trapezoid(share, u, axis=-1)  # (M, 4, N) [px]
-    e = R[:, None, None] - area  # eq. 1
+    centre = np.zeros((4 * m, NORMALS))  # each profile's middle along the normal from the coarse edge [px]
+    e, keep, step, last = np.zeros_like(centre), np.zeros(centre.shape, bool), np.zeros_like(centre), centre.copy()
+    inside_e, active, first = np.ones(4 * m, bool), np.ones(4 * m, bool), np.ones(4 * m, bool)
+    for _ in range(PASSES):  # only the edges that still move
+        a = np.flatnonzero(active)
+        s = (centre[a][..., None] + R_e[a, None, None] * u)  # (A, N, S) along the normal [px]
+        px = base_e[a, :, None, 0] + s * normal_e[a, None, None, 0]
+        py = base_e[a, :, None, 1] + s * normal_e[a, None, None, 1]
+        inside_e[a] &= ((px >= 0) & (px <= w - 1) & (py >= 0) & (py <= h - 1)).all(axis=(1, 2))
+        profile = _bilinear(image, px, py)
+        b = (profile * inner[a, None, :]).sum(axis=-1) / inner[a].sum(axis=1)[:, None]
+        bright = (profile * outer[a, None, :]).sum(axis=-1) / outer[a].sum(axis=1)[:, None]
+        contrast = bright - b
+        share = (profile - b[..., None]) / np.where(contrast > 0, contrast, 1.0)[..., None]
+        offset = R_e[a, None] * (1.0 - np.trapezoid(share, u, axis=-1))  # eq. 1, from the profile's middle (A, N)
+        keep[a] = (contrast >= MIN_CONTRAST) & (np.abs(offset) < R_e[a, None])
+        raw = np.where(keep[a], offset, 0.0)
+        # eq. 1 finds this share of the edge's distance from the profiles' middle: the secant along each edge, its
+        # raw offset fell by gain x the step taken
+        gain = np.where(first[a], 1.0, np.clip(((last[a] - raw) * step[a]).sum(axis=1)
+                                               / np.maximum((step[a] * step[a]).sum(axis=1), 1e-12), MIN_GAIN, 1.0))
+        step[a], last[a], first[a] = raw / gain[:, None], raw, False
+        e[a] = centre[a] + step[a]
+        active[a] = np.abs(step[a]).mean(axis=1) >= CONVERGED_PX  # the line moves about its mean step
+        if not active.any():
+            break
+        centre[a] = np.clip(e[a], -MAX_MOVE_PX, MAX_MOVE_PX)
+    inside = inside_e.reshape(m, 4).all(axis=1)
+    e, keep = e.reshape(m, 4, NORMALS), keep.reshape(m, 4, NORMALS)
     points = base + e[..., None] * normal[:, :, None, :]
-    keep = (contrast >= MIN_CONTRAST) & (np.abs(e) < R[:, None, None])
 
     if np.any(dist):
         flat = points.reshape(-1, 1, 2)

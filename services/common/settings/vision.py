@@ -29,12 +29,13 @@ class VisionConfig(Section):
     # (cornerSubPix, ~30 ms a gripper frame, but its corners sit inside the marker: +100-1300 ppm of range);
     # "apriltag" (edge lines fitted over the whole frame: within +-50 ppm, seconds a frame; apriltag_quad_decimate 2-4
     # is fast and loses it); "apriltag_roi" (subpix finds the markers, the edges are fitted in a box around each:
-    # within ~50 ppm, ~100 ms an overhead frame but ~300 ms a gripper frame, too slow for PBVS's 10 Hz); "edges"
-    # (subpix finds the markers, each outer edge is fitted from profiles across it, services/vision/edges.py: within
-    # ~25 ppm over blur 0.5-1.5 px, ~5 ms on top of subpix a gripper frame; markers too small keep subpix's corners)
+    # -80..+70 ppm on the overhead's boards over blur 0.5-1.5 px, ~300 ms a gripper frame, too slow for PBVS);
+    # "edges" (subpix finds the markers, each outer edge is fitted from profiles across it, services/vision/edges.py:
+    # gripper within ~25 ppm over blur 0.5-1.5 px, overhead 4x4 within 10 ppm, 3x8 0..-25 ppm to blur 1 px but -70 and
+    # -280 at 1.5; ~5 ms on top of subpix a gripper frame, about roi's time overhead; too small markers keep subpix's)
     corner_refinement: Literal["subpix", "apriltag", "apriltag_roi", "edges"] = "subpix"
     corner_refinement_by_camera: dict[str, Literal["subpix", "apriltag", "apriltag_roi", "edges"]] = msgspec.field(
-        default_factory=lambda: {"overhead": "apriltag_roi", "gripper": "edges"})  # overhead: localise, on trigger
+        default_factory=lambda: {"overhead": "edges", "gripper": "edges"})  # bench/vision.py --blur
     apriltag_quad_decimate: Annotated[float, msgspec.Meta(ge=0.0, le=8.0)] = 0.0
     # markers found on the frame reduced this many times, corners refined at full size (detector.py; not "apriltag")
     detect_downscale: Annotated[int, msgspec.Meta(ge=1, le=4)] = 1
@@ -58,6 +59,13 @@ class VisionConfig(Section):
     sigma_shift_px: float = 0.03
     sigma_shift_px_by_refinement: dict[str, float] = msgspec.field(
         default_factory=lambda: {"edges": 0.005})  # its lateral error is ~0.005 px (bench/vision.py --independent)
+    # and by camera, then refinement, where the camera's own frames measure otherwise: the overhead's fitted edges on
+    # tests/renderer.py's frames (blur 0.5-1 px, bench/vision.py --blur) have position Mahalanobis² 1.0-1.6 with
+    # the gripper's (0.006, 0.005) px, 2.2-3.3 with (0.002, 0.002); the gripper's are 1.7-1.9 with its own
+    sigma_floor_px_by_camera: dict[str, dict[str, float]] = msgspec.field(
+        default_factory=lambda: {"overhead": {"edges": 0.002}})
+    sigma_shift_px_by_camera: dict[str, dict[str, float]] = msgspec.field(
+        default_factory=lambda: {"overhead": {"edges": 0.002}})
     queue_size: int = 1  # frames waiting per camera; older ones are dropped
     idle_rate_hz: float = 1.0  # frames detected per second of a camera PBVS does not track
     preview_rate_hz: float = 2.0  # small JPEGs of processed frames per second and camera, for people (preview.py)
