@@ -132,9 +132,8 @@ def refine_edges(image: np.ndarray, corners: Sequence[np.ndarray], bits: int, K:
         if not active.any():
             break
         centre[a] = np.clip(e[a], -MAX_MOVE_PX, MAX_MOVE_PX)
-    inside = inside_e.reshape(m, 4).all(axis=1)
-    e, keep = e.reshape(m, 4, NORMALS), keep.reshape(m, 4, NORMALS)
-    points = base + e[..., None] * normal[:, :, None, :]
+    inside = np.asarray(inside_e.reshape(m, 4).all(axis=1))
+    points = base + e.reshape(m, 4, NORMALS)[..., None] * normal[:, :, None, :]
 
     if np.any(dist):
         flat = points.reshape(-1, 1, 2)
