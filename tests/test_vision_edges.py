@@ -114,3 +114,47 @@ def test_the_overhead_3x8_at_3_2_m_is_fitted_without_range_bias(blur: float) -> 
     bp = detector.detect(image).poses["tip_3x8"]
     assert detector.refinement == "edges" and not detector.edge_fallbacks and bp.markers == 24
     assert abs(bp.T_camera_board[2, 3] - T[2, 3]) < 60e-6 * 3.2, 1e3 * (bp.T_camera_board[:3, 3] - T[:3, 3])
+
+
+
+def _passes(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """A list that gets one entry per sampling of the image by refine_edges (one a pass)."""
+    calls: list[int] = []
+    bilinear = edges._bilinear
+
+    def counted(image: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        calls.append(len(x))  # the edges still moving
+        return bilinear(image, x, y)
+
+    monkeypatch.setattr(edges, "_bilinear", counted)
+    return calls
+
+
+@pytest.mark.parametrize("blur", [0.5, 1.5])
+def test_the_gripper_markers_profiles_are_sampled_once(monkeypatch: pytest.MonkeyPatch, blur: float) -> None:
+    """The gripper's 4x4 at 0.45 m (its markers' profiles of the full HALF_WIDTH_PX, past a 1.5 px blur either side of
+    the edge): one pass samples the image, and its corners are on the true ones as above. Sampled again until every
+    edge stopped moving (3-4 passes, 0.002 px) they were no better and a PBVS frame's fit took 60 ms instead of 20:
+    vision's twists came further apart, PBVS converged at 0.4/s where its gain is 1/s, and the place step's press
+    settled with the second panel of tests/test_process_sim.py 0.1-0.2 mm from the first (0.01 mm converged)."""
+    image, K, coarse, truth = _corners(blur)
+    passes = _passes(monkeypatch)
+    fine, reasons = refine_edges(image, coarse, 5, K, np.zeros(5))
+    assert reasons == [None] * len(coarse) and passes == [4 * len(coarse)], passes
+    shift, outwards = _offsets(fine, truth)
+    assert np.all(np.abs(shift) < 0.02) and abs(outwards) < 0.02, (shift, outwards)
+
+
+def test_short_profiles_are_still_sampled_again(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The overhead's 3x8 at 3.2 m (profiles of R 2.5 px, shorter than a blurred edge is wide) still takes the passes:
+    its range error (test_the_overhead_3x8_at_3_2_m_is_fitted_without_range_bias) rests on them."""
+    board, spec = _board("tip_3x8")
+    T = PoseSpec(xyz=[0.3, -0.2, 3.2], rpy_deg=[2.0, -1.0, 30.0]).matrix()
+    camera = _camera("overhead")
+    image = render(camera, [(board, T)], Look(blur_sigma_px=1.0), np.random.default_rng(0))
+    detector = cv2.aruco.ArucoDetector(dictionary(spec.dictionary),  # type: ignore[attr-defined]
+                                       detector_parameters(VisionConfig()))
+    coarse, _, _ = detector.detectMarkers(image)
+    passes = _passes(monkeypatch)
+    _, reasons = refine_edges(image, coarse, 5, camera.K, camera.dist)
+    assert reasons == [None] * len(coarse) and len(passes) >= 2, passes

@@ -19,7 +19,8 @@ The coarse corners sit inside the marker (0.5 px at blur σ 1.5 on the overhead'
 than the blur finds only part of that distance: the profiles are sampled again centred on the edge found, each edge's
 step scaled by the share found on the pass before (a secant), until its mean step is under ``CONVERGED_PX``; centred
 on the edge, eq. 1 holds whether or not the profile reaches the plateaus. It does not where a white bit's blur reaches
-the profile's inner end: a 5.5 px border at blur σ 1.5 (the overhead's 3x8 at 3.2 m) reads ~0.03 px large.
+the profile's inner end: a 5.5 px border at blur σ 1.5 (the overhead's 3x8 at 3.2 m) reads ~0.03 px large. Profiles of
+the full ``HALF_WIDTH_PX`` (the gripper's markers) reach past the blur either side: one pass, as before the passes.
 
 A marker keeps its coarse corners, with the reason, when a profile leaves the image, its edges are too short for the
 profiles (far small markers: their black border narrower than a profile), or the fit is poor.
@@ -42,7 +43,9 @@ BORDER_SHARE = 0.45  # R at most this share of the black border (the marker's si
 END_SHARE = 0.12  # each edge's share at either end left out
 PLATEAU_PX = 1.0  # a profile's levels b and w: the mean of its samples this close to its ends [px]
 # passes at most, an edge's until its mean step is under CONVERGED_PX [px]: a profile shorter than the blur pulls eq. 1
-# towards its middle (0.16 px of 0.3 at R 2.5 px, blur σ 1.5), one centred on the edge has b and w alike either side
+# towards its middle (0.16 px of 0.3 at R 2.5 px, blur σ 1.5), one centred on the edge has b and w alike either side.
+# Profiles of HALF_WIDTH_PX (the gripper's markers) take one pass: 3-4 cost 20 -> 60 ms a PBVS frame, and PBVS's
+# twists came too far apart for the place to converge before the press settled (test_vision_edges.py)
 PASSES = 8
 CONVERGED_PX = 0.002
 MIN_GAIN = 0.1  # a profile much shorter than the blur finds a tenth of the distance at least (the secant's gain)
@@ -128,7 +131,9 @@ def refine_edges(image: np.ndarray, corners: Sequence[np.ndarray], bits: int, K:
                                                / np.maximum((step[a] * step[a]).sum(axis=1), 1e-12), MIN_GAIN, 1.0))
         step[a], last[a], first[a] = raw / gain[:, None], raw, False
         e[a] = centre[a] + step[a]
-        active[a] = np.abs(step[a]).mean(axis=1) >= CONVERGED_PX  # the line moves about its mean step
+        # the line moves about its mean step; a profile of the full half-width reaches past the blur either side of
+        # the edge found on the first pass (eq. 1 holds uncentred): sampling it again only costs time
+        active[a] = (np.abs(step[a]).mean(axis=1) >= CONVERGED_PX) & (R_e[a] < HALF_WIDTH_PX)
         if not active.any():
             break
         centre[a] = np.clip(e[a], -MAX_MOVE_PX, MAX_MOVE_PX)
